@@ -1,0 +1,42 @@
+# Surveyless — the two commands of the README, and a few for development.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+HOST ?= 127.0.0.1
+PORT ?= 8000
+
+.PHONY: run test install install-test lint bench docs clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+
+install: $(BIN)/python
+	$(BIN)/pip install --quiet -e .
+
+install-test: $(BIN)/python
+	$(BIN)/pip install --quiet -e '.[test,bench]'
+
+## Install and run the app on SQLite, with the demo site seeded on first run.
+run: install
+	$(BIN)/surveyless serve --demo --host $(HOST) --port $(PORT)
+
+## Install and run every test (browser tests skip without Chromium, except in CI).
+test: install-test
+	$(BIN)/pytest
+
+lint: install-test
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+## Benchmarks: figures as ratios against a baseline measured in the same run.
+bench: install-test
+	$(BIN)/python -m benchmarks
+
+## Regenerate docs/thesis-vs-computed.md from the code.
+docs: install
+	$(BIN)/python -m app.thesis_report > docs/thesis-vs-computed.md
+
+clean:
+	rm -rf $(VENV) var test-artifacts .pytest_cache .mypy_cache .ruff_cache

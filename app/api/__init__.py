@@ -1,0 +1,15 @@
+"""The JSON API under ``/api/v1``: one router per resource, all included here."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.api.routes import audit, benches, me
+from app.api.schemas import ERROR_RESPONSES
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api/v1", responses=ERROR_RESPONSES)
+router.include_router(me.router)
+router.include_router(benches.router)
+router.include_router(audit.router)

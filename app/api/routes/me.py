@@ -1,0 +1,98 @@
+"""The caller's own account and API tokens."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, status
+from pydantic import Field
+from sqlalchemy import select
+
+from app.api.schemas import ApiModel, RequestModel, UserPublic
+from app.db.base import utcnow
+from app.db.models import ApiToken, Role, User
+from app.db.users import create_token, revoke_token
+from app.deps import ApiUser, SessionDep, require_api_role
+
+router = APIRouter(tags=["account"])
+
+
+class TokenCreate(RequestModel):
+    label: str = Field(default="", max_length=200)
+    expires_in_days: int | None = Field(default=None, ge=1, le=3650)
+
+
+class TokenPublic(ApiModel):
+    id: int
+    label: str
+    prefix: str
+    created_at: datetime
+    expires_at: datetime | None
+    revoked_at: datetime | None
+
+
+class TokenCreated(TokenPublic):
+    token: str
+
+
+class TokensPublic(ApiModel):
+    data: list[TokenPublic]
+    count: int
+
+
+@router.get("/me", response_model=UserPublic, summary="Who the token belongs to")
+def read_me(user: ApiUser) -> UserPublic:
+    return UserPublic.model_validate(user)
+
+
+@router.get("/me/tokens", response_model=TokensPublic, summary="Your API tokens")
+def list_tokens(user: ApiUser, session: SessionDep) -> TokensPublic:
+    rows = session.execute(
+        select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id)
+    ).scalars()
+    data = [TokenPublic.model_validate(r) for r in rows]
+    return TokensPublic(data=data, count=len(data))
+
+
+@router.post(
+    "/me/tokens",
+    response_model=TokenCreated,
+    status_code=status.HTTP_201_CREATED,
+    summary="Issue a new token (shown once)",
+)
+def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCreated:
+    from datetime import timedelta
+
+    expires = utcnow() + timedelta(days=body.expires_in_days) if body.expires_in_days else None
+    issued = create_token(session, user=user, label=body.label, expires_at=expires)
+    session.commit()
+    return TokenCreated(
+        **TokenPublic.model_validate(issued.record).model_dump(), token=issued.token
+    )
+
+
+@router.delete(
+    "/me/tokens/{token_id}", response_model=TokenPublic, summary="Revoke one of your tokens"
+)
+def delete_token(token_id: int, user: ApiUser, session: SessionDep) -> TokenPublic:
+    record = session.get(ApiToken, token_id)
+    if record is None or record.user_id != user.id:
+        raise HTTPException(status_code=404, detail=f"you have no token with id {token_id}")
+    revoke_token(session, record, actor=user.username)
+    session.commit()
+    return TokenPublic.model_validate(record)
+
+
+class UsersPublic(ApiModel):
+    data: list[UserPublic]
+    count: int
+
+
+@router.get("/users", response_model=UsersPublic, summary="All users (admin only)")
+def list_users(
+    _admin: Annotated[User, Depends(require_api_role(Role.admin))], session: SessionDep
+) -> UsersPublic:
+    rows = session.execute(select(User).order_by(User.username)).scalars()
+    data = [UserPublic.model_validate(u) for u in rows]
+    return UsersPublic(data=data, count=len(data))

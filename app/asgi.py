@@ -1,0 +1,5 @@
+"""The ASGI entry point for uvicorn: ``uvicorn app.asgi:app``."""
+
+from app.main import create_app
+
+app = create_app()

@@ -1,0 +1,82 @@
+"""Application settings, read from the environment (prefix ``SURVEYLESS_``).
+
+The secret key signs CSRF tokens. When none is given, one is generated on first run and kept in
+``<var_dir>/secret_key`` so sessions survive a restart. In production mode a missing, short or
+well-known placeholder key is refused at start-up.
+"""
+
+from __future__ import annotations
+
+import secrets
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["PLACEHOLDER_SECRETS", "Settings", "get_settings", "resolve_secret_key"]
+
+PLACEHOLDER_SECRETS = frozenset(
+    {"", "changeme", "change-me", "changethis", "secret", "dev", "development", "test", "please"}
+)
+MIN_SECRET_LENGTH = 32
+
+
+class Settings(BaseSettings):
+    """All configuration of one Surveyless instance."""
+
+    model_config = SettingsConfigDict(env_prefix="SURVEYLESS_", extra="ignore")
+
+    environment: Literal["development", "production", "test"] = "development"
+    database_url: str = "sqlite:///./var/surveyless.db"
+    var_dir: Path = Path("./var")
+    secret_key: str | None = None
+    session_lifetime_s: int = Field(default=12 * 3600, gt=0)
+    login_max_failures: int = Field(default=5, gt=0)
+    login_window_s: int = Field(default=15 * 60, gt=0)
+    max_body_bytes: int = Field(default=1_000_000, gt=0)
+    sql_echo: bool = False
+
+    @property
+    def is_sqlite(self) -> bool:
+        return self.database_url.startswith("sqlite")
+
+
+def resolve_secret_key(settings: Settings) -> str:
+    """Return the secret key: the configured one, or one generated once and kept on disk.
+
+    Raises
+    ------
+    RuntimeError
+        In production mode when the key is missing, shorter than 32 characters or a
+        known placeholder.
+    """
+    key = settings.secret_key
+    if settings.environment == "production":
+        if (
+            key is None
+            or key.strip().lower() in PLACEHOLDER_SECRETS
+            or len(key) < MIN_SECRET_LENGTH
+        ):
+            raise RuntimeError(
+                "SURVEYLESS_SECRET_KEY must be set to a random value of at least "
+                f"{MIN_SECRET_LENGTH} characters in production (not a placeholder)"
+            )
+        return key
+    if key:
+        return key
+    path = settings.var_dir / "secret_key"
+    if path.exists():
+        return path.read_text().strip()
+    settings.var_dir.mkdir(parents=True, exist_ok=True)
+    key = secrets.token_urlsafe(48)
+    path.write_text(key)
+    path.chmod(0o600)
+    return key
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The process-wide settings (cached; tests build their own ``Settings``)."""
+    return Settings()

@@ -1,0 +1,69 @@
+"""Repository functions for sites."""
+
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.audit import append_audit
+from app.db.models import ReadoutDevice, Site, User
+
+__all__ = ["MAX_GYROCOMPASS_LATITUDE_DEG", "SiteExistsError", "create_site", "list_sites"]
+
+#: Beyond this latitude gyrocompassing is not possible: sec φ diverges (thesis 5.57).
+MAX_GYROCOMPASS_LATITUDE_DEG = 85.0
+
+
+class SiteExistsError(ValueError):
+    pass
+
+
+def list_sites(session: Session) -> list[Site]:
+    return list(session.execute(select(Site).order_by(Site.name)).scalars())
+
+
+def create_site(
+    session: Session,
+    *,
+    name: str,
+    latitude_deg: float,
+    readout_device: ReadoutDevice,
+    latitude_uncertainty_arcmin: float = 1.0,
+    table_model: str = "Société Genevoise PI-2",
+    platform_model: str = "",
+    actor: User | None = None,
+) -> Site:
+    if abs(latitude_deg) > MAX_GYROCOMPASS_LATITUDE_DEG:
+        raise ValueError(
+            f"latitude_deg must be within ±{MAX_GYROCOMPASS_LATITUDE_DEG:g}° "
+            "(a platform cannot gyrocompass nearer the poles: sec φ diverges)"
+        )
+    if session.execute(select(Site).where(Site.name == name)).scalar_one_or_none() is not None:
+        raise SiteExistsError(f"a site named {name!r} already exists")
+    site = Site(
+        name=name,
+        latitude_deg=latitude_deg,
+        latitude_uncertainty_arcmin=latitude_uncertainty_arcmin,
+        readout_device=readout_device,
+        table_model=table_model,
+        platform_model=platform_model,
+        created_by_id=actor.id if actor else None,
+    )
+    session.add(site)
+    session.flush()
+    append_audit(
+        session,
+        actor=actor.username if actor else None,
+        action="site.create",
+        entity="sites",
+        entity_id=site.id,
+        content={
+            "name": name,
+            "latitude_deg": latitude_deg,
+            "latitude_uncertainty_arcmin": latitude_uncertainty_arcmin,
+            "readout_device": readout_device.value,
+            "table_model": table_model,
+            "platform_model": platform_model,
+        },
+    )
+    return site

@@ -1,0 +1,248 @@
+"""Repository functions for users, API tokens, web sessions and login throttling.
+
+Every write appends to the audit chain in the same transaction.
+"""
+
+from __future__ import annotations
+
+import secrets
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.db.audit import append_audit
+from app.db.base import utcnow
+from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
+from app.security import hash_password, hash_token, new_token, verify_password
+
+__all__ = [
+    "USERNAME_PATTERN",
+    "UserExistsError",
+    "authenticate",
+    "count_users",
+    "create_session",
+    "create_token",
+    "create_user",
+    "get_user_by_username",
+    "login_wait_s",
+    "record_login_attempt",
+    "resolve_session",
+    "resolve_token",
+    "revoke_session",
+    "revoke_token",
+]
+
+USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
+MIN_PASSWORD_LENGTH = 8
+
+
+class UserExistsError(ValueError):
+    pass
+
+
+def count_users(session: Session) -> int:
+    return int(session.execute(select(func.count()).select_from(User)).scalar_one())
+
+
+def get_user_by_username(session: Session, username: str) -> User | None:
+    return session.execute(select(User).where(User.username == username)).scalar_one_or_none()
+
+
+def create_user(
+    session: Session,
+    *,
+    username: str,
+    password: str,
+    role: Role,
+    full_name: str = "",
+    actor: str | None = None,
+) -> User:
+    """Create a user with an argon2 password hash.
+
+    Raises
+    ------
+    UserExistsError
+        When the username is taken.
+    ValueError
+        When the password is shorter than 8 characters.
+    """
+    if len(password) < MIN_PASSWORD_LENGTH:
+        raise ValueError(f"password must have at least {MIN_PASSWORD_LENGTH} characters")
+    if get_user_by_username(session, username) is not None:
+        raise UserExistsError(f"user {username!r} already exists")
+    user = User(
+        username=username, full_name=full_name, password_hash=hash_password(password), role=role
+    )
+    session.add(user)
+    session.flush()
+    append_audit(
+        session,
+        actor=actor or username,
+        action="user.create",
+        entity="users",
+        entity_id=user.id,
+        content={"username": username, "role": role.value, "full_name": full_name},
+    )
+    return user
+
+
+def authenticate(session: Session, username: str, password: str) -> User | None:
+    user = get_user_by_username(session, username)
+    ok = verify_password(user.password_hash if user else None, password)
+    if not ok or user is None or not user.is_active:
+        return None
+    return user
+
+
+def record_login_attempt(session: Session, *, username: str, address: str, succeeded: bool) -> None:
+    session.add(LoginAttempt(username=username[:64], address=address[:64], succeeded=succeeded))
+    session.flush()
+
+
+def login_wait_s(
+    session: Session, *, username: str, address: str, max_failures: int, window_s: int
+) -> int:
+    """Seconds to wait before another try, or 0 when a login may be attempted now.
+
+    Counts failures for this user and address since the last success within the window.
+    """
+    now = utcnow()
+    since = now - timedelta(seconds=window_s)
+    last_success = session.execute(
+        select(func.max(LoginAttempt.at)).where(
+            LoginAttempt.username == username[:64],
+            LoginAttempt.address == address[:64],
+            LoginAttempt.succeeded.is_(True),
+            LoginAttempt.at >= since,
+        )
+    ).scalar_one_or_none()
+    floor = max(since, _aware(last_success)) if last_success else since
+    failures = (
+        session.execute(
+            select(LoginAttempt.at)
+            .where(
+                LoginAttempt.username == username[:64],
+                LoginAttempt.address == address[:64],
+                LoginAttempt.succeeded.is_(False),
+                LoginAttempt.at > floor,
+            )
+            .order_by(LoginAttempt.at)
+        )
+        .scalars()
+        .all()
+    )
+    if len(failures) < max_failures:
+        return 0
+    oldest_counted = _aware(failures[-max_failures])
+    wait = (oldest_counted + timedelta(seconds=window_s) - now).total_seconds()
+    return max(1, int(wait) + 1)
+
+
+def _aware(value: datetime) -> datetime:
+    from datetime import UTC
+
+    return value if value.tzinfo else value.replace(tzinfo=UTC)
+
+
+@dataclass(frozen=True)
+class IssuedToken:
+    token: str
+    record: ApiToken
+
+
+def create_token(
+    session: Session,
+    *,
+    user: User,
+    label: str = "",
+    expires_at: datetime | None = None,
+    actor: str | None = None,
+) -> IssuedToken:
+    """Issue an API bearer token; only its hash is stored. The plain token is returned once."""
+    token = new_token()
+    record = ApiToken(
+        user_id=user.id,
+        label=label,
+        token_hash=hash_token(token),
+        prefix=token[:10],
+        expires_at=expires_at,
+    )
+    session.add(record)
+    session.flush()
+    append_audit(
+        session,
+        actor=actor or user.username,
+        action="token.create",
+        entity="api_tokens",
+        entity_id=record.id,
+        content={"user": user.username, "label": label, "prefix": record.prefix},
+    )
+    return IssuedToken(token=token, record=record)
+
+
+def resolve_token(session: Session, token: str) -> User | None:
+    """The active user for a bearer token, or None (unknown, revoked, expired, inactive)."""
+    record = session.execute(
+        select(ApiToken).where(ApiToken.token_hash == hash_token(token))
+    ).scalar_one_or_none()
+    now = utcnow()
+    if record is None or record.revoked_at is not None:
+        return None
+    if record.expires_at is not None and record.expires_at <= now:
+        return None
+    user = record.user
+    if not user.is_active:
+        return None
+    return user
+
+
+def revoke_token(session: Session, record: ApiToken, *, actor: str) -> None:
+    if record.revoked_at is None:
+        record.revoked_at = utcnow()
+        session.flush()
+        append_audit(
+            session,
+            actor=actor,
+            action="token.revoke",
+            entity="api_tokens",
+            entity_id=record.id,
+            content={"prefix": record.prefix, "revoked_at": record.revoked_at},
+        )
+
+
+@dataclass(frozen=True)
+class IssuedSession:
+    cookie_value: str
+    record: WebSession
+
+
+def create_session(session: Session, *, user: User, lifetime_s: int) -> IssuedSession:
+    """A new browser session with a fresh id (never reusing a pre-login id)."""
+    cookie_value = secrets.token_urlsafe(32)
+    record = WebSession(
+        token_hash=hash_token(cookie_value),
+        user_id=user.id,
+        csrf_token=secrets.token_urlsafe(32),
+        expires_at=utcnow() + timedelta(seconds=lifetime_s),
+    )
+    session.add(record)
+    session.flush()
+    return IssuedSession(cookie_value=cookie_value, record=record)
+
+
+def resolve_session(session: Session, cookie_value: str) -> WebSession | None:
+    record = session.execute(
+        select(WebSession).where(WebSession.token_hash == hash_token(cookie_value))
+    ).scalar_one_or_none()
+    if record is None or record.revoked_at is not None or record.expires_at <= utcnow():
+        return None
+    if not record.user.is_active:
+        return None
+    return record
+
+
+def revoke_session(session: Session, record: WebSession) -> None:
+    record.revoked_at = utcnow()
+    session.flush()

@@ -1,0 +1,197 @@
+"""Request dependencies shared by the JSON API and the pages: database session, settings,
+the authenticated principal (bearer token for ``/api/v1``, session cookie for pages), role
+checks and CSRF protection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Annotated
+from urllib.parse import quote
+
+from fastapi import Depends, HTTPException, Request, status
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import Role, User, WebSession
+from app.db.session import session_scope
+from app.db.users import resolve_session, resolve_token
+from app.security import constant_time_equal
+
+__all__ = [
+    "CSRF_COOKIE",
+    "CSRF_FIELD",
+    "CSRF_HEADER",
+    "SESSION_COOKIE",
+    "ApiUser",
+    "LoginRequired",
+    "PageAuth",
+    "PageUser",
+    "SessionDep",
+    "SettingsDep",
+    "csrf_guard",
+    "get_db",
+    "require_api_role",
+    "require_page_role",
+]
+
+SESSION_COOKIE = "surveyless_session"
+CSRF_COOKIE = "surveyless_csrf"
+CSRF_FIELD = "csrf_token"
+CSRF_HEADER = "x-csrf-token"
+UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+
+
+def get_db(request: Request) -> Iterator[Session]:
+    yield from session_scope(request.app.state.session_factory)
+
+
+def get_app_settings(request: Request) -> Settings:
+    settings: Settings = request.app.state.settings
+    return settings
+
+
+SessionDep = Annotated[Session, Depends(get_db)]
+SettingsDep = Annotated[Settings, Depends(get_app_settings)]
+
+
+# --- API: bearer tokens ---------------------------------------------------------------
+
+
+def _unauthorized(message: str) -> HTTPException:
+    return HTTPException(
+        status_code=status.HTTP_401_UNAUTHORIZED,
+        detail=message,
+        headers={"WWW-Authenticate": "Bearer"},
+    )
+
+
+def api_user(request: Request, session: SessionDep) -> User:
+    header = request.headers.get("authorization")
+    if not header:
+        raise _unauthorized("missing Authorization: Bearer <token> header")
+    scheme, _, token = header.partition(" ")
+    if scheme.lower() != "bearer" or not token.strip():
+        raise _unauthorized("Authorization header must be 'Bearer <token>'")
+    user = resolve_token(session, token.strip())
+    if user is None:
+        raise _unauthorized("token is unknown, revoked or expired")
+    request.state.user = user
+    return user
+
+
+ApiUser = Annotated[User, Depends(api_user)]
+
+
+def require_api_role(role: Role) -> Callable[[User], User]:
+    """Dependency: the bearer's user, with at least ``role`` (403 otherwise)."""
+
+    def check(user: ApiUser) -> User:
+        if not user.role.at_least(role):
+            raise HTTPException(
+                status_code=status.HTTP_403_FORBIDDEN,
+                detail=f"this needs the {role.value} role or higher; you are {user.role.value}",
+            )
+        return user
+
+    return check
+
+
+# --- pages: session cookie ------------------------------------------------------------
+
+
+class LoginRequired(Exception):
+    """Raised by page dependencies; the handler redirects to the login page."""
+
+    def __init__(self, next_url: str) -> None:
+        self.next_url = next_url
+
+
+class PageForbidden(Exception):
+    def __init__(self, role: Role) -> None:
+        self.role = role
+
+
+@dataclass(frozen=True)
+class PageAuthInfo:
+    user: User
+    web_session: WebSession
+
+    @property
+    def csrf_token(self) -> str:
+        return self.web_session.csrf_token
+
+
+def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
+    cookie = request.cookies.get(SESSION_COOKIE)
+    record = resolve_session(session, cookie) if cookie else None
+    if record is None:
+        target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
+        raise LoginRequired(quote(target, safe="/?=&"))
+    info = PageAuthInfo(user=record.user, web_session=record)
+    request.state.user = record.user
+    request.state.csrf_token = record.csrf_token
+    return info
+
+
+PageAuth = Annotated[PageAuthInfo, Depends(page_auth)]
+
+
+def page_user(auth: PageAuth) -> User:
+    return auth.user
+
+
+PageUser = Annotated[User, Depends(page_user)]
+
+
+def require_page_role(role: Role) -> Callable[[User], User]:
+    def check(user: PageUser) -> User:
+        if not user.role.at_least(role):
+            raise PageForbidden(role)
+        return user
+
+    return check
+
+
+# --- CSRF -----------------------------------------------------------------------------
+
+
+async def _submitted_csrf(request: Request) -> str | None:
+    header = request.headers.get(CSRF_HEADER)
+    if header:
+        return header
+    content_type = request.headers.get("content-type", "")
+    if content_type.startswith(("application/x-www-form-urlencoded", "multipart/form-data")):
+        form = await request.form()
+        value = form.get(CSRF_FIELD)
+        return value if isinstance(value, str) else None
+    return None
+
+
+class CsrfError(Exception):
+    pass
+
+
+async def csrf_guard(request: Request, session: SessionDep) -> None:
+    """Reject a state-changing page request whose CSRF token does not match.
+
+    Logged-in requests must carry the session's token (form field ``csrf_token`` or header
+    ``X-CSRF-Token``, which the base layout adds to every htmx request). Anonymous forms
+    (login, first run) use a double-submit cookie.
+    """
+    if request.method not in UNSAFE_METHODS:
+        return
+    submitted = await _submitted_csrf(request)
+    if not submitted:
+        raise CsrfError()
+    session_cookie = request.cookies.get(SESSION_COOKIE)
+    expected: str | None = None
+    if session_cookie:
+        record = resolve_session(session, session_cookie)
+        if record is not None:
+            expected = record.csrf_token
+    if expected is None:
+        expected = request.cookies.get(CSRF_COOKIE)
+    if not expected or not constant_time_equal(expected, submitted):
+        raise CsrfError()

@@ -1,0 +1,156 @@
+"""The application factory: settings, database, middleware, routers, static files and the
+offline API docs (Swagger UI served from ``static/vendor``, never a CDN).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import Depends, FastAPI, Request
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
+from sqlalchemy import Engine
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.config import Settings, get_settings, resolve_secret_key
+from app.db.session import make_engine, make_session_factory
+from app.deps import SessionDep, page_auth
+from app.errors import install_error_handlers
+
+__all__ = ["create_app"]
+
+DESCRIPTION = """Align a rotary tilt table to north and level without a survey crew, using the
+inertial platforms under test as the reference (M. E. Bott, 1971), and keep it accurate through
+a logbook of every platform's gyrocompass result.
+
+Everything under `/api/v1` needs `Authorization: Bearer <token>` (create one with
+`surveyless token add NAME`)."""
+
+
+class BodyLimitMiddleware:
+    """Refuse request bodies over ``max_bytes`` with 413 (declared or streamed)."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        headers = dict(scope.get("headers") or [])
+        declared = headers.get(b"content-length")
+        if declared is not None and (not declared.isdigit() or int(declared) > self.max_bytes):
+            await self._too_large(send)
+            return
+        received = 0
+        too_large = False
+
+        async def limited_receive() -> Message:
+            nonlocal received, too_large
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > self.max_bytes:
+                    too_large = True
+                    raise _BodyTooLarge()
+            return message
+
+        try:
+            await self.app(scope, limited_receive, send)
+        except _BodyTooLarge:
+            await self._too_large(send)
+
+    async def _too_large(self, send: Send) -> None:
+        response = JSONResponse(
+            status_code=413,
+            content={
+                "detail": f"request body larger than {self.max_bytes} bytes",
+                "message": f"request body larger than {self.max_bytes} bytes",
+            },
+        )
+        await response({"type": "http"}, _empty_receive, send)
+
+
+class _BodyTooLarge(Exception):
+    pass
+
+
+async def _empty_receive() -> Message:
+    return {"type": "http.disconnect"}
+
+
+def create_app(settings: Settings | None = None, *, engine: Engine | None = None) -> FastAPI:
+    """Build the ASGI app for ``settings`` (default: from the environment).
+
+    ``engine`` may be handed in (tests share one per database); otherwise one is made from
+    ``settings.database_url``.
+    """
+    settings = settings or get_settings()
+    secret_key = resolve_secret_key(settings)
+    app = FastAPI(
+        title="Surveyless",
+        version="0.1.0",
+        description=DESCRIPTION,
+        docs_url=None,
+        redoc_url=None,
+        openapi_url=None,
+    )
+    app.state.settings = settings
+    app.state.secret_key = secret_key
+    engine = engine or make_engine(settings.database_url, echo=settings.sql_echo)
+    app.state.engine = engine
+    app.state.session_factory = make_session_factory(engine)
+
+    install_error_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+
+    from app.api import router as api_router
+    from app.web import router as web_router
+    from app.web.assets import STATIC_DIR
+
+    app.include_router(api_router)
+    app.include_router(web_router)
+    app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
+
+    @app.get("/health", tags=["health"], summary="Liveness check (no auth)")
+    def health() -> dict[str, str]:
+        return {"status": "ok"}
+
+    @app.get("/openapi.json", include_in_schema=False)
+    def openapi(request: Request, session: SessionDep) -> dict[str, Any]:
+        _require_any_auth(request, session)
+        return app.openapi()
+
+    @app.get("/docs", include_in_schema=False, dependencies=[Depends(page_auth)])
+    def docs() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url="/openapi.json",
+            title="Surveyless API",
+            swagger_js_url="/static/vendor/swagger-ui/swagger-ui-bundle.js",
+            swagger_css_url="/static/vendor/swagger-ui/swagger-ui.css",
+            swagger_favicon_url="/static/vendor/swagger-ui/favicon-32x32.png",
+        )
+
+    return app
+
+
+def _require_any_auth(request: Request, session: Any) -> None:
+    """The schema is for logged-in users and token holders alike."""
+    from fastapi import HTTPException
+
+    from app.db.users import resolve_session
+    from app.deps import SESSION_COOKIE, api_user
+
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie and resolve_session(session, cookie) is not None:
+        return
+    if request.headers.get("authorization"):
+        api_user(request, session)
+        return
+    raise HTTPException(
+        status_code=401,
+        detail="log in or send Authorization: Bearer <token>",
+        headers={"WWW-Authenticate": "Bearer"},
+    )

@@ -1,0 +1,1 @@
+"""Statistics of the tilt-table alignment (thesis VI.D, VII.B, VIII)."""

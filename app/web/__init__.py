@@ -1,0 +1,13 @@
+"""The htmx pages."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.web import auth, pages
+
+__all__ = ["router"]
+
+router = APIRouter()
+router.include_router(auth.router)
+router.include_router(pages.router)

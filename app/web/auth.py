@@ -1,0 +1,267 @@
+"""Login, logout and the first-run page (create the first admin on an empty database)."""
+
+from __future__ import annotations
+
+import re
+import secrets
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Form, Request
+from fastapi.responses import RedirectResponse, Response
+from sqlalchemy.orm import Session
+
+from app.db.models import Role
+from app.db.users import (
+    MIN_PASSWORD_LENGTH,
+    USERNAME_PATTERN,
+    authenticate,
+    count_users,
+    create_session,
+    create_user,
+    login_wait_s,
+    record_login_attempt,
+    resolve_session,
+    revoke_session,
+)
+from app.deps import CSRF_COOKIE, SESSION_COOKIE, SessionDep, SettingsDep, csrf_guard
+from app.web.templating import render
+
+router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
+
+
+def _is_https(request: Request) -> bool:
+    forwarded = request.headers.get("x-forwarded-proto", "")
+    return request.url.scheme == "https" or forwarded.split(",")[0].strip() == "https"
+
+
+def _safe_next(next_url: str | None) -> str:
+    if (
+        not next_url
+        or not next_url.startswith("/")
+        or next_url.startswith("//")
+        or "\\" in next_url
+    ):
+        return "/"
+    return next_url
+
+
+def _anonymous_csrf(request: Request, session: Session) -> tuple[str, bool]:
+    """The token a login or first-run form must carry: the session's when one is live
+    (re-login), else a double-submit cookie's (made fresh when absent)."""
+    cookie = request.cookies.get(SESSION_COOKIE)
+    record = resolve_session(session, cookie) if cookie else None
+    if record is not None:
+        return record.csrf_token, False
+    token = request.cookies.get(CSRF_COOKIE)
+    if token and len(token) >= 20:
+        return token, False
+    return secrets.token_urlsafe(32), True
+
+
+def _with_csrf_cookie(request: Request, response: Response, token: str, fresh: bool) -> Response:
+    if fresh:
+        response.set_cookie(
+            CSRF_COOKIE,
+            token,
+            httponly=True,
+            samesite="strict",
+            secure=_is_https(request),
+            path="/",
+        )
+    return response
+
+
+def _login_form(
+    request: Request,
+    session: Session,
+    *,
+    error: str | None = None,
+    username: str = "",
+    next_url: str = "/",
+    status_code: int = 200,
+) -> Response:
+    token, fresh = _anonymous_csrf(request, session)
+    response = render(
+        request,
+        "login.html",
+        {
+            "error": error,
+            "username": username,
+            "next_url": next_url,
+            "form_csrf": token,
+            "title": "Log in",
+        },
+        status_code=status_code,
+    )
+    return _with_csrf_cookie(request, response, token, fresh)
+
+
+@router.get("/login")
+def login_page(request: Request, session: SessionDep, next: str = "/") -> Response:
+    if count_users(session) == 0:
+        return RedirectResponse("/setup", status_code=303)
+    return _login_form(request, session, next_url=_safe_next(next))
+
+
+def _start_session(
+    request: Request, session: SessionDep, settings: SettingsDep, user_id: int, next_url: str
+) -> Response:
+    from app.db.models import User
+
+    old = request.cookies.get(SESSION_COOKIE)
+    if old:
+        record = resolve_session(session, old)
+        if record is not None:
+            revoke_session(session, record)
+    user = session.get(User, user_id)
+    assert user is not None
+    issued = create_session(session, user=user, lifetime_s=settings.session_lifetime_s)
+    session.commit()
+    response = RedirectResponse(_safe_next(next_url), status_code=303)
+    response.set_cookie(
+        SESSION_COOKIE,
+        issued.cookie_value,
+        max_age=settings.session_lifetime_s,
+        httponly=True,
+        samesite="lax",
+        secure=_is_https(request),
+        path="/",
+    )
+    response.delete_cookie(CSRF_COOKIE, path="/")
+    return response
+
+
+@router.post("/login")
+def login_submit(
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    username: Annotated[str, Form(max_length=200)] = "",
+    password: Annotated[str, Form(max_length=1000)] = "",
+    next: Annotated[str, Form(max_length=2000)] = "/",
+) -> Response:
+    username = username.strip()
+    address = request.client.host if request.client else "unknown"
+    next_url = _safe_next(next)
+    if not username or not password:
+        return _login_form(
+            request,
+            session,
+            error="Enter your username and password.",
+            username=username,
+            next_url=next_url,
+            status_code=422,
+        )
+    wait = login_wait_s(
+        session,
+        username=username,
+        address=address,
+        max_failures=settings.login_max_failures,
+        window_s=settings.login_window_s,
+    )
+    if wait:
+        minutes, seconds = divmod(wait, 60)
+        wait_text = f"{minutes} min {seconds} s" if minutes else f"{seconds} s"
+        response = _login_form(
+            request,
+            session,
+            error=f"Too many failed logins for {username!r} from this address. "
+            f"Try again in {wait_text}.",
+            username=username,
+            next_url=next_url,
+            status_code=429,
+        )
+        response.headers["Retry-After"] = str(wait)
+        return response
+    user = authenticate(session, username, password)
+    record_login_attempt(session, username=username, address=address, succeeded=user is not None)
+    session.commit()
+    if user is None:
+        return _login_form(
+            request,
+            session,
+            error="Wrong username or password.",
+            username=username,
+            next_url=next_url,
+            status_code=401,
+        )
+    return _start_session(request, session, settings, user.id, next_url)
+
+
+@router.post("/logout")
+def logout(request: Request, session: SessionDep) -> Response:
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie:
+        record = resolve_session(session, cookie)
+        if record is not None:
+            revoke_session(session, record)
+            session.commit()
+    response = RedirectResponse("/login", status_code=303)
+    response.delete_cookie(SESSION_COOKIE, path="/")
+    return response
+
+
+def _setup_form(
+    request: Request,
+    session: Session,
+    *,
+    errors: dict[str, str] | None = None,
+    values: dict[str, str] | None = None,
+    status_code: int = 200,
+) -> Response:
+    token, fresh = _anonymous_csrf(request, session)
+    response = render(
+        request,
+        "setup.html",
+        {
+            "errors": errors or {},
+            "values": values or {},
+            "form_csrf": token,
+            "min_password": MIN_PASSWORD_LENGTH,
+            "title": "First run",
+        },
+        status_code=status_code,
+    )
+    return _with_csrf_cookie(request, response, token, fresh)
+
+
+@router.get("/setup")
+def setup_page(request: Request, session: SessionDep) -> Response:
+    if count_users(session) > 0:
+        return RedirectResponse("/login", status_code=303)
+    return _setup_form(request, session)
+
+
+@router.post("/setup")
+def setup_submit(
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    username: Annotated[str, Form(max_length=200)] = "",
+    full_name: Annotated[str, Form(max_length=200)] = "",
+    password: Annotated[str, Form(max_length=1000)] = "",
+    password_repeat: Annotated[str, Form(max_length=1000)] = "",
+) -> Response:
+    if count_users(session) > 0:
+        return RedirectResponse("/login", status_code=303)
+    username = username.strip()
+    errors: dict[str, str] = {}
+    if not re.fullmatch(USERNAME_PATTERN, username):
+        errors["username"] = "1 to 64 letters, digits, dots, dashes or underscores."
+    if len(password) < MIN_PASSWORD_LENGTH:
+        errors["password"] = f"At least {MIN_PASSWORD_LENGTH} characters."
+    elif password != password_repeat:
+        errors["password_repeat"] = "The two passwords differ."
+    if errors:
+        return _setup_form(
+            request,
+            session,
+            errors=errors,
+            values={"username": username, "full_name": full_name},
+            status_code=422,
+        )
+    user = create_user(
+        session, username=username, password=password, role=Role.admin, full_name=full_name.strip()
+    )
+    session.flush()
+    return _start_session(request, session, settings, user.id, "/")

@@ -1,0 +1,280 @@
+"""The pages of every area. Areas that later work fills say plainly what they will hold."""
+
+from __future__ import annotations
+
+import math
+from datetime import timedelta
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Form, HTTPException, Request
+from fastapi.responses import RedirectResponse, Response
+from sqlalchemy import select
+
+from app.db.base import utcnow
+from app.db.models import ApiToken, ReadoutDevice, Role, User
+from app.db.sites import MAX_GYROCOMPASS_LATITUDE_DEG, SiteExistsError, create_site, list_sites
+from app.db.users import create_token, revoke_token
+from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.web.templating import render
+
+router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
+
+SupervisorPage = Annotated[User, Depends(require_page_role(Role.supervisor))]
+
+READOUT_LABELS = {
+    ReadoutDevice.synchro_bridge: "Synchro bridge (10″)",
+    ReadoutDevice.angle_indicator: "Precision angle indicator (6′)",
+}
+
+
+@router.get("/")
+def dashboard(request: Request, user: PageUser, session: SessionDep) -> Response:
+    sites = list_sites(session)
+    return render(
+        request,
+        "dashboard.html",
+        {"title": "Dashboard", "sites": sites, "readout_labels": READOUT_LABELS},
+    )
+
+
+def _sites_page(
+    request: Request,
+    session: SessionDep,
+    *,
+    errors: dict[str, str] | None = None,
+    values: dict[str, str] | None = None,
+    status_code: int = 200,
+) -> Response:
+    return render(
+        request,
+        "sites.html",
+        {
+            "title": "Sites",
+            "sites": list_sites(session),
+            "errors": errors or {},
+            "values": values or {},
+            "readout_labels": READOUT_LABELS,
+            "max_latitude": MAX_GYROCOMPASS_LATITUDE_DEG,
+        },
+        status_code=status_code,
+        hx_block="content",
+    )
+
+
+@router.get("/sites")
+def sites_page(request: Request, user: PageUser, session: SessionDep) -> Response:
+    return _sites_page(request, session)
+
+
+def _parse_float(raw: str, field: str, low: float, high: float, errors: dict[str, str]) -> float:
+    try:
+        value = float(raw)
+    except ValueError:
+        errors[field] = f"Enter a number from {low:g} to {high:g}."
+        return math.nan
+    if not math.isfinite(value) or not low <= value <= high:
+        errors[field] = f"Must be from {low:g} to {high:g}."
+    return value
+
+
+@router.post("/sites")
+def sites_create(
+    request: Request,
+    user: SupervisorPage,
+    session: SessionDep,
+    name: Annotated[str, Form(max_length=200)] = "",
+    latitude_deg: Annotated[str, Form(max_length=50)] = "",
+    latitude_uncertainty_arcmin: Annotated[str, Form(max_length=50)] = "1",
+    readout_device: Annotated[str, Form(max_length=50)] = "synchro_bridge",
+    table_model: Annotated[str, Form(max_length=200)] = "Société Genevoise PI-2",
+    platform_model: Annotated[str, Form(max_length=200)] = "",
+) -> Response:
+    errors: dict[str, str] = {}
+    values = {
+        "name": name,
+        "latitude_deg": latitude_deg,
+        "latitude_uncertainty_arcmin": latitude_uncertainty_arcmin,
+        "readout_device": readout_device,
+        "table_model": table_model,
+        "platform_model": platform_model,
+    }
+    name = name.strip()
+    if not name:
+        errors["name"] = "Give the site a name."
+    lat = _parse_float(
+        latitude_deg,
+        "latitude_deg",
+        -MAX_GYROCOMPASS_LATITUDE_DEG,
+        MAX_GYROCOMPASS_LATITUDE_DEG,
+        errors,
+    )
+    unc = _parse_float(latitude_uncertainty_arcmin, "latitude_uncertainty_arcmin", 0, 60, errors)
+    try:
+        device = ReadoutDevice(readout_device)
+    except ValueError:
+        errors["readout_device"] = "Choose the synchro bridge or the angle indicator."
+        device = ReadoutDevice.synchro_bridge
+    if not errors:
+        try:
+            create_site(
+                session,
+                name=name,
+                latitude_deg=lat,
+                latitude_uncertainty_arcmin=unc,
+                readout_device=device,
+                table_model=table_model.strip(),
+                platform_model=platform_model.strip(),
+                actor=user,
+            )
+            session.commit()
+            return RedirectResponse("/sites", status_code=303)
+        except SiteExistsError as exc:
+            session.rollback()
+            errors["name"] = str(exc)
+    return _sites_page(request, session, errors=errors, values=values, status_code=422)
+
+
+AREAS = {
+    "benches": {
+        "title": "Benches",
+        "lead": "A bench is a test station: one rotary tilt table with its instruments and the "
+        "inertial platform mounted on it.",
+        "will_hold": [
+            "each bench's tilt table drawn from above and from the side, with its readings",
+            "the mounted platform, its mode (caged, align, navigate, gyro bias) and instruments",
+            "the event log of every technician action, replayable for training or audit",
+            "for supervisors, the simulated unit's hidden true errors and a grade of the result",
+        ],
+        "first": "Nothing to act on yet: benches are added by the simulated-bench work.",
+    },
+    "procedures": {
+        "title": "Procedures",
+        "lead": "Step-by-step procedures of the thesis, one page per step, resumable at any time.",
+        "will_hold": [
+            "accelerometer bias nulling by ±1 g reversal (thesis VI.A.1)",
+            "gyro drift trimming from strip-chart drift runs (VI.A.2)",
+            "tilt table level alignment with the TB-19 spirit level by reversal (VII.A)",
+            "tilt table azimuth alignment with a validated platform (VI.B)",
+            "multi-platform averaging of difference angles (VI.D)",
+            "acceptance tests in normal maintenance (III.B, VII.A)",
+        ],
+        "first": "No procedure can run until a site has a bench.",
+    },
+    "logbook": {
+        "title": "Logbook",
+        "lead": "The maintenance logbook keeps every platform's gyrocompass result per tilt "
+        "table, append-only and audited.",
+        "will_hold": [
+            "every result with its limits, verdict and who recorded it",
+            "the running average since the last realignment, with its 95 % interval (thesis VIII)",
+            "the realignment recommendation after 16 more platforms or a detected shift",
+            "CSV and JSON export, and the verification of the audit chain",
+        ],
+        "first": "No results yet: they are recorded by the gyrocompass test procedure.",
+    },
+    "analysis": {
+        "title": "Analysis",
+        "lead": "The calculators the procedures use, each with live plots.",
+        "will_hold": [
+            "loop gain design from the level and gyrocompass time constants (thesis 5.65–5.70)",
+            "the steady-state error budget of level and azimuth (5.18–5.91)",
+            "alignment time responses, linear and nonlinear",
+            "platforms required and confidence interval versus n (6.5, Figures 19–20)",
+            "acceptance probabilities and guardbands (7.1–7.12, Tables III–V)",
+        ],
+        "first": "The calculators are being built.",
+    },
+}
+
+
+def _area(request: Request, key: str) -> Response:
+    return render(request, "area.html", {"area": AREAS[key], "title": AREAS[key]["title"]})
+
+
+@router.get("/benches")
+def benches_page(request: Request, user: PageUser) -> Response:
+    return _area(request, "benches")
+
+
+@router.get("/procedures")
+def procedures_page(request: Request, user: PageUser) -> Response:
+    return _area(request, "procedures")
+
+
+@router.get("/logbook")
+def logbook_page(request: Request, user: PageUser) -> Response:
+    return _area(request, "logbook")
+
+
+@router.get("/analysis")
+def analysis_page(request: Request, user: PageUser) -> Response:
+    return _area(request, "analysis")
+
+
+def _account_page(
+    request: Request,
+    user: User,
+    session: SessionDep,
+    new_token: str | None = None,
+    status_code: int = 200,
+    error: str | None = None,
+) -> Response:
+    tokens = list(
+        session.execute(
+            select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
+        ).scalars()
+    )
+    return render(
+        request,
+        "account.html",
+        {
+            "title": "Account",
+            "tokens": tokens,
+            "new_token": new_token,
+            "error": error,
+            "now": utcnow(),
+        },
+        status_code=status_code,
+        hx_block="content",
+    )
+
+
+@router.get("/account")
+def account_page(request: Request, user: PageUser, session: SessionDep) -> Response:
+    return _account_page(request, user, session)
+
+
+@router.post("/account/tokens")
+def account_token_create(
+    request: Request,
+    user: PageUser,
+    session: SessionDep,
+    label: Annotated[str, Form(max_length=200)] = "",
+    expires_in_days: Annotated[str, Form(max_length=10)] = "",
+) -> Response:
+    expires = None
+    if expires_in_days.strip():
+        if not expires_in_days.strip().isdigit() or not 1 <= int(expires_in_days) <= 3650:
+            return _account_page(
+                request,
+                user,
+                session,
+                status_code=422,
+                error="Expiry must be a whole number of days from 1 to 3650.",
+            )
+        expires = utcnow() + timedelta(days=int(expires_in_days))
+    issued = create_token(session, user=user, label=label.strip(), expires_at=expires)
+    session.commit()
+    return _account_page(request, user, session, new_token=issued.token)
+
+
+@router.post("/account/tokens/{token_id}/revoke")
+def account_token_revoke(
+    request: Request, token_id: int, user: PageUser, session: SessionDep
+) -> Response:
+    record = session.get(ApiToken, token_id)
+    if record is None or record.user_id != user.id:
+        raise HTTPException(status_code=404, detail=f"You have no token with id {token_id}.")
+    revoke_token(session, record, actor=user.username)
+    session.commit()
+    return _account_page(request, user, session)

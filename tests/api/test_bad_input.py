@@ -1,0 +1,61 @@
+"""Malformed or oversized input gets a clear 4xx, never a 500, and changes nothing."""
+
+from __future__ import annotations
+
+from fastapi.testclient import TestClient
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.db.models import ApiToken, User
+from tests.conftest import bearer, csrf_from, login
+
+
+def test_malformed_json(client: TestClient, db: Session, technician: User) -> None:
+    headers = {**bearer(db, technician), "content-type": "application/json"}
+    r = client.post("/api/v1/me/tokens", content=b"{not json", headers=headers)
+    assert r.status_code == 422
+    assert "JSON" in r.json()["message"]
+
+
+def test_unknown_field_and_range(client: TestClient, db: Session, technician: User) -> None:
+    headers = bearer(db, technician)
+    before = db.execute(select(func.count()).select_from(ApiToken)).scalar_one()
+    r = client.post("/api/v1/me/tokens", json={"label": "x", "colour": "red"}, headers=headers)
+    assert r.status_code == 422
+    assert "colour" in r.json()["message"]
+    r = client.post("/api/v1/me/tokens", json={"expires_in_days": 0}, headers=headers)
+    assert r.status_code == 422
+    assert "expires_in_days" in r.json()["message"]
+    assert "greater than or equal to 1" in r.json()["message"]
+    assert db.execute(select(func.count()).select_from(ApiToken)).scalar_one() == before
+
+
+def test_oversized_body(client: TestClient, db: Session, technician: User) -> None:
+    headers = {**bearer(db, technician), "content-type": "application/json"}
+    r = client.post("/api/v1/me/tokens", content=b"x" * 2_000_000, headers=headers)
+    assert r.status_code == 413
+    page = client.get("/login")
+    r = client.post(
+        "/login",
+        data={"username": "tech", "password": "p" * 1_500_000, "csrf_token": csrf_from(page.text)},
+    )
+    assert r.status_code == 413
+
+
+def test_oversized_form_field(client: TestClient, technician: User) -> None:
+    page = client.get("/login")
+    r = client.post(
+        "/login",
+        data={"username": "t" * 5000, "password": "x", "csrf_token": csrf_from(page.text)},
+    )
+    assert r.status_code == 422
+    assert "username" in r.text
+
+
+def test_not_found(client: TestClient, db: Session, technician: User) -> None:
+    r = client.delete("/api/v1/me/tokens/999999", headers=bearer(db, technician))
+    assert r.status_code == 404
+    login(client, "tech")
+    page = client.get("/no/such/page")
+    assert page.status_code == 404
+    assert db.execute(select(func.count()).select_from(User)).scalar_one() == 1

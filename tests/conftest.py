@@ -1,0 +1,151 @@
+"""Shared fixtures.
+
+Storage tests run on SQLite and, when ``SURVEYLESS_TEST_POSTGRES_URL`` is set, on PostgreSQL
+too (in CI it must be set: a missing URL fails instead of skipping). Each test runs inside its
+own transaction, rolled back at the end (``join_transaction_mode="create_savepoint"``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from sqlalchemy import Engine, text
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.migrate import downgrade, upgrade
+from app.db.models import Role, User
+from app.db.session import make_engine
+from app.db.users import create_token, create_user
+from app.deps import get_db
+from app.main import create_app
+
+IN_CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
+PG_URL_ENV = "SURVEYLESS_TEST_POSTGRES_URL"
+PASSWORD = "correct-horse-battery"
+
+
+def _reset_postgres(url: str) -> None:
+    engine = make_engine(url)
+    with engine.begin() as conn:
+        conn.execute(text("DROP SCHEMA public CASCADE"))
+        conn.execute(text("CREATE SCHEMA public"))
+    engine.dispose()
+
+
+@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> str:
+    if request.param == "sqlite":
+        url = f"sqlite:///{tmp_path_factory.mktemp('db') / 'test.db'}"
+    else:
+        pg = os.environ.get(PG_URL_ENV)
+        if not pg:
+            if IN_CI:
+                pytest.fail(f"{PG_URL_ENV} must be set in CI: PostgreSQL tests may not skip")
+            pytest.skip(f"PostgreSQL tests skipped: set {PG_URL_ENV} to run them")
+        url = pg
+        _reset_postgres(url)
+    upgrade(url)
+    return url
+
+
+@pytest.fixture(scope="session")
+def engine(database_url: str) -> Iterator[Engine]:
+    eng = make_engine(database_url)
+    yield eng
+    eng.dispose()
+
+
+@pytest.fixture
+def db(engine: Engine) -> Iterator[Session]:
+    connection = engine.connect()
+    transaction = connection.begin()
+    session = Session(
+        bind=connection, join_transaction_mode="create_savepoint", expire_on_commit=False
+    )
+    try:
+        yield session
+    finally:
+        session.close()
+        transaction.rollback()
+        connection.close()
+
+
+@pytest.fixture
+def settings(database_url: str, tmp_path: Path) -> Settings:
+    return Settings(
+        database_url=database_url,
+        var_dir=tmp_path / "var",
+        secret_key="t" * 48,
+        environment="test",
+    )
+
+
+@pytest.fixture
+def app(settings: Settings, engine: Engine, db: Session) -> FastAPI:
+    application = create_app(settings, engine=engine)
+
+    def _db() -> Iterator[Session]:
+        yield db
+
+    application.dependency_overrides[get_db] = _db
+    return application
+
+
+@pytest.fixture
+def client(app: FastAPI) -> Iterator[TestClient]:
+    with TestClient(app, base_url="http://testserver", follow_redirects=False) as c:
+        yield c
+
+
+def make_user(db: Session, username: str, role: Role = Role.technician) -> User:
+    user = create_user(db, username=username, password=PASSWORD, role=role)
+    db.commit()
+    return user
+
+
+@pytest.fixture
+def technician(db: Session) -> User:
+    return make_user(db, "tech", Role.technician)
+
+
+@pytest.fixture
+def supervisor(db: Session) -> User:
+    return make_user(db, "super", Role.supervisor)
+
+
+@pytest.fixture
+def admin(db: Session) -> User:
+    return make_user(db, "root", Role.admin)
+
+
+def bearer(db: Session, user: User) -> dict[str, str]:
+    issued = create_token(db, user=user, label="test")
+    db.commit()
+    return {"Authorization": f"Bearer {issued.token}"}
+
+
+def csrf_from(html: str) -> str:
+    import re
+
+    match = re.search(r'name="csrf_token" value="([^"]+)"', html)
+    assert match, "page has no CSRF field"
+    return match.group(1)
+
+
+def login(client: TestClient, username: str, password: str = PASSWORD) -> TestClient:
+    page = client.get("/login")
+    token = csrf_from(page.text)
+    response = client.post(
+        "/login", data={"username": username, "password": password, "csrf_token": token}
+    )
+    assert response.status_code == 303, response.text
+    return client
+
+
+__all__ = ["PASSWORD", "bearer", "csrf_from", "downgrade", "login", "make_user"]

@@ -1,0 +1,92 @@
+"""The command line of API.md: migrate, user add, token add, demo; clear errors."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from sqlalchemy import select
+
+from app.cli import main
+from app.config import get_settings
+from app.db.models import Role, Site, User
+from app.db.session import make_engine, make_session_factory
+from app.db.users import resolve_token
+from app.demo import DEMO_SITE_NAME
+
+
+@pytest.fixture
+def cli_db(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
+    url = f"sqlite:///{tmp_path / 'cli.db'}"
+    monkeypatch.setenv("SURVEYLESS_DATABASE_URL", url)
+    monkeypatch.setenv("SURVEYLESS_VAR_DIR", str(tmp_path / "var"))
+    get_settings.cache_clear()
+    yield url
+    get_settings.cache_clear()
+
+
+def _session(url: str):  # type: ignore[no-untyped-def]
+    return make_session_factory(make_engine(url))()
+
+
+def test_migrate(cli_db: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["migrate"]) == 0
+    assert "newest migration" in capsys.readouterr().out
+
+
+def test_user_add_and_token_add(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "alice", "--role", "supervisor"]) == 0
+    capsys.readouterr()
+    assert main(["token", "add", "alice", "--label", "exporter"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert len(lines) == 1  # the token alone on one line
+    with _session(cli_db) as session:
+        user = resolve_token(session, lines[0])
+        assert user is not None
+        assert user.username == "alice"
+        assert user.role is Role.supervisor
+
+
+def test_user_add_errors(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "short")
+    assert main(["user", "add", "bob", "--role", "technician"]) == 2
+    assert "at least 8 characters" in capsys.readouterr().err
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "long-enough-pw")
+    assert main(["user", "add", "bob", "--role", "technician"]) == 0
+    assert main(["user", "add", "bob", "--role", "technician"]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert main(["user", "add", "no spaces", "--role", "technician"]) == 2
+    with pytest.raises(SystemExit):
+        main(["user", "add", "carol", "--role", "wizard"])
+
+
+def test_token_for_unknown_user(cli_db: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["token", "add", "nobody"]) == 2
+    assert "no user named 'nobody'" in capsys.readouterr().err
+
+
+def test_demo_is_idempotent(cli_db: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo"]) == 0
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "technician-demo-pass" in out
+    with _session(cli_db) as session:
+        users = session.execute(select(User)).scalars().all()
+        assert sorted(u.role.value for u in users) == ["admin", "supervisor", "technician"]
+        assert session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one()
+
+
+def test_demo_refused_in_production(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("SURVEYLESS_ENVIRONMENT", "production")
+    get_settings.cache_clear()
+    assert main(["demo"]) == 2
+    assert "not allowed in production" in capsys.readouterr().err
