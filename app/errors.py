@@ -7,6 +7,7 @@ one-line ``message`` naming each field and what is allowed.
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -66,13 +67,21 @@ def _jsonable_errors(errors: list[Any]) -> list[dict[str, Any]]:
         item = {k: v for k, v in dict(error).items() if k in ("loc", "msg", "type", "input")}
         ctx = error.get("ctx")
         if ctx:
-            item["ctx"] = {
-                k: (v if isinstance(v, int | float | str) else str(v)) for k, v in ctx.items()
-            }
-        if "input" in item and not isinstance(item["input"], str | int | float | bool | None):
-            item.pop("input")
+            item["ctx"] = {k: _plain(v) for k, v in ctx.items()}
+        if "input" in item:
+            value = item["input"]
+            if isinstance(value, float) and not math.isfinite(value):
+                item["input"] = str(value)
+            elif not isinstance(value, str | int | float | bool | None):
+                item.pop("input")
         clean.append(item)
     return clean
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value if isinstance(value, int | float | str) else str(value)
 
 
 def install_error_handlers(app: FastAPI) -> None:

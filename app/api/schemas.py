@@ -4,23 +4,10 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from pydantic import BaseModel, ConfigDict
-
 from app.errors import ErrorBody
+from app.schemas.base import ApiModel, RequestModel
 
 __all__ = ["ERROR_RESPONSES", "ApiModel", "AuditVerifyPublic", "RequestModel", "UserPublic"]
-
-
-class RequestModel(BaseModel):
-    """Every request body: unknown fields rejected, numbers finite (API.md)."""
-
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-
-
-class ApiModel(BaseModel):
-    """Every response body."""
-
-    model_config = ConfigDict(from_attributes=True)
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, object]] = {

@@ -6,7 +6,7 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import Connection
 
-from app.web.assets import PROJECT_ROOT
+from app.paths import PROJECT_ROOT
 
 __all__ = ["alembic_config", "downgrade", "upgrade"]
 

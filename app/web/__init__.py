@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import auth, pages
+from app.web import analysis, auth, pages
 
 __all__ = ["router"]
 
 router = APIRouter()
 router.include_router(auth.router)
 router.include_router(pages.router)
+router.include_router(analysis.router)

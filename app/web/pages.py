@@ -172,18 +172,6 @@ AREAS = {
         ],
         "first": "No results yet: they are recorded by the gyrocompass test procedure.",
     },
-    "analysis": {
-        "title": "Analysis",
-        "lead": "The calculators the procedures use, each with live plots.",
-        "will_hold": [
-            "loop gain design from the level and gyrocompass time constants (thesis 5.65–5.70)",
-            "the steady-state error budget of level and azimuth (5.18–5.91)",
-            "alignment time responses, linear and nonlinear",
-            "platforms required and confidence interval versus n (6.5, Figures 19–20)",
-            "acceptance probabilities and guardbands (7.1–7.12, Tables III–V)",
-        ],
-        "first": "The calculators are being built.",
-    },
 }
 
 
@@ -204,11 +192,6 @@ def procedures_page(request: Request, user: PageUser) -> Response:
 @router.get("/logbook")
 def logbook_page(request: Request, user: PageUser) -> Response:
     return _area(request, "logbook")
-
-
-@router.get("/analysis")
-def analysis_page(request: Request, user: PageUser) -> Response:
-    return _area(request, "analysis")
 
 
 def _account_page(

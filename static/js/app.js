@@ -1,10 +1,62 @@
 // Surveyless front-end glue. htmx sends the CSRF header from <body hx-headers>.
 (function () {
   "use strict";
+
   // Move focus to new content swapped into <main> so keyboard users follow along.
   document.addEventListener("htmx:afterSwap", function (ev) {
     if (ev.detail.target && ev.detail.target.id === "main") {
       ev.detail.target.focus();
     }
+  });
+
+  // --- plots: <figure data-plot> holding <div class="plot"> and a JSON spec --------------
+  var DASH = [6, 4];
+
+  function plotWidth(el) {
+    return Math.max(320, Math.floor(el.getBoundingClientRect().width || el.parentElement.clientWidth || 600));
+  }
+
+  function drawPlot(fig) {
+    if (typeof uPlot === "undefined") { return; }
+    var holder = fig.querySelector(".plot");
+    var specNode = fig.querySelector("script[type='application/json']");
+    if (!holder || !specNode) { return; }
+    var spec = JSON.parse(specNode.textContent);
+    holder.innerHTML = "";
+    var series = [{ label: spec.x_label }];
+    var data = [spec.x];
+    spec.series.forEach(function (s) {
+      series.push({ label: s.label, stroke: s.color || "#1f5f99", width: 2, dash: s.dash ? DASH : undefined,
+                    points: { show: spec.x.length <= 80 } });
+      data.push(s.values);
+    });
+    var opts = {
+      title: spec.title,
+      width: plotWidth(holder),
+      height: 260,
+      series: series,
+      scales: { x: spec.log_x ? { time: false, distr: 3 } : { time: false } },
+      axes: [{ label: spec.x_label }, { label: spec.y_label, size: 70 }],
+      legend: { live: true }
+    };
+    fig._uplot = new uPlot(opts, data, holder);
+    fig.setAttribute("data-drawn", "true");
+  }
+
+  function drawPlots(root) {
+    (root || document).querySelectorAll("figure[data-plot]").forEach(drawPlot);
+  }
+
+  window.surveylessDrawPlots = drawPlots;
+  document.addEventListener("DOMContentLoaded", function () { drawPlots(document); });
+  document.addEventListener("htmx:afterSettle", function (ev) { drawPlots(ev.detail.target); });
+  var resizeTimer = null;
+  window.addEventListener("resize", function () {
+    clearTimeout(resizeTimer);
+    resizeTimer = setTimeout(function () {
+      document.querySelectorAll("figure[data-plot]").forEach(function (fig) {
+        if (fig._uplot) { fig._uplot.setSize({ width: plotWidth(fig.querySelector(".plot")), height: 260 }); }
+      });
+    }, 150);
   });
 })();

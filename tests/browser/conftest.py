@@ -93,3 +93,15 @@ def page(browser):  # type: ignore[no-untyped-def]
     yield pg
     context.close()
     assert not failed, f"requests failed or left the machine: {failed}"
+
+
+@pytest.fixture
+def admin_page(page, live_server: str):  # type: ignore[no-untyped-def]
+    """A page logged in as a freshly created first admin."""
+    page.goto(live_server + "/setup")
+    page.get_by_label("Username").fill("chief")
+    page.get_by_label("Password (at least 8 characters)").fill("install-day-1")
+    page.get_by_label("Repeat the password").fill("install-day-1")
+    page.get_by_role("button", name="Create administrator").click()
+    page.wait_for_url(live_server + "/")
+    return page

@@ -1,0 +1,1 @@
+"""Pydantic schemas of the interfaces (JSON API and page forms share them)."""
