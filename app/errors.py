@@ -53,12 +53,55 @@ def _allowed(error: dict[str, Any]) -> str:
     return ""
 
 
-def validation_message(errors: list[dict[str, Any]]) -> str:
+def _body_model(request: Request | None) -> type[BaseModel] | None:
+    route = request.scope.get("route") if request is not None else None
+    body_field = getattr(route, "body_field", None)
+    annotation = getattr(getattr(body_field, "field_info", None), "annotation", None)
+    for candidate in (annotation, *getattr(annotation, "__args__", ())):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return candidate
+    return None
+
+
+def _range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) -> str:
+    """'allowed: -85 ≤ latitude_deg ≤ 85' from the schema's constraints, if it has them."""
+    parts = [p for p in loc if p != "body"]
+    field_info = None
+    for part in parts:
+        if model is None or not isinstance(part, str) or part not in model.model_fields:
+            return ""
+        field_info = model.model_fields[part]
+        inner = field_info.annotation
+        model = inner if isinstance(inner, type) and issubclass(inner, BaseModel) else None
+    if field_info is None:
+        return ""
+    low = high = ""
+    for meta in field_info.metadata:
+        for attr, symbol in (("ge", "≤"), ("gt", "<")):
+            if getattr(meta, attr, None) is not None:
+                low = f"{getattr(meta, attr):g} {symbol} "
+        for attr, symbol in (("le", "≤"), ("lt", "<")):
+            if getattr(meta, attr, None) is not None:
+                high = f" {symbol} {getattr(meta, attr):g}"
+    if not low and not high:
+        return ""
+    return f" (allowed: {low}{parts[-1]}{high})"
+
+
+def validation_message(errors: list[dict[str, Any]], request: Request | None = None) -> str:
+    model = _body_model(request)
     parts = []
     for error in errors:
-        name = _field_name(error.get("loc", ()))
-        parts.append(f"{name}: {error.get('msg', 'invalid')}{_allowed(error)}")
+        loc = error.get("loc", ())
+        name = _field_name(loc)
+        extra = _allowed(error)
+        if error.get("type") in _RANGE_ERRORS:
+            extra = _range_text(model, loc)
+        parts.append(f"{name}: {error.get('msg', 'invalid')}{extra}")
     return "; ".join(parts)
+
+
+_RANGE_ERRORS = {"greater_than_equal", "greater_than", "less_than_equal", "less_than"}
 
 
 def _jsonable_errors(errors: list[Any]) -> list[dict[str, Any]]:
@@ -88,7 +131,7 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:
         errors = _jsonable_errors(list(exc.errors()))
-        message = validation_message(errors)
+        message = validation_message(errors, request)
         if _is_api(request):
             return JSONResponse(status_code=422, content={"detail": errors, "message": message})
         from app.web.templating import render_error
