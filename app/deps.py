@@ -11,6 +11,7 @@ from typing import Annotated
 from urllib.parse import quote
 
 from fastapi import Depends, HTTPException, Request, status
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from app.config import Settings
@@ -67,7 +68,18 @@ def _unauthorized(message: str) -> HTTPException:
     )
 
 
-def api_user(request: Request, session: SessionDep) -> User:
+#: Declares the bearer scheme in the OpenAPI schema (so /docs can "Authorize"); the header is
+#: parsed below so every failure gets its own clear message.
+bearer_scheme = HTTPBearer(
+    auto_error=False, description="An API token from `surveyless token add NAME`."
+)
+
+
+def api_user(
+    request: Request,
+    session: SessionDep,
+    _credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_scheme)],
+) -> User:
     header = request.headers.get("authorization")
     if not header:
         raise _unauthorized("missing Authorization: Bearer <token> header")

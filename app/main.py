@@ -147,7 +147,7 @@ def _require_any_auth(request: Request, session: Any) -> None:
     if cookie and resolve_session(session, cookie) is not None:
         return
     if request.headers.get("authorization"):
-        api_user(request, session)
+        api_user(request, session, None)
         return
     raise HTTPException(
         status_code=401,

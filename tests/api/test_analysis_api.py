@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -248,5 +249,9 @@ def test_no_input_gives_500(
 ) -> None:
     if path == "alignment-response":
         payload.setdefault("sample_interval_s", 50.0)
-    r = client.post(f"/api/v1/analysis/{path}", json=payload, headers=auth)
+    r = client.post(
+        f"/api/v1/analysis/{path}",
+        content=json.dumps(payload),  # NaN and Infinity go out as JSON literals
+        headers={**auth, "content-type": "application/json"},
+    )
     assert r.status_code in (200, 422), (payload, r.status_code, r.text[:300])
