@@ -15,7 +15,7 @@ Two presets (DESIGN.md §3):
     after 4.2 and 4.4) and uses that value in 5.66–5.70, yet quotes an 84.4-minute Schuler
     period, which implies ω₀ = 2π/(84.4·60 s) = 1.2407e-3 rad/s: the printed 1.204 is a
     transposition of 1.240. The preset reproduces the value the thesis *computed with*:
-    g = 9.80665 m/s² and R = g/(1.204e-3)² ≈ 6 765 026 m (an effective radius; only g/R and
+    g = 9.80665 m/s² and R = g/(1.204e-3)² ≈ 6 764 998 m (an effective radius; only g/R and
     g enter the loop models), so ω₀ is 1.204e-3 rad/s to rounding and the period is 86.98 min.
     Ω = 15.04 °/h = 7.29160e-5 rad/s: the thesis never prints Ω, but its 5.74 (0.0562″)
     needs Ω ≈ 15.04 °/h (15.00 °/h gives 0.0561″), and 15.04 °/h is the sidereal rate

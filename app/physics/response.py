@@ -123,7 +123,7 @@ def _grid_shape(duration_s: float, sample_interval_s: float) -> tuple[int, bool]
         )
     ratio = duration_s / sample_interval_s
     k = math.floor(ratio + 1e-9)
-    extra = (ratio - k) * sample_interval_s > 1e-9 * duration_s
+    extra = ratio - k > 1e-9  # remainder as a fraction of one interval
     n = k + 1 + int(extra)
     if n > MAX_RESPONSE_SAMPLES:
         raise ValueError(
@@ -169,14 +169,18 @@ def time_grid(duration_s: float, sample_interval_s: float) -> FloatArray:
 
 
 def _power_orbit(phi: FloatArray, z0: FloatArray, n_samples: int) -> FloatArray:
-    """Rows z_k = Φ^k z_0, k = 0..n−1, by vectorised doubling (log₂ n matrix products)."""
-    out = np.empty((n_samples, z0.shape[0]), dtype=np.float64)
-    out[0] = z0
+    """Columns z_k = Φ^k z_0, k = 0..n−1, by vectorised doubling (log₂ n matrix products).
+
+    Returns an array of shape (d, n_samples): state-major, so each product is one
+    (d × d)·(d × k) call writing straight into the output.
+    """
+    out = np.empty((z0.shape[0], n_samples), dtype=np.float64)
+    out[:, 0] = z0
     m = 1
-    p = phi
+    p = np.ascontiguousarray(phi)
     while m < n_samples:
         k = min(m, n_samples - m)
-        out[m : m + k] = out[:k] @ p.T
+        np.matmul(p, out[:, :k], out=out[:, m : m + k])
         m += k
         if m < n_samples:
             p = p @ p
@@ -222,7 +226,7 @@ def constant_input_response(
     m[:n, n] = bu
     phi = np.asarray(expm(m * sample_interval_s), dtype=np.float64)
     z0 = np.append(np.asarray(x0, dtype=np.float64), 1.0)
-    return _power_orbit(phi, z0, n_samples)[:, :n]
+    return _power_orbit(phi, z0, n_samples)[:n].T
 
 
 def _linear_states(

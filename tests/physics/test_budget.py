@@ -54,7 +54,7 @@ def _scale(b: ErrorBudget) -> tuple[float, float, float]:
     )
 
 
-def _assert_close(closed, ss, scale, rtol=1e-9) -> None:  # type: ignore[no-untyped-def]
+def _assert_close(closed, ss, scale, rtol=1e-9) -> None:
     """Compare in radians against the largest term of any axis (the solve mixes scales)."""
     units = (ARCSEC_RAD, ARCSEC_RAD, ARCMIN_RAD)
     big = max(k * u for k, u in zip(scale, units, strict=True))
@@ -64,14 +64,14 @@ def _assert_close(closed, ss, scale, rtol=1e-9) -> None:  # type: ignore[no-unty
 
 @settings(max_examples=150)
 @given(latitudes, error_sources(), st.one_of(designed_gains(), general_gains()))
-def test_closed_form_equals_state_space_steady_state(lat, sources, gains) -> None:  # type: ignore[no-untyped-def]
+def test_closed_form_equals_state_space_steady_state(lat, sources, gains) -> None:
     b = error_budget(lat, sources, gains)
     _assert_close(_sums(b), _state_space(lat, sources, gains), _scale(b))
 
 
 @settings(max_examples=60)
 @given(latitudes, error_sources(), general_gains(), st.sampled_from(SOURCE_FIELDS))
-def test_each_source_alone(lat, sources, gains, name) -> None:  # type: ignore[no-untyped-def]
+def test_each_source_alone(lat, sources, gains, name) -> None:
     """One source at a time: its closed-form terms add up to the state-space steady state."""
     single = ErrorSources(**{name: getattr(sources, name)})
     b = error_budget(lat, single, gains)
@@ -83,7 +83,7 @@ def test_each_source_alone(lat, sources, gains, name) -> None:  # type: ignore[n
 
 @settings(max_examples=60)
 @given(latitudes, st.floats(-3e-4, 3e-4), general_gains())
-def test_lambda_n_split_between_east_and_azimuth_gyro(lat, ln, gains) -> None:  # type: ignore[no-untyped-def]
+def test_lambda_n_split_between_east_and_azimuth_gyro(lat, ln, gains) -> None:
     """5.62 (east gyro path) and 5.60 / 5.42 (azimuth gyro path), separately."""
     d = earth_rate_errors(lat, ErrorSources(lambda_n_rad=ln), gains.earth)
     m = east_west_gyrocompass_model(lat, gains)
@@ -138,7 +138,7 @@ def test_steady_state_is_the_end_of_a_numerical_integration(lat: float) -> None:
 
 @settings(max_examples=60)
 @given(latitudes, error_sources(), designed_gains())
-def test_thesis_printed_closed_forms_for_the_design(lat, s, gains) -> None:  # type: ignore[no-untyped-def]
+def test_thesis_printed_closed_forms_for_the_design(lat, s, gains) -> None:
     """With the thesis design the terms are the closed forms exactly as printed (or as noted)."""
     b = error_budget(lat, s, gains)
     ns, ew, az = (
@@ -189,22 +189,24 @@ def test_thesis_printed_closed_forms_for_the_design(lat, s, gains) -> None:  # t
 
 
 @given(latitudes, error_sources(), general_gains())
-def test_rss_and_structure(lat, s, gains) -> None:  # type: ignore[no-untyped-def]
+def test_rss_and_structure(lat, s, gains) -> None:
     b = error_budget(lat, s, gains)
-    for axis, budget_axis, terms in (
-        ("level_north_south", b.level_north_south, b.level_north_south.terms_arcsec),
-        ("level_east_west", b.level_east_west, b.level_east_west.terms_arcsec),
-        ("azimuth", b.azimuth, b.azimuth.terms_arcmin),
-    ):
+    levels = (
+        ("level_north_south", b.level_north_south),
+        ("level_east_west", b.level_east_west),
+    )
+    for axis, lvl in levels:
+        terms = lvl.terms_arcsec
         assert set(terms) == set(TERM_EQUATIONS[axis])
-        rss = getattr(budget_axis, "rss_arcsec", None) or getattr(budget_axis, "rss_arcmin", 0.0)
-        assert rss == pytest.approx(math.sqrt(sum(v * v for v in terms.values())), rel=1e-12)
-        sel = math.sqrt(sum(terms[k] ** 2 for k in BIAS_AND_DRIFT_TERMS[axis]))
-        got = getattr(budget_axis, "rss_bias_and_drift_arcsec", None)
-        if got is None:
-            got = budget_axis.rss_bias_and_drift_arcmin
-        assert got == pytest.approx(sel, rel=1e-12)
+        assert lvl.rss_arcsec == pytest.approx(math.hypot(*terms.values()), rel=1e-12)
+        sel = math.hypot(*(terms[k] for k in BIAS_AND_DRIFT_TERMS[axis]))
+        assert lvl.rss_bias_and_drift_arcsec == pytest.approx(sel, rel=1e-12)
         assert all(math.isfinite(v) for v in terms.values())
+    terms = b.azimuth.terms_arcmin
+    assert set(terms) == set(TERM_EQUATIONS["azimuth"])
+    assert b.azimuth.rss_arcmin == pytest.approx(math.hypot(*terms.values()), rel=1e-12)
+    sel = math.hypot(*(terms[k] for k in BIAS_AND_DRIFT_TERMS["azimuth"]))
+    assert b.azimuth.rss_bias_and_drift_arcmin == pytest.approx(sel, rel=1e-12)
 
 
 def test_api_shape_and_required_keys() -> None:
@@ -221,7 +223,7 @@ def test_api_shape_and_required_keys() -> None:
 
 @settings(max_examples=40)
 @given(latitudes, error_sources(), designed_gains(), st.floats(-10.0, 10.0))
-def test_first_order_terms_scale_linearly(lat, s, gains, k) -> None:  # type: ignore[no-untyped-def]
+def test_first_order_terms_scale_linearly(lat, s, gains, k) -> None:
     """Biases and drifts enter linearly: scaling them scales their terms."""
     scaled = dataclasses.replace(
         s,

@@ -8,6 +8,7 @@ import importlib
 import inspect
 import pathlib
 import re
+from typing import Any
 
 import pytest
 
@@ -26,7 +27,7 @@ def test_module_has_docstring_and_all(name: str) -> None:
         assert hasattr(mod, public), public
 
 
-def _public_callables():  # type: ignore[no-untyped-def]
+def _public_callables():
     for name in MODULES:
         mod = importlib.import_module(f"app.physics.{name}")
         for public in mod.__all__:
@@ -36,7 +37,7 @@ def _public_callables():  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize(("qualname", "obj"), list(_public_callables()))
-def test_numpydoc_documents_every_parameter(qualname: str, obj: object) -> None:
+def test_numpydoc_documents_every_parameter(qualname: str, obj: Any) -> None:
     doc = inspect.getdoc(obj) or ""
     assert doc, f"{qualname} has no docstring"
     if inspect.isclass(obj) and not hasattr(obj, "__dataclass_fields__"):

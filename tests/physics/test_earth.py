@@ -64,7 +64,7 @@ def test_unknown_preset() -> None:
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf])
 def test_non_positive_overrides(name: str, bad: float) -> None:
     with pytest.raises(ValueError, match=name):
-        earth_model(**{name: bad})
+        earth_model("wgs84", **{name: bad})
 
 
 def test_presets_are_frozen() -> None:

@@ -58,7 +58,7 @@ def test_design_places_the_roots(gains: LoopGains) -> None:
 
 
 @given(earth_models(), st.floats(1.0, 100.0), st.floats(100.0, 5000.0))
-def test_design_formulas(em, tau_l: float, tau_g: float) -> None:  # type: ignore[no-untyped-def]
+def test_design_formulas(em, tau_l: float, tau_g: float) -> None:
     g = design_loop_gains(em, tau_l, tau_g)
     w0 = em.schuler_frequency_rad_s
     assert (1 / tau_l) ** 2 == pytest.approx(w0**2 * g.k_rn, rel=1e-12)  # 5.65
@@ -154,7 +154,7 @@ small = st.floats(min_value=-2e-3, max_value=2e-3, allow_nan=False)
 
 
 @given(latitudes, earth_models(), small, small, small)
-def test_lambda_terms_match_rotated_gyro_axes(lat, em, la, ln, le) -> None:  # type: ignore[no-untyped-def]
+def test_lambda_terms_match_rotated_gyro_axes(lat, em, la, ln, le) -> None:
     """Each λ alone turns a pair of gyro axes rigidly: the platform then turns at (R − I)Ω_L."""
     phi = lat * DEG_RAD
     om = em.earth_rate_rad_s
@@ -176,7 +176,7 @@ def test_lambda_terms_match_rotated_gyro_axes(lat, em, la, ln, le) -> None:  # t
 
 
 @given(latitudes, earth_models(), small)
-def test_latitude_terms_match_exact_compensation(lat, em, dphi) -> None:  # type: ignore[no-untyped-def]
+def test_latitude_terms_match_exact_compensation(lat, em, dphi) -> None:
     """Compensating for φ + δφ while the Earth turns at Ω_L(φ): error Ω_L(φ + δφ) − Ω_L(φ)."""
     phi = lat * DEG_RAD
     om = em.earth_rate_rad_s
@@ -187,7 +187,7 @@ def test_latitude_terms_match_exact_compensation(lat, em, dphi) -> None:  # type
 
 
 @given(latitudes, earth_models(), small)
-def test_initial_azimuth_terms_match_a_turned_platform(lat, em, psi0) -> None:  # type: ignore[no-untyped-def]
+def test_initial_azimuth_terms_match_a_turned_platform(lat, em, psi0) -> None:
     """A platform turned by ψ₀ about down, torqued with Ω_L: it turns at Ω_L − Cᵀ Ω_L."""
     phi = lat * DEG_RAD
     om = em.earth_rate_rad_s
@@ -213,7 +213,7 @@ def test_thesis_first_order_forms() -> None:
 
 
 @given(latitudes, st.floats(-1e-3, 1e-3), st.floats(-1e-3, 1e-3), st.floats(-1e-3, 1e-3))
-def test_nonlinear_model_turns_the_platform_at_the_expansion_rates(lat, la, ln, le) -> None:  # type: ignore[no-untyped-def]
+def test_nonlinear_model_turns_the_platform_at_the_expansion_rates(lat, la, ln, le) -> None:
     """The nonlinear model's gyro axes reproduce 5.5–5.10 to first order in λ."""
     em = earth_model()
     gains = design_loop_gains(em)
@@ -242,7 +242,7 @@ def _points(scale: float) -> list[complex]:
     return [scale * z for z in (0.3j, 1.0 + 1.0j, 2.0 - 0.5j, 0.1 + 3.0j, 5.0)]
 
 
-def _close(f, g, points: list[complex], rtol: float = 1e-9) -> None:  # type: ignore[no-untyped-def]
+def _close(f, g, points: list[complex], rtol: float = 1e-9) -> None:
     for s in points:
         fs, gs = f(s), g(s)
         assert abs(fs - gs) <= rtol * max(abs(gs), abs(fs), 1e-300), (s, fs, gs)
@@ -312,10 +312,10 @@ def test_east_west_transfer_functions_match_thesis(gains: LoopGains, lat: float)
     def rho(s: complex) -> complex:
         return s**3 + kbe * s**2 + w0sq * kre * s + w0sq * kre * kn * om
 
-    def tf(inp: str, out: str):  # type: ignore[no-untyped-def]
+    def tf(inp: str, out: str):
         return transfer_function(m, inp, out)
 
-    def ic(state: str, out: str):  # type: ignore[no-untyped-def]
+    def ic(state: str, out: str):
         return initial_condition_transfer_function(m, state, out)
 
     th, ps = "tilt_east_west_rad", "azimuth_rad"

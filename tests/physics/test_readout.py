@@ -57,7 +57,7 @@ def test_mounting_changes_totals_negligibly() -> None:
     designed_gains(),
     st.sampled_from(sorted(READOUT_DEVICE_ERROR_ARCMIN)),
 )
-def test_random_and_fixed_parts_add_up(lat, s, gains, device) -> None:  # type: ignore[no-untyped-def]
+def test_random_and_fixed_parts_add_up(lat, s, gains, device) -> None:
     r = readout_error_budget(error_budget(lat, s, gains), device)
     for axis in (r.level_north_south, r.level_east_west, r.azimuth):
         assert axis.total_arcmin**2 == pytest.approx(

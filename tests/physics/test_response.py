@@ -46,6 +46,8 @@ def test_grid_first_and_last_sample() -> None:
     assert t.tolist() == [0.0, 3.0, 6.0, 9.0, 10.0]
     t = time_grid(1.0, 0.1)  # 1.0 / 0.1 is not exactly 10 in binary
     assert t.size == 11 and t[-1] == 1.0
+    t = time_grid(100_000.0, 0.99999)  # a remainder far below 1e-9 of the duration
+    assert t[-1] == 100_000.0 and np.max(np.diff(t)) <= 0.99999 * (1 + 1e-9)
 
 
 @given(st.floats(1.0, 1e5), st.floats(0.01, 1e3))
@@ -118,7 +120,7 @@ def _ivp(a: np.ndarray, bu: np.ndarray, x0: np.ndarray, t: np.ndarray) -> np.nda
 
 @settings(max_examples=25, deadline=None)
 @given(latitudes, error_sources(), st.one_of(designed_gains(), general_gains()))
-def test_linear_response_matches_numerical_integration(lat, sources, gains) -> None:  # type: ignore[no-untyped-def]
+def test_linear_response_matches_numerical_integration(lat, sources, gains) -> None:
     duration, dt = 2500.0, 7.3
     r = alignment_response(lat, sources, gains, duration, dt)
     u = loop_inputs(lat, sources, gains.earth)
@@ -136,7 +138,7 @@ def test_linear_response_matches_numerical_integration(lat, sources, gains) -> N
 
 @settings(max_examples=30, deadline=None)
 @given(latitudes, designed_gains(), st.floats(-0.1, 0.1), st.floats(-0.01, 0.01))
-def test_linear_response_matches_thesis_closed_forms(lat, gains, psi0, theta0) -> None:  # type: ignore[no-untyped-def]
+def test_linear_response_matches_thesis_closed_forms(lat, gains, psi0, theta0) -> None:
     """ψ from ψ₀ is the inverse transform of 4.6; θ_N from θ₀ of 4.4 with critical damping."""
     s = ErrorSources(initial_azimuth_rad=psi0, initial_tilt_north_south_rad=theta0)
     alpha = 1.0 / gains.gyrocompass_time_constant_s
@@ -144,7 +146,9 @@ def test_linear_response_matches_thesis_closed_forms(lat, gains, psi0, theta0) -
     r = alignment_response(lat, s, gains, 10.0 / alpha, 1.0 / (10 * alpha))
     t = r.time_s
     psi = psi0 * np.exp(-alpha * t) * (1 + alpha * t + (alpha * t) ** 2 / 2)  # 4.6
-    np.testing.assert_allclose(r.azimuth_arcmin * ARCMIN_RAD, psi, rtol=0, atol=1e-11 * abs(psi0))
+    np.testing.assert_allclose(
+        r.azimuth_arcmin * ARCMIN_RAD, psi, rtol=0, atol=1e-11 * abs(psi0) + 1e-300
+    )
     # θ_E from ψ₀ (5.30): ψ₀ Ω cos φ (s + 3α)/(s + α)³ ↔ ψ₀ Ω cos φ e^(−αt)(t + α t²).
     om_c = gains.earth.earth_rate_rad_s * math.cos(lat * DEG_RAD)
     th_e = psi0 * om_c * np.exp(-alpha * t) * (t + alpha * t**2)
@@ -167,7 +171,7 @@ def test_linear_response_matches_thesis_closed_forms(lat, gains, psi0, theta0) -
 
 @settings(max_examples=25, deadline=None)
 @given(latitudes, error_sources(), designed_gains())
-def test_linear_response_settles_at_the_error_budget(lat, sources, gains) -> None:  # type: ignore[no-untyped-def]
+def test_linear_response_settles_at_the_error_budget(lat, sources, gains) -> None:
     tau = gains.gyrocompass_time_constant_s
     r = alignment_response(lat, sources, gains, 60 * tau, tau / 10)
     b = error_budget(lat, sources, gains)
@@ -182,7 +186,7 @@ def test_linear_response_settles_at_the_error_budget(lat, sources, gains) -> Non
 
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.0, 85.0), error_sources(), designed_gains())
-def test_hemispheres_mirror(lat, sources, gains) -> None:  # type: ignore[no-untyped-def]
+def test_hemispheres_mirror(lat, sources, gains) -> None:
     """Without latitude error and λ (the sin φ inputs), the response depends on cos φ only."""
     s = dataclasses.replace(sources, latitude_error_rad=0.0, lambda_n_rad=0.0, lambda_e_rad=0.0)
     north = alignment_response(lat, s, gains, 1800.0, 30.0)
@@ -264,7 +268,7 @@ def _full_linearisation(
     st.floats(-1.0, 1.0),
     st.floats(-1.0, 1.0),
 )
-def test_nonlinear_small_angle_limit(lat, k1, k2, k3, k4) -> None:  # type: ignore[no-untyped-def]
+def test_nonlinear_small_angle_limit(lat, k1, k2, k3, k4) -> None:
     """With small errors the nonlinear model follows the full first-order linearisation."""
     gains = design_loop_gains(earth_model(), 10.0, 600.0)
     s = ErrorSources(
