@@ -1,26 +1,171 @@
-"""Benches (simulated hardware). The listing exists now; the bench issue adds the rest."""
+"""Benches (simulated hardware, API.md): create, inspect, act, replayable event log, truth."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated, Any, Literal
 
-from app.api.schemas import ApiModel
-from app.deps import ApiUser
+from fastapi import APIRouter, Body, Depends, Query, status
+
+from app.api.csvout import csv_response
+from app.db.benches import create_bench, list_benches, load_bench
+from app.db.models import Role, Site, User
+from app.deps import ApiUser, SessionDep, require_api_role
+from app.schemas.benches import (
+    ActionOut,
+    BenchCreate,
+    BenchCreated,
+    BenchesPublic,
+    BenchEventsPublic,
+    BenchPublic,
+    BenchSummary,
+)
+from app.services import benches as svc
+from app.sim import actions_table
 
 router = APIRouter(tags=["benches"])
 
+SupervisorUser = Annotated[User, Depends(require_api_role(Role.supervisor))]
 
-class BenchPublic(ApiModel):
-    id: int
-    name: str
-    latitude_deg: float
+ACTION_EXAMPLES = {
+    "mount": {"value": {"action": "mount_platform", "model": "LN-12", "serial": "SN-1001"}},
+    "align": {"value": {"action": "align", "duration_s": 3600}},
+    "drift run": {"value": {"action": "drift_run", "gyro": "north", "duration_s": 900}},
+    "with version check": {
+        "value": {"action": "read_synchros", "expected_sequence": 7},
+    },
+}
 
 
-class BenchesPublic(ApiModel):
-    data: list[BenchPublic]
-    count: int
+@router.get(
+    "/benches",
+    response_model=BenchesPublic,
+    summary="All benches",
+    responses={200: {"content": {"text/csv": {}}}},
+)
+def get_benches(
+    _user: ApiUser,
+    session: SessionDep,
+    format: Annotated[Literal["json", "csv"], Query()] = "json",
+) -> Any:
+    data = [svc.summary(r) for r in list_benches(session)]
+    if format == "csv":
+        return csv_response(data, list(BenchSummary.model_fields), "benches.csv")
+    return BenchesPublic(data=data, count=len(data))
 
 
-@router.get("/benches", response_model=BenchesPublic, summary="All benches")
-def list_benches(_user: ApiUser) -> BenchesPublic:
-    return BenchesPublic(data=[], count=0)
+@router.post(
+    "/benches",
+    response_model=BenchCreated,
+    status_code=status.HTTP_201_CREATED,
+    summary="Create a bench (a simulated tilt table with its instruments)",
+)
+def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCreated:
+    if body.site_id is not None and session.get(Site, body.site_id) is None:
+        from fastapi import HTTPException
+
+        raise HTTPException(status_code=422, detail=f"site_id: no site with id {body.site_id}")
+    record = create_bench(
+        session,
+        name=body.name,
+        latitude_deg=body.latitude_deg,
+        seed=body.seed,
+        readout_device=body.readout_device,
+        earth_preset=body.earth_preset,
+        site_id=body.site_id,
+        actor=user.username,
+    )
+    session.commit()
+    return BenchCreated(**svc.summary(record).model_dump())
+
+
+@router.get("/bench-actions", summary="Every bench action with its parameters and ranges")
+def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
+    return actions_table()
+
+
+@router.get(
+    "/benches/{bench_id}",
+    response_model=BenchPublic,
+    summary="What a technician can see on a bench (never the hidden truth)",
+)
+def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic:
+    return svc.bench_public(session, svc.get_bench_or_404(session, bench_id))
+
+
+@router.get(
+    "/benches/{bench_id}/truth",
+    summary="The hidden true values now in effect (supervisor or admin)",
+)
+def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
+    record = svc.get_bench_or_404(session, bench_id)
+    return load_bench(session, record).bench.truth()
+
+
+@router.post(
+    "/benches/{bench_id}/actions",
+    response_model=ActionOut,
+    summary="Act on a bench: {action: NAME, ...params, expected_sequence?}",
+    description=(
+        "Actions are serialised per bench. Send `expected_sequence` (the bench's `sequence` you "
+        "last saw) to get 409 instead of acting on a bench that changed meanwhile. 409 also "
+        "when the bench is not in the state the action needs (the message says what must come "
+        "first); 422 for an unknown action or a bad parameter (the message lists what is "
+        "allowed). `GET /api/v1/bench-actions` lists every action and its parameters."
+    ),
+)
+def post_action(
+    bench_id: int,
+    user: ApiUser,
+    session: SessionDep,
+    body: Annotated[dict[str, Any], Body(openapi_examples=ACTION_EXAMPLES)],
+) -> ActionOut:
+    params = dict(body)
+    action = params.pop("action", None)
+    expected = params.pop("expected_sequence", None)
+    if expected is not None and (
+        isinstance(expected, bool) or not isinstance(expected, int) or expected < 0
+    ):
+        from fastapi import HTTPException
+
+        raise HTTPException(status_code=422, detail="expected_sequence: must be a whole number ≥ 0")
+    applied = svc.act(
+        session,
+        bench_id,
+        action=action,
+        params=params,
+        actor=user.username,
+        expected_sequence=expected,
+    )
+    return ActionOut(
+        event_id=applied.event.id,
+        sequence=applied.event.sequence,
+        action=applied.event.action,
+        sim_time_s=applied.event.sim_time_s,
+        readings=applied.readings,
+    )
+
+
+@router.get(
+    "/benches/{bench_id}/events",
+    response_model=BenchEventsPublic,
+    summary="The ordered event log (replaying it on a fresh bench gives the same readings)",
+    responses={200: {"content": {"text/csv": {}}}},
+)
+def get_events(
+    bench_id: int,
+    _user: ApiUser,
+    session: SessionDep,
+    format: Annotated[Literal["json", "csv"], Query()] = "json",
+) -> Any:
+    svc.get_bench_or_404(session, bench_id)
+    events = svc.events_public(session, bench_id)
+    if format == "csv":
+        return csv_response(
+            events,
+            ["id", "sequence", "action", "params", "readings", "sim_time_s", "user", "at"],
+            f"bench-{bench_id}-events.csv",
+        )
+    return BenchEventsPublic(data=events, count=len(events))
+
+
+__all__ = ["router"]

@@ -1,0 +1,44 @@
+"""CSV rendering of any listing (API.md: "Any listing as CSV with ?format=csv")."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable, Sequence
+from datetime import datetime
+from typing import Any, Literal
+
+from fastapi import Query
+from fastapi.responses import Response
+from pydantic import BaseModel
+
+__all__ = ["FormatQuery", "csv_response"]
+
+FormatQuery = Literal["json", "csv"]
+FORMAT_QUERY = Query(description="json (default) or csv")
+
+
+def _cell(value: Any) -> Any:
+    if value is None:
+        return ""
+    if isinstance(value, datetime):
+        return value.isoformat()
+    if isinstance(value, dict | list):
+        return json.dumps(value, sort_keys=True)
+    return value
+
+
+def csv_response(rows: Iterable[BaseModel], columns: Sequence[str], filename: str) -> Response:
+    """A CSV download: one row per model, the given columns (nested values as JSON)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(columns)
+    for row in rows:
+        data = row.model_dump()
+        writer.writerow([_cell(data.get(c)) for c in columns])
+    return Response(
+        buffer.getvalue(),
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="{filename}"'},
+    )

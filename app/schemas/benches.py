@@ -1,0 +1,99 @@
+"""Schemas of the bench endpoints (API.md, "Benches")."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import Field
+
+from app.schemas.base import ApiModel, RequestModel
+
+__all__ = [
+    "ActionOut",
+    "BenchCreate",
+    "BenchCreated",
+    "BenchEventPublic",
+    "BenchEventsPublic",
+    "BenchPublic",
+    "BenchSummary",
+    "BenchesPublic",
+    "PlatformPublic",
+]
+
+MAX_SEED = 2**31 - 1
+
+
+class BenchCreate(RequestModel):
+    name: str = Field(min_length=1, max_length=200)
+    latitude_deg: float = Field(
+        ge=-85, le=85, description="set latitude; beyond ±85° sec φ diverges"
+    )
+    seed: int = Field(ge=0, le=MAX_SEED, description="seed of every hidden draw of this bench")
+    readout_device: Literal["synchro_bridge", "angle_indicator"] = "synchro_bridge"
+    earth_preset: Literal["wgs84", "bott1971"] = "wgs84"
+    site_id: int | None = Field(default=None, ge=1)
+
+
+class PlatformPublic(ApiModel):
+    id: int
+    model: str
+    serial: str
+
+
+class BenchSummary(ApiModel):
+    id: int
+    name: str
+    latitude_deg: float
+    seed: int
+    readout_device: str
+    earth_preset: str
+    site_id: int | None
+    sequence: int
+    created_at: datetime
+    created_by: str | None
+
+
+class BenchCreated(BenchSummary):
+    pass
+
+
+class BenchesPublic(ApiModel):
+    data: list[BenchSummary]
+    count: int
+
+
+class BenchPublic(BenchSummary):
+    """What a technician can see; never the hidden truth."""
+
+    sim_time_s: float
+    mode: str | None
+    platform: dict[str, Any] | None
+    table: dict[str, Any]
+    last_action: str | None
+    last_readings: dict[str, Any] | None
+    platforms_on_hand: list[PlatformPublic]
+
+
+class ActionOut(ApiModel):
+    event_id: int
+    sequence: int
+    action: str
+    sim_time_s: float
+    readings: dict[str, Any]
+
+
+class BenchEventPublic(ApiModel):
+    id: int
+    sequence: int
+    action: str
+    params: dict[str, Any]
+    readings: dict[str, Any]
+    sim_time_s: float
+    user: str | None
+    at: datetime
+
+
+class BenchEventsPublic(ApiModel):
+    data: list[BenchEventPublic]
+    count: int

@@ -1,0 +1,380 @@
+"""Simulated inertial platform: a spec sheet of statistics and the units drawn from it.
+
+Following the *pyins* split (DESIGN.md §7), :class:`PlatformSpec` holds the statistics of a
+platform model and :meth:`PlatformSpec.draw` returns one unit's hidden true errors
+(:class:`PlatformUnit`); :meth:`PlatformSpec.draw_run` returns the random parts that change
+from one power-on run to the next (:class:`RunErrors`).
+
+Spec values (thesis tables and text, SI inside)
+-----------------------------------------------
+Accelerometers, Kearfott C70 2401 005 (Table I)
+    scale factor 4.9475 mA/g, per-unit error σ 2e-4 (Table I "scale factor variation
+    0.03 % per year"); threshold 2e-7 g; fixed bias σ 1e-5 g before nulling (Table I "zero
+    stability 0.00001 g"); turn-on to turn-on bias repeatability σ 1e-6 g (my choice: one
+    tenth of the zero stability, so nulling is worth doing); output noise σ 1e-7 g. The output
+    current drives a 1 kΩ load resistor at the test point (Fig 14), 4.9475 V/g.
+Bias potentiometers
+    1e-5 g per turn nominal, ±5 turns from centre, per-unit gain error σ 10 %, backlash
+    0.05 turn: computing the turns from one reversal does not null the bias exactly, so the
+    technician iterates (thesis VI.A.1).
+Gyros, Kearfott C70 2516 010 (Table II)
+    untrimmed fixed drift σ 0.1 °/h per gyro (Table II allows up to 1 °/h fixed torque
+    untrimmed and a 0.5 °/h shift spread; a repaired platform is assumed roughly trimmed);
+    short-term random drift σ 0.02 °/h (level gyros) and 0.03 °/h (azimuth gyro), the
+    Table II values, redrawn at every power-on run and constant within a run; input-axis
+    misalignment σ 10″ per angle (thesis V.D: "may deviate as much as ten arc seconds");
+    torquer scale factor error σ 1e-3 (Table II torquer linearity 0.25 % of maximum),
+    which makes a 90° slew err by ≈ 5′.
+Drift-trim potentiometers
+    0.1 °/h per turn nominal, ±5 turns, gain error σ 10 %, backlash 0.02 turn.
+Gyro pickoff synchros
+    error 6′ (1σ) at every angle (thesis VI.C, ref 8): a per-unit offset (σ √18′) plus first
+    and second harmonics of the gimbal angle (σ 3′ each), so σ² = 18 + 9 + 9 = 36 arcmin².
+Control transformer (azimuth gyro drift test, Fig 18)
+    gradient 1 V per degree.
+
+Examples
+--------
+>>> import numpy as np
+>>> unit = PLATFORM_MODELS["LN-12"].draw(np.random.default_rng(1), "LN-12", "12-3714")
+>>> unit.serial, len(unit.accel_bias_m_s2)
+('12-3714', 3)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.physics.units import (
+    ARCMIN_RAD,
+    ARCSEC_RAD,
+    DEG_PER_H_RAD_S,
+    DEG_RAD,
+    STANDARD_GRAVITY_M_S2,
+)
+
+__all__ = [
+    "ACCEL_AXES",
+    "GYRO_AXES",
+    "PICKOFF_CHANNELS",
+    "PLATFORM_MODELS",
+    "PlatformSpec",
+    "PlatformUnit",
+    "RunErrors",
+    "backlash_update",
+    "pickoff_error_rad",
+]
+
+ACCEL_AXES: tuple[str, ...] = ("north", "east", "vertical")
+"""Accelerometer axes, in the order of every 3-vector of accelerometer quantities."""
+GYRO_AXES: tuple[str, ...] = ("north", "east", "azimuth")
+"""Gyro axes, in the order of every 3-vector of gyro quantities."""
+PICKOFF_CHANNELS: tuple[str, ...] = ("azimuth", "level_north_south", "level_east_west")
+"""Gimbal pickoff synchro channels."""
+
+_G = STANDARD_GRAVITY_M_S2
+
+
+@dataclass(frozen=True)
+class PlatformSpec:
+    """Statistics of one platform model (a spec sheet); see the module docstring.
+
+    Parameters
+    ----------
+    model : str
+        Model name.
+    accel_scale_factor_a_per_m_s2 : float
+        Nominal accelerometer scale factor, A per m/s² (4.9475 mA/g, Table I).
+    accel_scale_factor_error_sigma : float
+        1σ relative scale factor error of a unit.
+    accel_threshold_m_s2 : float
+        Accelerometer threshold (input resolution), m/s² (2e-7 g).
+    accel_bias_sigma_m_s2 : float
+        1σ fixed bias before nulling, m/s².
+    accel_bias_run_sigma_m_s2 : float
+        1σ turn-on to turn-on bias change, m/s².
+    accel_noise_sigma_m_s2 : float
+        1σ output noise of one reading, m/s².
+    load_resistor_ohm : float
+        Test-point load resistor, Ω.
+    bias_pot_m_s2_per_turn : float
+        Nominal bias potentiometer sensitivity (a positive turn raises the output), m/s².
+    drift_pot_rad_s_per_turn : float
+        Nominal drift-trim potentiometer sensitivity (a positive turn raises the drift), rad/s.
+    pot_gain_error_sigma : float
+        1σ relative gain error of each potentiometer of a unit.
+    pot_range_turns : float
+        Each potentiometer moves ± this many turns from centre.
+    bias_pot_backlash_turns : float
+        Backlash of the bias potentiometers, turns.
+    drift_pot_backlash_turns : float
+        Backlash of the drift-trim potentiometers, turns.
+    gyro_fixed_drift_sigma_rad_s : tuple of float
+        1σ untrimmed fixed drift (north, east, azimuth), rad/s.
+    gyro_short_term_sigma_rad_s : tuple of float
+        1σ short-term random drift drawn per run (north, east, azimuth), rad/s: Table II / √2
+        (see the field's comment).
+    gyro_misalignment_sigma_rad : float
+        1σ of each gyro input-axis misalignment angle, rad.
+    torquer_scale_factor_error_sigma : float
+        1σ relative error of the azimuth torquer scale factor (slew error).
+    pickoff_offset_sigma_rad : float
+        1σ per-unit offset of each pickoff synchro, rad.
+    pickoff_harmonic_sigma_rad : float
+        1σ of each sine/cosine coefficient of the first and second harmonics of a pickoff
+        synchro error, rad (each harmonic then contributes this σ at every angle).
+    control_transformer_v_per_rad : float
+        Control-transformer gradient, V/rad.
+
+    Examples
+    --------
+    >>> round(PLATFORM_MODELS["LN-12"].accel_volts_per_g, 4)
+    4.9475
+    """
+
+    model: str
+    accel_scale_factor_a_per_m_s2: float = 4.9475e-3 / _G
+    accel_scale_factor_error_sigma: float = 2e-4
+    accel_threshold_m_s2: float = 2e-7 * _G
+    accel_bias_sigma_m_s2: float = 1e-5 * _G
+    accel_bias_run_sigma_m_s2: float = 1e-6 * _G
+    accel_noise_sigma_m_s2: float = 1e-7 * _G
+    load_resistor_ohm: float = 1000.0
+    bias_pot_m_s2_per_turn: float = 1e-5 * _G
+    drift_pot_rad_s_per_turn: float = 0.1 * DEG_PER_H_RAD_S
+    pot_gain_error_sigma: float = 0.10
+    pot_range_turns: float = 5.0
+    bias_pot_backlash_turns: float = 0.05
+    drift_pot_backlash_turns: float = 0.02
+    gyro_fixed_drift_sigma_rad_s: tuple[float, float, float] = (
+        0.1 * DEG_PER_H_RAD_S,
+        0.1 * DEG_PER_H_RAD_S,
+        0.1 * DEG_PER_H_RAD_S,
+    )
+    # Table II's short-term drift (0.02 °/h level, 0.03 °/h azimuth) is taken as the 1σ of the
+    # residual drift a trimmed gyro shows in a later run: the trim removes this run's draw, the
+    # re-alignment of VI.B draws a new one, and the residual is their difference, σ·√2. Each
+    # run's draw therefore has σ = Table II / √2. This is the residual the thesis's error
+    # budget uses (5.82-5.91, ε = 0.02 °/h), and with it σ_x ≈ 8.5′ emerges (6.4); taking
+    # Table II as the per-run draw instead gives ≈ 10.6′ with the synchro bridge.
+    gyro_short_term_sigma_rad_s: tuple[float, float, float] = (
+        0.02 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        0.02 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        0.03 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+    )
+    gyro_misalignment_sigma_rad: float = 10.0 * ARCSEC_RAD
+    torquer_scale_factor_error_sigma: float = 1e-3
+    pickoff_offset_sigma_rad: float = math.sqrt(18.0) * ARCMIN_RAD
+    pickoff_harmonic_sigma_rad: float = 3.0 * ARCMIN_RAD
+    control_transformer_v_per_rad: float = 1.0 / DEG_RAD
+
+    @property
+    def accel_volts_per_g(self) -> float:
+        """Nominal test-point output, V per g (scale factor × load resistor)."""
+        return self.accel_scale_factor_a_per_m_s2 * _G * self.load_resistor_ohm
+
+    @property
+    def accel_volts_per_m_s2(self) -> float:
+        """Nominal test-point output, V per m/s²."""
+        return self.accel_scale_factor_a_per_m_s2 * self.load_resistor_ohm
+
+    @property
+    def pickoff_sigma_rad(self) -> float:
+        """1σ pickoff synchro error at any angle, rad (offset and harmonics combined)."""
+        return math.sqrt(self.pickoff_offset_sigma_rad**2 + 2 * self.pickoff_harmonic_sigma_rad**2)
+
+    def draw(self, rng: np.random.Generator, model: str, serial: str) -> PlatformUnit:
+        """Draw one unit's fixed true errors.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the draws (see :func:`app.sim.rng.unit_rng`).
+        model : str
+            Model name recorded in the unit.
+        serial : str
+            Serial number recorded in the unit.
+
+        Returns
+        -------
+        PlatformUnit
+            The unit's hidden true errors.
+        """
+        n = rng.standard_normal
+        return PlatformUnit(
+            model=model,
+            serial=serial,
+            accel_bias_m_s2=tuple(float(x) for x in n(3) * self.accel_bias_sigma_m_s2),
+            accel_scale_factor_error=tuple(
+                float(x) for x in n(3) * self.accel_scale_factor_error_sigma
+            ),
+            bias_pot_gain=tuple(float(x) for x in 1.0 + n(3) * self.pot_gain_error_sigma),
+            gyro_fixed_drift_rad_s=tuple(
+                float(x) for x in n(3) * np.asarray(self.gyro_fixed_drift_sigma_rad_s)
+            ),
+            drift_pot_gain=tuple(float(x) for x in 1.0 + n(3) * self.pot_gain_error_sigma),
+            gyro_misalignment_rad=tuple(
+                (float(a), float(b)) for a, b in n((3, 2)) * self.gyro_misalignment_sigma_rad
+            ),
+            torquer_scale_factor_error=float(n() * self.torquer_scale_factor_error_sigma),
+            pickoff_coefficients_rad=tuple(
+                (
+                    float(n() * self.pickoff_offset_sigma_rad),
+                    *(float(x) for x in n(4) * self.pickoff_harmonic_sigma_rad),
+                )
+                for _ in PICKOFF_CHANNELS
+            ),
+        )
+
+    def draw_run(self, rng: np.random.Generator) -> RunErrors:
+        """Draw the random parts of one power-on run.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the draws (see :func:`app.sim.rng.run_rng`).
+
+        Returns
+        -------
+        RunErrors
+            Short-term gyro drift and bias change for the run.
+        """
+        n = rng.standard_normal
+        return RunErrors(
+            accel_bias_m_s2=tuple(float(x) for x in n(3) * self.accel_bias_run_sigma_m_s2),
+            gyro_drift_rad_s=tuple(
+                float(x) for x in n(3) * np.asarray(self.gyro_short_term_sigma_rad_s)
+            ),
+        )
+
+
+@dataclass(frozen=True)
+class PlatformUnit:
+    """One platform unit's hidden fixed true errors (drawn by :meth:`PlatformSpec.draw`).
+
+    Parameters
+    ----------
+    model : str
+        Model name.
+    serial : str
+        Serial number.
+    accel_bias_m_s2 : tuple of float
+        Fixed bias of the (north, east, vertical) accelerometers with the pots centred, m/s².
+    accel_scale_factor_error : tuple of float
+        Relative scale factor error of each accelerometer.
+    bias_pot_gain : tuple of float
+        Actual / nominal sensitivity of each bias potentiometer.
+    gyro_fixed_drift_rad_s : tuple of float
+        Fixed drift of the (north, east, azimuth) gyros with the pots centred, rad/s.
+    drift_pot_gain : tuple of float
+        Actual / nominal sensitivity of each drift-trim potentiometer.
+    gyro_misalignment_rad : tuple of tuple of float
+        Input-axis misalignments, rad: north gyro (λ_a about down, λ_e about east), east gyro
+        (λ_a about down, λ_n about north), azimuth gyro (λ_e about east, λ_n about north), in
+        the senses of thesis 5.5–5.10 (:mod:`app.physics.loops`).
+    torquer_scale_factor_error : float
+        Relative error of the azimuth slew (torquer scale factor).
+    pickoff_coefficients_rad : tuple of tuple of float
+        Per channel (:data:`PICKOFF_CHANNELS`) ``(c0, s1, c1, s2, c2)``: error(θ) =
+        c0 + s1 sin θ + c1 cos θ + s2 sin 2θ + c2 cos 2θ, rad.
+    """
+
+    model: str
+    serial: str
+    accel_bias_m_s2: tuple[float, ...]
+    accel_scale_factor_error: tuple[float, ...]
+    bias_pot_gain: tuple[float, ...]
+    gyro_fixed_drift_rad_s: tuple[float, ...]
+    drift_pot_gain: tuple[float, ...]
+    gyro_misalignment_rad: tuple[tuple[float, float], ...]
+    torquer_scale_factor_error: float
+    pickoff_coefficients_rad: tuple[tuple[float, ...], ...] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class RunErrors:
+    """Random parts of one power-on run (drawn by :meth:`PlatformSpec.draw_run`).
+
+    Parameters
+    ----------
+    accel_bias_m_s2 : tuple of float
+        Turn-on bias change of each accelerometer, m/s².
+    gyro_drift_rad_s : tuple of float
+        Short-term random drift of each gyro during the run, rad/s (Table II).
+    """
+
+    accel_bias_m_s2: tuple[float, ...]
+    gyro_drift_rad_s: tuple[float, ...]
+
+
+def pickoff_error_rad(coefficients: tuple[float, ...], angle_rad: float) -> float:
+    """Error of a pickoff synchro at a gimbal angle.
+
+    Parameters
+    ----------
+    coefficients : tuple of float
+        ``(c0, s1, c1, s2, c2)`` of the channel.
+    angle_rad : float
+        Gimbal angle, rad.
+
+    Returns
+    -------
+    float
+        The synchro's angle error, rad.
+
+    Examples
+    --------
+    >>> pickoff_error_rad((1e-3, 0.0, 0.0, 0.0, 0.0), 0.7)
+    0.001
+    """
+    c0, s1, c1, s2, c2 = coefficients
+    return (
+        c0
+        + s1 * math.sin(angle_rad)
+        + c1 * math.cos(angle_rad)
+        + s2 * math.sin(2 * angle_rad)
+        + c2 * math.cos(2 * angle_rad)
+    )
+
+
+def backlash_update(effective_turns: float, knob_turns: float, backlash_turns: float) -> float:
+    """New wiper position of a potentiometer with backlash after the knob moved.
+
+    The wiper lags the knob by up to half the backlash on either side; reversing the
+    direction first takes up the play (a classic play operator).
+
+    Parameters
+    ----------
+    effective_turns : float
+        Wiper position before the move, turns.
+    knob_turns : float
+        Knob position after the move, turns.
+    backlash_turns : float
+        Total play, turns.
+
+    Returns
+    -------
+    float
+        Wiper position after the move, turns.
+
+    Examples
+    --------
+    >>> backlash_update(0.0, 1.0, 0.1)
+    0.95
+    >>> backlash_update(0.95, 0.97, 0.1)  # reversal within the play: no change
+    0.95
+    """
+    half = 0.5 * backlash_turns
+    if knob_turns > effective_turns + half:
+        return knob_turns - half
+    if knob_turns < effective_turns - half:
+        return knob_turns + half
+    return effective_turns
+
+
+PLATFORM_MODELS: dict[str, PlatformSpec] = {"LN-12": PlatformSpec(model="LN-12")}
+"""Platform models a bench can mount (Litton LN-12, thesis Fig 17, with the Kearfott
+instruments of Tables I–II)."""

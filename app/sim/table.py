@@ -1,0 +1,258 @@
+"""Simulated rotary tilt table (Société Genevoise PI-2, thesis III.A) and its installation.
+
+Geometry (frames of :mod:`app.sim.geometry`)
+--------------------------------------------
+The leveling plate stands on three leveling screws; its tilt is world-fixed (the barrel
+turns on it). The barrel carries the whole table: its heading ``m`` is the azimuth of the
+table's 0° line east of true north (the hidden *azimuth misalignment* while the rotation scale
+reads 0°). On the barrel the cradle tilts the platen by ``T`` about the base's 90°–270° line
+(0°…90°, one direction), and the platen turns by ``A`` on the cradle. The platform case sits on
+the adapter plate with a small mounting rotation. The case → world rotation is::
+
+    C_case = R_level · R_z(m) · R_y(T) · R_z(A) · R_mount
+
+with R_level the small rotation (τ_N about north, τ_E about east) of the leveling plate.
+
+Spec values (thesis III.A, VI.B, VI.E)
+--------------------------------------
+* platen rotation read with the second vernier to 5″ (setting error uniform ±2.5″), tilt
+  0–90° read to 15″ by interpolation (setting error uniform ±7.5″);
+* installation: azimuth of the 0° line from rough placement σ 2° ("a few degrees", a
+  magnetic compass corrected for variation, thesis IV), leveling-plate tilts σ 1′ per axis
+  (roughly leveled with a machinist's level);
+* three leveling screws at 0°, 120°, 240° (world), on a 0.25 m radius, 0.5 mm per turn
+  (one turn ≈ 4.6′ of tilt), ±10 turns;
+* barrel turned by hand: error σ = 1 % of the turn + 3′; a lead-hammer tap moves it by a
+  random 0.3′–1.5′ in the tapped direction;
+* mounting repeatability ≤ 20″ (VI.E): uniform ±20″ about each axis, drawn at each mount.
+
+Examples
+--------
+>>> tilt = screw_tilt_rad((1.0, 0.0, 0.0))
+>>> round(tilt[1] / 2.9088820866572158e-04, 2)  # one turn of screw 1 (north): θ_E in arcmin
+4.58
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_RAD
+from app.sim.geometry import rot_x, rot_y, rot_z
+from app.sim.instruments import COMPASS, READOUT_DEVICES, SPIRIT_LEVEL
+
+__all__ = [
+    "TABLE_MODELS",
+    "SiteTruth",
+    "TableSpec",
+    "case_dcm",
+    "draw_site",
+    "level_dcm",
+    "screw_tilt_rad",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """Statistics and mechanics of a rotary tilt table model (see the module docstring).
+
+    Parameters
+    ----------
+    model : str
+        Model name.
+    azimuth_setting_error_rad : float
+        Half-width of the uniform platen rotation setting error, rad.
+    tilt_setting_error_rad : float
+        Half-width of the uniform platen tilt setting error, rad.
+    max_tilt_rad : float
+        Largest platen tilt, rad.
+    installation_azimuth_sigma_rad : float
+        1σ heading of the 0° line after rough placement, rad.
+    installation_tilt_sigma_rad : float
+        1σ leveling-plate tilt per axis after installation, rad.
+    screw_radius_m : float
+        Radius of the leveling-screw circle, m.
+    screw_pitch_m_per_turn : float
+        Leveling-screw lead, m per turn.
+    screw_azimuths_rad : tuple of float
+        World azimuths of screws 1, 2, 3, rad.
+    screw_range_turns : float
+        Each screw moves ± this many turns.
+    barrel_error_fraction : float
+        1σ hand-rotation error as a fraction of the rotation.
+    barrel_error_floor_rad : float
+        1σ hand-rotation error floor, rad.
+    tap_min_rad : float
+        Smallest lead-hammer tap increment, rad.
+    tap_max_rad : float
+        Largest lead-hammer tap increment, rad.
+    barrel_scale_resolution_deg : float
+        Resolution of the barrel's rotation ring, degrees.
+    mounting_repeatability_rad : float
+        Half-width of the uniform mounting error about each axis, rad.
+    """
+
+    model: str
+    azimuth_setting_error_rad: float = 2.5 * ARCSEC_RAD
+    tilt_setting_error_rad: float = 7.5 * ARCSEC_RAD
+    max_tilt_rad: float = 90.0 * DEG_RAD
+    installation_azimuth_sigma_rad: float = 2.0 * DEG_RAD
+    installation_tilt_sigma_rad: float = 1.0 * ARCMIN_RAD
+    screw_radius_m: float = 0.25
+    screw_pitch_m_per_turn: float = 0.5e-3
+    screw_azimuths_rad: tuple[float, float, float] = (0.0, 120.0 * DEG_RAD, 240.0 * DEG_RAD)
+    screw_range_turns: float = 10.0
+    barrel_error_fraction: float = 0.01
+    barrel_error_floor_rad: float = 3.0 * ARCMIN_RAD
+    tap_min_rad: float = 0.3 * ARCMIN_RAD
+    tap_max_rad: float = 1.5 * ARCMIN_RAD
+    barrel_scale_resolution_deg: float = 0.1
+    mounting_repeatability_rad: float = 20.0 * ARCSEC_RAD
+
+
+TABLE_MODELS: dict[str, TableSpec] = {"PI-2": TableSpec(model="PI-2")}
+"""Table models (Société Genevoise PI-2, thesis Fig 4)."""
+
+
+@dataclass(frozen=True)
+class SiteTruth:
+    """Hidden truth of one site (bench), drawn once from the bench seed.
+
+    Parameters
+    ----------
+    table_heading_rad : float
+        Heading of the table's 0° line east of true north at installation, rad.
+    base_tilt_north_south_rad : float
+        Leveling-plate tilt about north (screws centred), rad.
+    base_tilt_east_west_rad : float
+        Leveling-plate tilt about east (screws centred), rad.
+    latitude_error_rad : float
+        Set (entered) latitude minus true latitude δφ, rad (site known to about 1′).
+    vial_zero_div : float
+        Spirit-level vial zero, divisions.
+    compass_error_rad : float
+        Compass error at the site, rad.
+    readout_coefficients_rad : dict
+        Error curves ``(c0, s1, c1, s2, c2)`` per readout device name, rad.
+    """
+
+    table_heading_rad: float
+    base_tilt_north_south_rad: float
+    base_tilt_east_west_rad: float
+    latitude_error_rad: float
+    vial_zero_div: float
+    compass_error_rad: float
+    readout_coefficients_rad: dict[str, tuple[float, ...]]
+
+
+def draw_site(rng: np.random.Generator, table: TableSpec) -> SiteTruth:
+    """Draw a site's hidden truth.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source (see :func:`app.sim.rng.site_rng`).
+    table : TableSpec
+        The table model (installation statistics).
+
+    Returns
+    -------
+    SiteTruth
+        The site's truth. Latitude error σ 1′ ("known within one mile", thesis V.D).
+    """
+    n = rng.standard_normal
+    heading = float(n()) * table.installation_azimuth_sigma_rad
+    tn, te = (float(x) for x in n(2) * table.installation_tilt_sigma_rad)
+    lat_err = float(n()) * ARCMIN_RAD
+    vial = float(n()) * SPIRIT_LEVEL.vial_zero_sigma_div
+    compass = float(n()) * COMPASS.site_error_sigma_rad
+    coeffs = {name: spec.draw_coefficients(rng) for name, spec in READOUT_DEVICES.items()}
+    return SiteTruth(heading, tn, te, lat_err, vial, compass, coeffs)
+
+
+def _screw_matrix(table: TableSpec) -> FloatArray:
+    rows = [
+        [1.0, table.screw_radius_m * math.cos(a), table.screw_radius_m * math.sin(a)]
+        for a in table.screw_azimuths_rad
+    ]
+    return np.asarray(np.linalg.inv(np.array(rows)), dtype=np.float64)
+
+
+_SCREW_INV = _screw_matrix(TABLE_MODELS["PI-2"])
+
+
+def screw_tilt_rad(
+    turns: tuple[float, float, float] | list[float], table: TableSpec = TABLE_MODELS["PI-2"]
+) -> tuple[float, float]:
+    """Tilt (θ_N, θ_E) of the leveling plate produced by the screws.
+
+    Raising screw i by h_i (turns × pitch) tilts the plane z_up = c + g_x x + g_y y through the
+    three screw tops (x north, y east); a rise toward north g_x is a rotation θ_E = g_x about
+    east, a rise toward east g_y a rotation θ_N = −g_y about north.
+
+    Parameters
+    ----------
+    turns : sequence of 3 float
+        Turns of screws 1, 2, 3 from their starting position (positive raises the screw).
+    table : TableSpec, optional
+        The table model.
+
+    Returns
+    -------
+    tuple of float
+        (θ_N, θ_E), rad.
+    """
+    inv = _SCREW_INV if table is TABLE_MODELS["PI-2"] else _screw_matrix(table)
+    h = np.asarray(turns, dtype=np.float64) * table.screw_pitch_m_per_turn
+    _, gx, gy = inv @ h
+    return float(-gy), float(gx)
+
+
+def level_dcm(tilt_north_south_rad: float, tilt_east_west_rad: float) -> FloatArray:
+    """Rotation of the leveling plate for tilts about north and east."""
+    return rot_x(tilt_north_south_rad) @ rot_y(tilt_east_west_rad)
+
+
+def case_dcm(
+    level: FloatArray,
+    heading_rad: float,
+    tilt_rad: float,
+    platen_rad: float,
+    mount: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> FloatArray:
+    """Case → world rotation C_case = R_level R_z(m) R_y(T) R_z(A) R_mount.
+
+    Parameters
+    ----------
+    level : numpy.ndarray
+        Leveling-plate rotation (:func:`level_dcm`).
+    heading_rad : float
+        Barrel heading m of the table's 0° line, rad.
+    tilt_rad : float
+        Platen tilt T, rad.
+    platen_rad : float
+        Platen rotation A, rad.
+    mount : tuple of float, optional
+        Mounting rotation (about case down, case east, case north), rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 3×3 rotation.
+    """
+    m_az, m_pitch, m_roll = mount
+    return (
+        level
+        @ rot_z(heading_rad)
+        @ rot_y(tilt_rad)
+        @ rot_z(platen_rad)
+        @ rot_z(m_az)
+        @ rot_y(m_pitch)
+        @ rot_x(m_roll)
+    )

@@ -1,0 +1,182 @@
+"""Bench endpoints (API.md): create, act, 409/422, events replay, truth, CSV, restart."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import pytest
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from sqlalchemy.orm import Session
+
+from app.db.benches import state_cache
+from app.db.models import User
+from app.sim import Bench, BenchConfig
+from tests.conftest import bearer
+
+BENCH = {"name": "Bench A", "latitude_deg": 40.0, "seed": 11}
+
+
+@pytest.fixture
+def tech(db: Session, technician: User) -> dict[str, str]:
+    return bearer(db, technician)
+
+
+@pytest.fixture
+def bench_id(client: TestClient, tech: dict[str, str]) -> int:
+    r = client.post("/api/v1/benches", json=BENCH, headers=tech)
+    assert r.status_code == 201, r.text
+    return int(r.json()["id"])
+
+
+def _act(client: TestClient, headers: dict[str, str], bench_id: int, **body: object):  # type: ignore[no-untyped-def]
+    return client.post(f"/api/v1/benches/{bench_id}/actions", json=body, headers=headers)
+
+
+def test_create_list_and_view(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    listing = client.get("/api/v1/benches", headers=tech).json()
+    assert listing["count"] == 1
+    assert listing["data"][0]["name"] == "Bench A"
+    view = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
+    assert view["sim_time_s"] == 0
+    assert view["platform"] is None
+    assert view["sequence"] == 0
+    text = str(view)
+    for hidden in ("accel_bias_g", "table_azimuth_misalignment_arcmin", "vial_zero"):
+        assert hidden not in text
+
+
+def test_create_validation(client: TestClient, tech: dict[str, str]) -> None:
+    r = client.post("/api/v1/benches", json={**BENCH, "latitude_deg": 89}, headers=tech)
+    assert r.status_code == 422
+    assert "latitude_deg" in r.json()["message"] and "85" in r.json()["message"]
+    r = client.post("/api/v1/benches", json={**BENCH, "seed": -1}, headers=tech)
+    assert r.status_code == 422 and "seed" in r.json()["message"]
+    r = client.post("/api/v1/benches", json={**BENCH, "site_id": 999}, headers=tech)
+    assert r.status_code == 422 and "site_id" in r.json()["message"]
+    assert client.get("/api/v1/benches/9999", headers=tech).status_code == 404
+
+
+def test_actions_and_errors(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    early = _act(client, tech, bench_id, action="align", duration_s=60)
+    assert early.status_code == 409
+    assert "mount_platform first" in early.json()["detail"]
+    unknown = _act(client, tech, bench_id, action="teleport")
+    assert unknown.status_code == 422
+    assert "mount_platform" in unknown.json()["detail"]  # lists what is allowed
+    bad = _act(client, tech, bench_id, action="mount_platform", model="XX-9", serial="1")
+    assert bad.status_code == 422 and "LN-12" in bad.json()["detail"]
+    missing = client.post(f"/api/v1/benches/{bench_id}/actions", json={}, headers=tech)
+    assert missing.status_code == 422 and "action" in missing.json()["detail"]
+    mounted = _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-1")
+    assert mounted.status_code == 200, mounted.text
+    body = mounted.json()
+    assert body["sequence"] == 1 and body["readings"]["serial"] == "S-1"
+    assert body["sim_time_s"] > 0
+    view = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
+    assert view["platform"]["serial"] == "S-1"
+    assert [p["serial"] for p in view["platforms_on_hand"]] == ["S-1"]
+    assert view["sequence"] == 1  # failed actions stored nothing
+
+
+def test_expected_sequence(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    ok = _act(client, tech, bench_id, action="read_compass", expected_sequence=0)
+    assert ok.status_code == 200
+    stale = _act(client, tech, bench_id, action="read_compass", expected_sequence=0)
+    assert stale.status_code == 409
+    assert "stale" in stale.json()["detail"]
+    wrong = _act(client, tech, bench_id, action="read_compass", expected_sequence="one")
+    assert wrong.status_code == 422
+
+
+def _session_of_actions(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    steps = [
+        {"action": "mount_platform", "model": "LN-12", "serial": "S-7"},
+        {"action": "read_compass"},
+        {"action": "set_mode", "mode": "align"},
+        {"action": "align", "duration_s": 3600},
+        {"action": "read_synchros"},
+        {"action": "navigate"},
+        {"action": "drift_run", "gyro": "north", "duration_s": 600},
+        {"action": "tap_barrel", "direction": "cw"},
+        {"action": "unmount_platform"},
+        {"action": "read_spirit_level", "azimuth_deg": 0},
+    ]
+    for step in steps:
+        r = client.post(f"/api/v1/benches/{bench_id}/actions", json=step, headers=tech)
+        assert r.status_code == 200, (step, r.text)
+
+
+def test_events_replay_gives_same_readings(
+    client: TestClient, tech: dict[str, str], bench_id: int
+) -> None:
+    _session_of_actions(client, tech, bench_id)
+    events = client.get(f"/api/v1/benches/{bench_id}/events", headers=tech).json()
+    assert [e["sequence"] for e in events["data"]] == list(range(1, 11))
+    fresh = Bench.new(BenchConfig(latitude_deg=40.0, seed=11))
+    for e in events["data"]:
+        result = fresh.apply(e["action"], e["params"], e["sequence"])
+        assert result.readings == e["readings"], e["action"]
+        assert result.sim_time_s == e["sim_time_s"]
+    drift = next(e for e in events["data"] if e["action"] == "drift_run")
+    samples = drift["readings"]["samples"]
+    assert len(samples["time_s"]) == len(samples["volts"]) > 10
+    assert "drift_estimate_deg_per_h" in drift["readings"]
+
+
+def test_restart_serves_same_state(
+    client: TestClient, tech: dict[str, str], bench_id: int, app: FastAPI
+) -> None:
+    _session_of_actions(client, tech, bench_id)
+    before = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
+    state_cache.clear()  # a new process has no cache: the state comes from the events
+    after = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
+    assert after == before
+
+
+def test_truth_for_supervisors_only(
+    client: TestClient, db: Session, tech: dict[str, str], bench_id: int, supervisor: User
+) -> None:
+    assert client.get(f"/api/v1/benches/{bench_id}/truth", headers=tech).status_code == 403
+    _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-2")
+    truth = client.get(f"/api/v1/benches/{bench_id}/truth", headers=bearer(db, supervisor)).json()
+    assert set(truth["accel_bias_g"]) == {"north", "east", "vertical"}
+    assert set(truth["gyro_drift_deg_per_h"]) == {"north", "east", "azimuth"}
+    assert set(truth["table_level_error_arcsec"]) == {"north_south", "east_west"}
+    assert isinstance(truth["table_azimuth_misalignment_arcmin"], float)
+    assert all(isinstance(v, float) for v in truth["accel_bias_g"].values())
+
+
+def test_csv_listings(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    _act(client, tech, bench_id, action="read_compass")
+    r = client.get(f"/api/v1/benches/{bench_id}/events?format=csv", headers=tech)
+    assert r.headers["content-type"].startswith("text/csv")
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    assert rows[0]["action"] == "read_compass" and rows[0]["sequence"] == "1"
+    benches = list(
+        csv.DictReader(io.StringIO(client.get("/api/v1/benches?format=csv", headers=tech).text))
+    )
+    assert benches[0]["name"] == "Bench A"
+    assert client.get("/api/v1/benches?format=xml", headers=tech).status_code == 422
+
+
+def test_action_catalogue(client: TestClient, tech: dict[str, str]) -> None:
+    catalogue = client.get("/api/v1/bench-actions", headers=tech).json()
+    names = {a["name"] for a in catalogue}
+    required = {
+        "mount_platform",
+        "set_table",
+        "read_accelerometer",
+        "adjust_bias_pot",
+        "align",
+        "navigate",
+        "drift_run",
+        "adjust_drift_pot",
+        "read_synchros",
+        "rotate_barrel",
+        "tap_barrel",
+        "turn_leveling_screw",
+        "read_spirit_level",
+    }
+    assert required <= names

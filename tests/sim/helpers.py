@@ -1,0 +1,52 @@
+"""Shared helpers of the simulation tests: a bench driver and the validation procedure."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.sim import Bench, BenchConfig
+
+__all__ = ["Driver", "validate_platform"]
+
+
+class Driver:
+    """Apply actions with consecutive sequence numbers and keep the log."""
+
+    def __init__(self, config: BenchConfig) -> None:
+        self.bench = Bench.new(config)
+        self.config = config
+        self.log: list[tuple[str, dict[str, Any], int]] = []
+        self.sequence = 0
+
+    def __call__(self, action: str, **params: Any) -> dict[str, Any]:
+        self.sequence += 1
+        self.log.append((action, params, self.sequence))
+        return self.bench.apply(action, params, self.sequence).readings
+
+
+def validate_platform(
+    d: Driver, serial: str, *, drift_s: float = 600.0, iterations: int = 2
+) -> None:
+    """Thesis VI.A: rough azimuth by compass, bias nulling by ±1 g reversal, drift trimming.
+
+    Ends with the platform navigating after the trims, in the run it was trimmed in.
+    """
+    heading = d("read_compass")["heading_deg"]
+    d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
+    d("mount_platform", model="LN-12", serial=serial)
+    d("set_mode", mode="manual")
+    for _ in range(iterations):
+        for axis in ("north", "east", "vertical"):
+            up = d("read_accelerometer", axis=axis, orientation="up")["accel_g"]
+            down = d("read_accelerometer", axis=axis, orientation="down")["accel_g"]
+            d("adjust_bias_pot", axis=axis, turns=-((up + down) / 2.0) / 1e-5)
+    d("align", duration_s=3 * 3600.0)
+    d("navigate")
+    for gyro, slew in (("north", False), ("east", True), ("azimuth", False)):
+        if slew:
+            d("slew_azimuth", degrees=90)
+        for _ in range(iterations):
+            est = d("drift_run", gyro=gyro, duration_s=drift_s)["drift_estimate_deg_per_h"]
+            d("adjust_drift_pot", gyro=gyro, turns=-est / 0.1)
+        if slew:
+            d("slew_azimuth", degrees=-90)
