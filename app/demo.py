@@ -1,4 +1,5 @@
-"""Demo data so a newcomer can start at once: a demo site and one user of each role.
+"""Demo data so a newcomer can start at once: a demo site, one user of each role, and a demo
+bench at the site with four platforms ready to validate.
 
 The demo logins are fixed and printed at every ``surveyless serve --demo``; demo data is
 refused in production mode.
@@ -11,6 +12,8 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.db.bench_models import BenchRecord
+from app.db.benches import create_bench, register_platform
 from app.db.models import ReadoutDevice, Role, Site
 from app.db.sites import create_site
 from app.db.users import create_user, get_user_by_username
@@ -19,6 +22,11 @@ __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
 
 DEMO_SITE_NAME = "Demo site — Rolla, Missouri"
 DEMO_SITE_LATITUDE_DEG = 37.9514
+DEMO_BENCH_NAME = "Demo bench 1"
+DEMO_BENCH_SEED = 1971
+DEMO_PLATFORM_MODEL = "LN-12"
+#: Four platforms ready to validate (distinct serials, so four distinct simulated units).
+DEMO_PLATFORM_SERIALS = ("SN-1001", "SN-1002", "SN-1003", "SN-1004")
 
 
 @dataclass(frozen=True)
@@ -61,5 +69,21 @@ def seed_demo(session: Session) -> list[DemoLogin]:
             platform_model="Demo inertial platform (Kearfott C70 instruments)",
             actor=get_user_by_username(session, "admin"),
         )
+    site = session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one()
+    bench = session.execute(
+        select(BenchRecord).where(BenchRecord.name == DEMO_BENCH_NAME)
+    ).scalar_one_or_none()
+    if bench is None:
+        bench = create_bench(
+            session,
+            name=DEMO_BENCH_NAME,
+            latitude_deg=site.latitude_deg,
+            seed=DEMO_BENCH_SEED,
+            readout_device=site.readout_device.value,
+            site_id=site.id,
+            actor="demo",
+        )
+    for serial in DEMO_PLATFORM_SERIALS:
+        register_platform(session, bench.id, DEMO_PLATFORM_MODEL, serial, actor="demo")
     session.commit()
     return list(DEMO_USERS)

@@ -10,6 +10,8 @@ from sqlalchemy import select
 
 from app.cli import main
 from app.config import get_settings
+from app.db.bench_models import BenchRecord
+from app.db.benches import list_platforms
 from app.db.models import Role, Site, User
 from app.db.session import make_engine, make_session_factory
 from app.db.users import resolve_token
@@ -80,7 +82,11 @@ def test_demo_is_idempotent(cli_db: str, capsys: pytest.CaptureFixture[str]) -> 
     with _session(cli_db) as session:
         users = session.execute(select(User)).scalars().all()
         assert sorted(u.role.value for u in users) == ["admin", "supervisor", "technician"]
-        assert session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one()
+        site = session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one()
+        bench = session.execute(select(BenchRecord)).scalar_one()
+        assert bench.site_id == site.id
+        serials = {p.serial for p in list_platforms(session, bench.id)}
+        assert len(serials) == 4
 
 
 def test_demo_refused_in_production(

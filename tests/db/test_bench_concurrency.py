@@ -1,0 +1,121 @@
+"""Two clients acting on one bench at once: actions are serialised, nothing lost or duplicated.
+
+These tests commit for real (each thread has its own session, as two workers would), so they
+clean up the bench they make.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Iterator
+
+import pytest
+from fastapi import HTTPException
+from sqlalchemy import Engine, delete, select
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.db.bench_models import BenchEvent, BenchRecord
+from app.db.benches import create_bench, list_events, load_bench, state_cache
+from app.services.benches import act
+from app.sim import Bench, BenchConfig
+
+
+@pytest.fixture
+def factory(engine: Engine) -> sessionmaker[Session]:
+    return sessionmaker(bind=engine, expire_on_commit=False)
+
+
+@pytest.fixture
+def bench_id(factory: sessionmaker[Session]) -> Iterator[int]:
+    with factory() as session:
+        record = create_bench(session, name="concurrent", latitude_deg=40.0, seed=5)
+        session.commit()
+        bid = record.id
+    yield bid
+    with factory() as session:
+        session.execute(delete(BenchRecord).where(BenchRecord.id == bid))
+        session.commit()
+    state_cache.clear()
+
+
+def test_parallel_actions_are_serialised(factory: sessionmaker[Session], bench_id: int) -> None:
+    threads, per_thread = 4, 6
+    errors: list[BaseException] = []
+    barrier = threading.Barrier(threads)
+
+    def worker(k: int) -> None:
+        try:
+            barrier.wait()
+            for _ in range(per_thread):
+                with factory() as session:
+                    direction = "cw" if k % 2 else "ccw"
+                    act(
+                        session,
+                        bench_id,
+                        action="tap_barrel",
+                        params={"direction": direction},
+                        actor=f"user{k}",
+                    )
+        except BaseException as exc:
+            errors.append(exc)
+
+    pool = [threading.Thread(target=worker, args=(k,)) for k in range(threads)]
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join(timeout=120)
+    assert not errors, errors
+    with factory() as session:
+        events = list_events(session, bench_id)
+        record = session.get(BenchRecord, bench_id)
+        assert record is not None
+        assert [e.sequence for e in events] == list(range(1, threads * per_thread + 1))
+        assert record.last_sequence == threads * per_thread
+        # The stored history replays to the stored readings.
+        fresh = Bench.new(BenchConfig(latitude_deg=40.0, seed=5))
+        for e in events:
+            assert fresh.apply(e.action, json.loads(e.params), e.sequence).readings == json.loads(
+                e.readings
+            )
+        state_cache.clear()
+        rebuilt = load_bench(session, record, use_snapshots=False).bench
+        assert rebuilt.public_state() == fresh.public_state()
+
+
+def test_same_expected_sequence_one_wins(factory: sessionmaker[Session], bench_id: int) -> None:
+    outcomes: list[int] = []
+    barrier = threading.Barrier(2)
+    lock = threading.Lock()
+
+    def worker() -> None:
+        barrier.wait()
+        with factory() as session:
+            try:
+                act(
+                    session,
+                    bench_id,
+                    action="read_compass",
+                    params={},
+                    actor="x",
+                    expected_sequence=0,
+                )
+                code = 200
+            except HTTPException as exc:
+                code = exc.status_code
+        with lock:
+            outcomes.append(code)
+
+    pool = [threading.Thread(target=worker) for _ in range(2)]
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join(timeout=60)
+    assert sorted(outcomes) == [200, 409]
+    with factory() as session:
+        count = len(
+            session.execute(select(BenchEvent).where(BenchEvent.bench_id == bench_id))
+            .scalars()
+            .all()
+        )
+        assert count == 1
