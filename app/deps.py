@@ -57,6 +57,20 @@ SessionDep = Annotated[Session, Depends(get_db)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 
 
+@dataclass(frozen=True)
+class UserView:
+    """The logged-in user as plain values, for templates and error pages (no ORM session)."""
+
+    id: int
+    username: str
+    full_name: str
+    role: Role
+
+    @classmethod
+    def of(cls, user: User) -> UserView:
+        return cls(id=user.id, username=user.username, full_name=user.full_name, role=user.role)
+
+
 # --- API: bearer tokens ---------------------------------------------------------------
 
 
@@ -89,7 +103,10 @@ def api_user(
     user = resolve_token(session, token.strip())
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
-    request.state.user = user
+    # End the read transaction now: on SQLite it holds the write lock (BEGIN IMMEDIATE), and a
+    # long computation must not keep other requests waiting.
+    session.commit()
+    request.state.user = UserView.of(user)
     return user
 
 
@@ -142,7 +159,8 @@ def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
         target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
         raise LoginRequired(quote(target, safe="/?=&"))
     info = PageAuthInfo(user=record.user, web_session=record)
-    request.state.user = record.user
+    session.commit()  # see api_user: never hold the database while the page computes
+    request.state.user = UserView.of(record.user)
     request.state.csrf_token = record.csrf_token
     return info
 

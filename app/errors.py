@@ -92,12 +92,22 @@ def validation_message(errors: list[dict[str, Any]], request: Request | None = N
     model = _body_model(request)
     parts = []
     for error in errors:
-        loc = error.get("loc", ())
+        loc = list(error.get("loc", ()))
+        kind = error.get("type", "")
+        msg = str(error.get("msg", "invalid")).removeprefix("Value error, ")
+        if kind == "json_invalid":
+            position = loc[1] if len(loc) > 1 else "?"
+            parts.append(f"body: not valid JSON (error at character {position})")
+            continue
+        if loc == ["body"] and kind in {"model_attributes_type", "dict_type", "model_type"}:
+            parts.append("body: must be a JSON object sent with Content-Type: application/json")
+            continue
+        if loc == ["body"] and kind == "value_error":
+            parts.append(msg)  # a cross-field check: its message starts with the field name
+            continue
         name = _field_name(loc)
-        extra = _allowed(error)
-        if error.get("type") in _RANGE_ERRORS:
-            extra = _range_text(model, loc)
-        parts.append(f"{name}: {error.get('msg', 'invalid')}{extra}")
+        extra = _range_text(model, loc) if kind in _RANGE_ERRORS else _allowed(error)
+        parts.append(f"{name}: {msg}{extra}")
     return "; ".join(parts)
 
 
@@ -146,6 +156,21 @@ def install_error_handlers(app: FastAPI) -> None:
         from app.web.templating import render_error
 
         return render_error(request, 422, "The input could not be accepted", str(exc))
+
+    @app.exception_handler(ArithmeticError)
+    async def _arithmetic(request: Request, exc: ArithmeticError) -> Response:
+        # Inputs inside the schema's ranges should never get here; if a combination does,
+        # it is still the input that cannot be computed, not a server fault.
+        log.warning("arithmetic error on %s: %s", request.url.path, exc)
+        message = (
+            "these inputs cannot be computed (numeric overflow or division by zero); "
+            "move them towards their defaults"
+        )
+        if _is_api(request):
+            return JSONResponse(status_code=422, content={"detail": message, "message": message})
+        from app.web.templating import render_error
+
+        return render_error(request, 422, "The input could not be computed", message)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:

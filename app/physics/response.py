@@ -66,6 +66,7 @@ __all__ = [
     "constant_input_response",
     "gyro_input_axes",
     "nonlinear_derivative",
+    "sample_count",
     "time_grid",
 ]
 
@@ -131,6 +132,33 @@ def _grid_shape(duration_s: float, sample_interval_s: float) -> tuple[int, bool]
             f"{MAX_RESPONSE_SAMPLES} are allowed (increase sample_interval_s)"
         )
     return k + 1, extra
+
+
+def sample_count(duration_s: float, sample_interval_s: float) -> int:
+    """Number of samples :func:`time_grid` makes (without its sample limit).
+
+    Parameters
+    ----------
+    duration_s : float
+        Length of the run, s (> 0).
+    sample_interval_s : float
+        Sample spacing, s (> 0).
+
+    Returns
+    -------
+    int
+        Samples from t = 0 to ``duration_s`` inclusive.
+
+    Examples
+    --------
+    >>> sample_count(10.0, 3.0)
+    5
+    """
+    ratio = duration_s / sample_interval_s
+    if not math.isfinite(ratio):
+        return MAX_RESPONSE_SAMPLES + 1
+    k = math.floor(ratio + 1e-9)
+    return k + 1 + int(ratio - k > 1e-9)
 
 
 def time_grid(duration_s: float, sample_interval_s: float) -> FloatArray:

@@ -8,9 +8,11 @@ __all__ = ["ApiModel", "RequestModel"]
 
 
 class RequestModel(BaseModel):
-    """Every request body: unknown fields rejected, numbers finite (API.md)."""
+    """Every request body: unknown fields rejected, numbers finite (API.md), types strict (a
+    JSON ``true`` or ``"38"`` is not a number). Page forms, whose values are text, validate with
+    ``model_validate(..., strict=False)``."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class ApiModel(BaseModel):

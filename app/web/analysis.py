@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,6 +20,7 @@ from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
 from app.deps import PageUser, csrf_guard
+from app.errors import _RANGE_ERRORS, _range_text
 from app.physics.budget import error_budget
 from app.physics.readout import readout_error_budget
 from app.physics.response import compare_rough_alignment
@@ -123,11 +125,31 @@ def _build_loop_gains(params: LoopGainsIn) -> dict[str, Any]:
     }
 
 
+TERM_LABELS = {
+    "accel_bias": "Accelerometer bias",
+    "gyro_drift": "North gyro drift",
+    "east_gyro_drift": "East gyro drift",
+    "azimuth_gyro_drift": "Azimuth gyro drift",
+    "latitude_error": "Latitude error",
+    "initial_azimuth": "Rough alignment ψ₀ (ψ₀² coupling)",
+    "initial_tilt": "Initial tilt",
+}
+
+
+def _term_label(key: str) -> str:
+    if key in TERM_LABELS:
+        return TERM_LABELS[key]
+    match = re.fullmatch(r"interaxis_coupling_(north|east|azimuth)_gyro_lambda_([aen])", key)
+    if match:
+        return f"λ_{match.group(2)} coupling, {match.group(1)} gyro"
+    return key.replace("_", " ")
+
+
 def _budget_rows(terms: dict[str, float], unit: str) -> list[dict[str, Any]]:
     total = sum(v * v for v in terms.values())
     rows: list[dict[str, Any]] = [
         {
-            "term": name.replace("_", " "),
+            "term": _term_label(name),
             "value": value,
             "unit": unit,
             "share": (value * value / total) if total > 0 else 0.0,
@@ -362,12 +384,24 @@ CALCULATORS: dict[str, Calculator] = {
             AlignmentResponseIn,
             (
                 FormField("latitude_deg", "Latitude", "°", "Within ±85°."),
-                FormField("duration_s", "Duration", "s"),
+                FormField(
+                    "initial_tilt_arcmin",
+                    "Initial tilt",
+                    "′",
+                    "0 isolates the effect of ψ₀; a tilt adds its own nonlinear coupling.",
+                ),
+                FormField("duration_s", "Duration", "s", "At most 6 h for the nonlinear model."),
                 *TAU_FIELDS,
                 EARTH_FIELD,
             ),
             _build_small_angle,
-            {"latitude_deg": 40.0, "duration_s": 10800.0, "sample_interval_s": 30.0},
+            {
+                "latitude_deg": 40.0,
+                "initial_tilt_arcmin": 0.0,
+                "duration_s": 10800.0,
+                "sample_interval_s": 30.0,
+                "model": "nonlinear",
+            },
         ),
         Calculator(
             "acceptance",
@@ -416,7 +450,11 @@ def _form_to_payload(calc: Calculator, form: dict[str, str]) -> dict[str, Any]:
     payload: dict[str, Any] = {}
     names = {f.name for f in calc.fields}
     for key, raw in form.items():
-        if key not in names or not raw.strip():
+        if key not in names:
+            continue
+        if not raw.strip():
+            if key in calc.defaults:
+                payload[key] = calc.defaults[key]
             continue
         if key == "earth_preset":
             payload["earth"] = {"preset": raw}
@@ -428,13 +466,22 @@ def _form_to_payload(calc: Calculator, form: dict[str, str]) -> dict[str, Any]:
     return payload
 
 
-def _field_errors(exc: ValidationError) -> tuple[dict[str, str], list[str]]:
+def _field_errors(calc: Calculator, exc: ValidationError) -> tuple[dict[str, str], list[str]]:
     errors: dict[str, str] = {}
     general: list[str] = []
     for err in exc.errors():
         loc = [str(p) for p in err["loc"]]
         name = "earth_preset" if loc[:1] == ["earth"] else (loc[0] if loc else "")
         message = err["msg"].removeprefix("Value error, ")
+        if err["type"] in _RANGE_ERRORS:
+            message += _range_text(calc.schema, loc)
+        elif err["type"] in {"float_parsing", "int_parsing", "float_type", "int_type"}:
+            message = "Enter a number" + (_range_text(calc.schema, loc) or ".")
+        if not name and ":" in message:
+            # A cross-field check names its field first ("guardband_arcmin: must be ...").
+            head, _, rest = message.partition(":")
+            if head in {f.name for f in calc.fields}:
+                name, message = head, rest.strip()
         if name:
             errors[name] = message
         else:
@@ -470,12 +517,12 @@ def _defaults(calc: Calculator) -> dict[str, str]:
 def _evaluate(calc: Calculator, values: dict[str, str]) -> dict[str, Any]:
     payload = _form_to_payload(calc, values)
     try:
-        params = calc.schema.model_validate(payload)
+        params = calc.schema.model_validate(payload, strict=False)
         result = calc.build(params)
     except ValidationError as exc:
-        errors, general = _field_errors(exc)
+        errors, general = _field_errors(calc, exc)
         return {"errors": errors, "general_errors": general, "result": None}
-    except ValueError as exc:
+    except (ValueError, ArithmeticError) as exc:
         return {"errors": {}, "general_errors": [str(exc)], "result": None}
     return {"errors": {}, "general_errors": [], "result": result}
 

@@ -48,6 +48,27 @@
   }
 
   window.surveylessDrawPlots = drawPlots;
+
+  // A failed request must not leave an old result looking current.
+  document.addEventListener("htmx:responseError", function (ev) {
+    var target = ev.detail.target;
+    if (!target) { return; }
+    var status = ev.detail.xhr ? ev.detail.xhr.status : "?";
+    var box = document.createElement("div");
+    box.className = "alert";
+    box.setAttribute("role", "alert");
+    box.textContent = "The server could not answer (status " + status + "). The result shown may be out of date; try again.";
+    target.prepend(box);
+  });
+  document.addEventListener("htmx:sendError", function (ev) {
+    var target = ev.detail.target;
+    if (!target) { return; }
+    var box = document.createElement("div");
+    box.className = "alert";
+    box.setAttribute("role", "alert");
+    box.textContent = "The server cannot be reached. The result shown may be out of date.";
+    target.prepend(box);
+  });
   document.addEventListener("DOMContentLoaded", function () { drawPlots(document); });
   document.addEventListener("htmx:afterSettle", function (ev) { drawPlots(ev.detail.target); });
   var resizeTimer = null;

@@ -176,7 +176,7 @@ def test_platforms_required(client: TestClient, auth: dict[str, str]) -> None:
             "platforms_averaged",
             "greater than or equal to 1",
         ),
-        ("platforms-required", {"confidence": 1.0}, "confidence", "less than 1"),
+        ("platforms-required", {"confidence": 1.0}, "confidence", "0 < confidence ≤ 0.999999"),
         ("loop-gains", {"earth": {"preset": "mars"}}, "earth.preset", "'wgs84' or 'bott1971'"),
         ("alignment-response", {"latitude_deg": 1, "model": "x"}, "model", "'linear'"),
     ],
@@ -188,6 +188,82 @@ def test_validation_names_field_and_range(
     assert r.status_code == 422, r.text
     message = r.json()["message"]
     assert field in message and text in message, message
+
+
+@pytest.mark.parametrize(
+    ("path", "payload", "field"),
+    [
+        ("loop-gains", {"level_time_constant_s": 1e-300}, "level_time_constant_s"),
+        ("loop-gains", {"gyrocompass_time_constant_s": 1e-300}, "gyrocompass_time_constant_s"),
+        ("loop-gains", {"earth": {"earth_rate_rad_s": 5e-324}}, "earth.earth_rate_rad_s"),
+        ("loop-gains", {"earth": {"gravity_m_s2": 5e-324}}, "earth.gravity_m_s2"),
+        (
+            "alignment-response",
+            {"latitude_deg": 1, "sample_interval_s": 5e-324},
+            "sample_interval_s",
+        ),
+        (
+            "alignment-response",
+            {"latitude_deg": 1, "duration_s": 100, "sample_interval_s": 0.0005},
+            "sample_interval_s",
+        ),
+        (
+            "alignment-response",
+            {"latitude_deg": 1, "duration_s": 10, "sample_interval_s": 20},
+            "sample_interval_s",
+        ),
+        (
+            "alignment-response",
+            {
+                "latitude_deg": 1,
+                "model": "nonlinear",
+                "duration_s": 864000,
+                "sample_interval_s": 50,
+            },
+            "duration_s",
+        ),
+        (
+            "alignment-response",
+            {"latitude_deg": 1, "model": "nonlinear", "duration_s": 3600, "sample_interval_s": 0.1},
+            "sample_interval_s",
+        ),
+        ("acceptance", {"acceptance_limit_arcmin": 5e-324}, "acceptance_limit_arcmin"),
+        ("acceptance", {"platform_sigma_arcmin": 5e-324}, "platform_sigma_arcmin"),
+        ("acceptance", {"guardband_arcmin": 20}, "guardband_arcmin"),
+        ("acceptance", {"table_offset_sigma_arcmin": 1}, "table_offset_sigma_arcmin"),
+        ("platforms-required", {"half_interval_arcmin": 1e-300}, "half_interval_arcmin"),
+        ("platforms-required", {"confidence": 0.9999999999999999}, "confidence"),
+        ("error-budget", {"latitude_deg": True}, "latitude_deg"),
+        ("error-budget", {"latitude_deg": "38"}, "latitude_deg"),
+        ("acceptance", {"platforms_averaged": True}, "platforms_averaged"),
+        ("acceptance", {"platforms_averaged": 4.5}, "platforms_averaged"),
+    ],
+)
+def test_extreme_or_mistyped_inputs_get_422(
+    client: TestClient, auth: dict[str, str], path: str, payload: dict, field: str
+) -> None:
+    r = client.post(f"/api/v1/analysis/{path}", json=payload, headers=auth)
+    assert r.status_code == 422, r.text
+    message = r.json()["message"]
+    assert message.startswith(field + ":") or f"; {field}:" in message, message
+    assert len(message) < 400
+
+
+def test_body_errors_are_explained(client: TestClient, auth: dict[str, str]) -> None:
+    broken = client.post(
+        "/api/v1/analysis/acceptance",
+        content=b'{"platform_sigma_arcmin": 8.5,,}',
+        headers={**auth, "content-type": "application/json"},
+    )
+    assert broken.status_code == 422
+    assert broken.json()["message"].startswith("body: not valid JSON")
+    plain = client.post(
+        "/api/v1/analysis/error-budget",
+        content=b'{"latitude_deg": 10}',
+        headers={**auth, "content-type": "text/plain"},
+    )
+    assert plain.status_code == 422
+    assert "Content-Type: application/json" in plain.json()["message"]
 
 
 def test_non_finite_numbers_rejected(client: TestClient, auth: dict[str, str]) -> None:

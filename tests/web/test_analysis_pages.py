@@ -71,3 +71,26 @@ def test_post_needs_csrf(client: TestClient, technician: User) -> None:
     login(client, "tech")
     r = client.post("/analysis/loop-gains", data={"level_time_constant_s": "5"})
     assert r.status_code == 403
+
+
+def test_fragment_tiny_and_text_values(client: TestClient, technician: User) -> None:
+    login(client, "tech")
+    token = csrf_from(client.get("/analysis/loop-gains").text)
+    headers = {"HX-Request": "true", "X-CSRF-Token": token}
+    tiny = client.post(
+        "/analysis/loop-gains", data={"level_time_constant_s": "1e-300"}, headers=headers
+    )
+    assert tiny.status_code == 422
+    assert "allowed: 0.1 ≤ level_time_constant_s ≤ 3600" in tiny.text
+    text = client.post(
+        "/analysis/loop-gains", data={"level_time_constant_s": "ten"}, headers=headers
+    )
+    assert text.status_code == 422
+    assert "Enter a number" in text.text
+    guard = client.post(
+        "/analysis/acceptance",
+        data={"guardband_arcmin": "20", "acceptance_limit_arcmin": "17"},
+        headers={**headers, "X-CSRF-Token": token},
+    )
+    assert guard.status_code == 422
+    assert "must be less than acceptance_limit_arcmin" in guard.text
