@@ -42,10 +42,12 @@ class PlatformPublic(ApiModel):
 
 
 class BenchSummary(ApiModel):
+    """A bench as every user sees it. The seed is not shown: with the (open) simulation it
+    would give away the hidden truth; the creator gets it back once, supervisors in /truth."""
+
     id: int
     name: str
     latitude_deg: float
-    seed: int
     readout_device: str
     earth_preset: str
     site_id: int | None
@@ -55,7 +57,7 @@ class BenchSummary(ApiModel):
 
 
 class BenchCreated(BenchSummary):
-    pass
+    seed: int
 
 
 class BenchesPublic(ApiModel):

@@ -37,7 +37,6 @@ def summary(record: BenchRecord) -> BenchSummary:
         id=record.id,
         name=record.name,
         latitude_deg=record.latitude_deg,
-        seed=record.seed,
         readout_device=record.readout_device,
         earth_preset=record.earth_preset,
         site_id=record.site_id,

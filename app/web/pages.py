@@ -135,18 +135,6 @@ def sites_create(
 
 
 AREAS = {
-    "benches": {
-        "title": "Benches",
-        "lead": "A bench is a test station: one rotary tilt table with its instruments and the "
-        "inertial platform mounted on it.",
-        "will_hold": [
-            "each bench's tilt table drawn from above and from the side, with its readings",
-            "the mounted platform, its mode (caged, align, navigate, gyro bias) and instruments",
-            "the event log of every technician action, replayable for training or audit",
-            "for supervisors, the simulated unit's hidden true errors and a grade of the result",
-        ],
-        "first": "Nothing to act on yet: benches are added by the simulated-bench work.",
-    },
     "procedures": {
         "title": "Procedures",
         "lead": "Step-by-step procedures of the thesis, one page per step, resumable at any time.",
@@ -177,11 +165,6 @@ AREAS = {
 
 def _area(request: Request, key: str) -> Response:
     return render(request, "area.html", {"area": AREAS[key], "title": AREAS[key]["title"]})
-
-
-@router.get("/benches")
-def benches_page(request: Request, user: PageUser) -> Response:
-    return _area(request, "benches")
 
 
 @router.get("/procedures")

@@ -38,6 +38,7 @@ def test_create_list_and_view(client: TestClient, tech: dict[str, str], bench_id
     listing = client.get("/api/v1/benches", headers=tech).json()
     assert listing["count"] == 1
     assert listing["data"][0]["name"] == "Bench A"
+    assert "seed" not in listing["data"][0]  # with the open simulation it reveals the truth
     view = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
     assert view["sim_time_s"] == 0
     assert view["platform"] is None
@@ -141,6 +142,7 @@ def test_truth_for_supervisors_only(
     assert client.get(f"/api/v1/benches/{bench_id}/truth", headers=tech).status_code == 403
     _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-2")
     truth = client.get(f"/api/v1/benches/{bench_id}/truth", headers=bearer(db, supervisor)).json()
+    assert truth["seed"] == 11
     assert set(truth["accel_bias_g"]) == {"north", "east", "vertical"}
     assert set(truth["gyro_drift_deg_per_h"]) == {"north", "east", "azimuth"}
     assert set(truth["table_level_error_arcsec"]) == {"north_south", "east_west"}

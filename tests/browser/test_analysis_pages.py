@@ -37,5 +37,5 @@ def test_live_update_and_error(admin_page, live_server: str, artifacts: Path) ->
     alert = page.locator("#result [role=alert]")
     alert.wait_for()
     assert "confidence" in alert.inner_text()
-    assert "less than 1" in alert.inner_text()
+    assert "0.999999" in alert.inner_text()
     page.screenshot(path=str(artifacts / "analysis-error.png"), full_page=True)

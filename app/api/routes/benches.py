@@ -75,7 +75,7 @@ def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCr
         actor=user.username,
     )
     session.commit()
-    return BenchCreated(**svc.summary(record).model_dump())
+    return BenchCreated(**svc.summary(record).model_dump(), seed=record.seed)
 
 
 @router.get("/bench-actions", summary="Every bench action with its parameters and ranges")
@@ -98,7 +98,7 @@ def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic
 )
 def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
     record = svc.get_bench_or_404(session, bench_id)
-    return load_bench(session, record).bench.truth()
+    return {"seed": record.seed, **load_bench(session, record).bench.truth()}
 
 
 @router.post(

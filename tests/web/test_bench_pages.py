@@ -1,0 +1,513 @@
+"""Bench pages: list and create form, the bench page and its controls, actions through the
+form (htmx and plain), 409/422 messages, the supervisor-only truth, the CSV log, CSRF."""
+
+from __future__ import annotations
+
+import csv
+import html
+import io
+import json
+import re
+
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.bench_models import BenchRecord
+from app.db.benches import create_bench, load_bench
+from app.db.models import ReadoutDevice, User
+from app.db.sites import create_site
+from app.sim import ACTIONS
+from app.web.benches import format_hms, grade, parse_action_form, table_drawing
+from tests.conftest import csrf_from, login
+
+HX = {"HX-Request": "true"}
+
+
+def _bench(db: Session, name: str = "Van 3", seed: int = 11) -> BenchRecord:
+    record = create_bench(db, name=name, latitude_deg=40.0, seed=seed, actor="tech")
+    db.commit()
+    return record
+
+
+def _act(
+    client: TestClient,
+    bench_id: int,
+    token: str,
+    action: str,
+    *,
+    htmx: bool = True,
+    **params: object,
+) -> object:
+    data = {"action": action, "csrf_token": token, **{k: str(v) for k, v in params.items()}}
+    return client.post(f"/benches/{bench_id}/actions", data=data, headers=HX if htmx else {})
+
+
+# --- the list and the create form -----------------------------------------------------------
+
+
+def test_list_page_shows_benches_and_form(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    page = client.get("/benches")
+    assert page.status_code == 200
+    assert page.headers["vary"] == "HX-Request"
+    assert f'href="/benches/{record.id}"' in page.text
+    assert "Van 3" in page.text and "40.0000°" in page.text
+    assert "Synchro bridge" in page.text
+    for name in ("name", "latitude_deg", "seed", "readout_device", "earth_preset", "site_id"):
+        assert f'name="{name}"' in page.text
+    seed = re.search(r'name="seed" type="text" value="(\d+)"', page.text)
+    assert seed, "a random seed is filled in"
+
+
+def test_create_bench_via_form(client: TestClient, technician: User, db: Session) -> None:
+    login(client, "tech")
+    token = csrf_from(client.get("/benches").text)
+    response = client.post(
+        "/benches",
+        data={
+            "name": "Trailer 1",
+            "latitude_deg": "37.95",
+            "seed": "123",
+            "readout_device": "angle_indicator",
+            "earth_preset": "bott1971",
+            "csrf_token": token,
+        },
+    )
+    assert response.status_code == 303
+    record = db.execute(select(BenchRecord).where(BenchRecord.name == "Trailer 1")).scalar_one()
+    assert response.headers["location"] == f"/benches/{record.id}"
+    assert (record.latitude_deg, record.seed, record.readout_device, record.earth_preset) == (
+        37.95,
+        123,
+        "angle_indicator",
+        "bott1971",
+    )
+    assert record.created_by == "tech"
+    assert client.get(response.headers["location"]).status_code == 200
+
+
+def test_create_bench_from_site_latitude(client: TestClient, supervisor: User, db: Session) -> None:
+    site = create_site(
+        db, name="Rolla", latitude_deg=37.95, readout_device=ReadoutDevice.synchro_bridge
+    )
+    db.commit()
+    login(client, "super")
+    token = csrf_from(client.get("/benches").text)
+    response = client.post(
+        "/benches",
+        data={"name": "At Rolla", "seed": "5", "site_id": str(site.id), "csrf_token": token},
+    )
+    assert response.status_code == 303
+    record = db.execute(select(BenchRecord).where(BenchRecord.name == "At Rolla")).scalar_one()
+    assert record.site_id == site.id and record.latitude_deg == 37.95
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("latitude_deg", "86", "Must be from -85 to 85"),
+        ("latitude_deg", "north", "latitude_deg"),
+        ("latitude_deg", "nan", "latitude_deg"),
+        ("latitude_deg", "", "Enter the latitude"),
+        ("seed", "-1", "seed"),
+        ("seed", "1.5", "seed"),
+        ("name", "  ", "name"),
+        ("readout_device", "theodolite", "readout_device"),
+        ("site_id", "999", "Choose a site"),
+    ],
+)
+def test_create_bench_validation(
+    client: TestClient, technician: User, db: Session, field: str, value: str, message: str
+) -> None:
+    login(client, "tech")
+    token = csrf_from(client.get("/benches").text)
+    data = {"name": "Bad", "latitude_deg": "40", "seed": "1", "csrf_token": token, field: value}
+    response = client.post("/benches", data=data)
+    assert response.status_code == 422
+    assert message in response.text
+    assert 'role="alert"' in response.text
+    assert f'id="b-{field}-error"' in response.text
+    assert db.execute(select(BenchRecord)).scalars().all() == []
+
+
+def test_create_requires_csrf(client: TestClient, technician: User, db: Session) -> None:
+    login(client, "tech")
+    response = client.post("/benches", data={"name": "X", "latitude_deg": "40", "seed": "1"})
+    assert response.status_code == 403
+    assert db.execute(select(BenchRecord)).scalars().all() == []
+
+
+# --- the bench page -------------------------------------------------------------------------
+
+
+def test_bench_page_has_every_action_control(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    page = client.get(f"/benches/{record.id}")
+    assert page.status_code == 200
+    text = page.text
+    assert "https://" not in text and "http://" not in text
+    assert "/static/js/bench.js" in text
+    assert "Tilt table from above" in text and "Tilt table from the side" in text
+    assert "0:00:00" in text
+    for name, spec in ACTIONS.items():
+        assert f'id="form-{name}"' in text, name
+        assert f'<input type="hidden" name="action" value="{name}">' in text
+        assert f'id="fb-{name}"' in text
+        for p in spec.params:
+            input_id = f"{name}-{p.name}"
+            assert f'<label for="{input_id}">' in text, input_id
+            control = re.search(rf'<(input|select) id="{input_id}"[^>]*>', text, re.S)
+            assert control, input_id
+            if p.kind == "number":
+                assert f'min="{p.minimum:g}"' in control.group(0)
+                assert f'max="{p.maximum:g}"' in control.group(0)
+                assert "step=" in control.group(0)
+            if p.kind == "choice":
+                assert control.group(1) == "select"
+                for c in p.choices:
+                    assert f'<option value="{c}"' in text
+    assert text.count('name="expected_sequence" value="0"') == len(ACTIONS)
+
+
+def test_bench_page_404(client: TestClient, technician: User) -> None:
+    login(client, "tech")
+    response = client.get("/benches/999")
+    assert response.status_code == 404
+    assert "no bench with id 999" in response.text
+
+
+def test_action_via_htmx_form_updates_log(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    response = _act(
+        client,
+        record.id,
+        token,
+        "mount_platform",
+        model="LN-12",
+        serial="SN-7",
+        expected_sequence=0,
+    )
+    assert response.status_code == 200
+    text = response.text
+    assert "<html" not in text
+    assert text.lstrip().startswith('<div id="bench-live"')
+    assert 'data-sequence="1"' in text
+    assert "mount platform" in text and "model=LN-12, serial=SN-7" in text  # the log row
+    assert 'id="fb-mount_platform" class="action-feedback" hx-swap-oob="true"' in text
+    assert "Done" in text and "event #1" in text
+    assert "0:10:00" in text  # mounting takes 600 s of sim time
+    assert "caged" in text
+    db.refresh(record)
+    assert record.last_sequence == 1
+    # the page itself now shows the platform and the new sequence everywhere
+    page = client.get(f"/benches/{record.id}").text
+    assert "SN-7" in page
+    assert page.count('name="expected_sequence" value="1"') == len(ACTIONS)
+
+
+def test_choice_and_number_params_are_converted(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    screw = _act(client, record.id, token, "turn_leveling_screw", screw="2", turns="1.5")
+    assert screw.status_code == 200, screw.text
+    barrel = _act(client, record.id, token, "rotate_barrel", degrees="-2.5")
+    assert barrel.status_code == 200
+    state = load_bench(db, db.get(BenchRecord, record.id)).bench.public_state()  # type: ignore[arg-type]
+    assert state["table"]["leveling_screw_turns"]["2"] == 1.5
+    assert state["table"]["barrel_scale_deg"] == pytest.approx(357.5)
+    assert parse_action_form({"action": "slew_azimuth", "degrees": "-90"})[1] == {"degrees": -90}
+    assert parse_action_form({"action": "set_table", "tilt_deg": "30", "azimuth_deg": ""})[1] == {
+        "tilt_deg": 30.0
+    }
+
+
+def test_409_says_what_comes_first(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    response = _act(client, record.id, token, "align", duration_s=3600)
+    assert response.status_code == 409
+    assert response.headers["hx-retarget"] == "#fb-align"
+    assert response.headers["hx-reswap"] == "innerHTML"
+    assert 'role="alert"' in response.text
+    assert "mount_platform first" in response.text
+    assert "bench-live" not in response.text
+    plain = _act(client, record.id, token, "align", htmx=False, duration_s=3600)
+    assert plain.status_code == 409
+    assert "<html" in plain.text and "mount_platform first" in plain.text
+    db.refresh(record)
+    assert record.last_sequence == 0
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"duration_s": "0"}, "duration_s must be a number in [1, 172800] s"),
+        ({"duration_s": "soon"}, "duration_s must be a number in [1, 172800] s"),
+        ({}, "parameter duration_s is required"),
+    ],
+)
+def test_422_bad_params(
+    client: TestClient, technician: User, db: Session, params: dict[str, str], message: str
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    response = _act(client, record.id, token, "align", **params)
+    assert response.status_code == 422
+    assert response.headers["hx-retarget"] == "#fb-align"
+    assert 'role="alert"' in response.text and message in response.text
+
+
+def test_422_bad_choice_and_unknown_action(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    bad = _act(client, record.id, token, "tap_barrel", direction="up")
+    assert bad.status_code == 422
+    assert "direction must be one of 'cw', 'ccw'" in html.unescape(bad.text)
+    unknown = _act(client, record.id, token, "levitate")
+    assert unknown.status_code == 422
+    assert unknown.headers["hx-retarget"] == "#fb-general"
+    assert "unknown action" in unknown.text
+
+
+def test_stale_expected_sequence(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    assert _act(client, record.id, token, "read_compass", expected_sequence=0).status_code == 200
+    stale = _act(client, record.id, token, "read_compass", expected_sequence=0)
+    assert stale.status_code == 409
+    assert "This page is out of date" in stale.text
+    assert "expected_sequence 0 is stale: the bench is at sequence 1" in stale.text
+    assert f'href="/benches/{record.id}"' in stale.text
+    bad = _act(client, record.id, token, "read_compass", expected_sequence="x")
+    assert bad.status_code == 422 and "expected_sequence" in bad.text
+
+
+def test_plain_form_post_renders_full_page(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    response = _act(client, record.id, token, "read_compass", htmx=False)
+    assert response.status_code == 200
+    assert "<html" in response.text and "heading deg" in response.text
+    assert "Magnetic compass" in response.text
+
+
+def test_actions_require_csrf(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    response = client.post(
+        f"/benches/{record.id}/actions", data={"action": "read_compass"}, headers=HX
+    )
+    assert response.status_code == 403
+    wrong = client.post(
+        f"/benches/{record.id}/actions",
+        data={"action": "read_compass", "csrf_token": "forged"},
+        headers=HX,
+    )
+    assert wrong.status_code == 403
+    db.refresh(record)
+    assert record.last_sequence == 0
+
+
+def test_header_csrf_works_like_htmx(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    response = client.post(
+        f"/benches/{record.id}/actions",
+        data={"action": "read_compass"},
+        headers={**HX, "X-CSRF-Token": token},
+    )
+    assert response.status_code == 200
+
+
+def _drift_ready(client: TestClient, bench_id: int, token: str) -> None:
+    for action, params in (
+        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("align", {"duration_s": 3600}),
+        ("navigate", {}),
+    ):
+        response = _act(client, bench_id, token, action, **params)
+        assert response.status_code == 200, response.text
+
+
+def test_drift_run_strip_chart(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    _drift_ready(client, record.id, token)
+    response = _act(client, record.id, token, "drift_run", gyro="north", duration_s=600)
+    assert response.status_code == 200
+    assert "data-strip-chart data-autoplay" in response.text
+    spec_text = re.search(
+        r'<figure class="strip-figure".*?<script type="application/json">(.*?)</script>',
+        response.text,
+        re.S,
+    )
+    assert spec_text
+    spec = json.loads(spec_text.group(1))
+    assert spec["duration_s"] == 600 and len(spec["time_s"]) == len(spec["millivolts"]) == 601
+    event = client.get(f"/benches/{record.id}/events.csv").text
+    readings = json.loads(list(csv.DictReader(io.StringIO(event)))[-1]["readings"])
+    shown = f"{readings['drift_estimate_deg_per_h']:+.4f} °/h"
+    assert shown in response.text
+    assert "<progress" in response.text
+    # a run chosen from the log: the strip_chart block alone
+    _act(client, record.id, token, "drift_run", gyro="azimuth", duration_s=300)
+    chosen = client.get(f"/benches/{record.id}/strip-chart?sequence=4", headers=HX)
+    assert chosen.status_code == 200
+    assert chosen.text.lstrip().startswith('<section id="strip-chart"')
+    assert "Drift run #4" in chosen.text and "north gyro" in chosen.text
+    page = client.get(f"/benches/{record.id}")
+    assert "Drift run #5" in page.text  # the newest by default
+    assert "Drift run #4" in client.get(f"/benches/{record.id}?run=4").text
+    assert client.get(f"/benches/{record.id}/strip-chart?sequence=2").status_code == 404
+
+
+# --- truth: supervisors only -----------------------------------------------------------------
+
+
+def _truth_markers(db: Session, record: BenchRecord) -> list[str]:
+    truth = load_bench(db, record).bench.truth()
+    return [
+        "Hidden truth",
+        'id="truth-panel"',
+        f"{truth['table_azimuth_misalignment_arcmin']:+.2f}′",
+        f"{truth['true_latitude_deg']:.5f}",
+    ]
+
+
+def test_truth_panel_for_supervisor(client: TestClient, supervisor: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "super")
+    page = client.get(f"/benches/{record.id}").text
+    for marker in _truth_markers(db, record):
+        assert marker in page, marker
+    assert "no platform" in page  # unit items cannot be graded before a mount
+    token = csrf_from(page)
+    _drift_ready(client, record.id, token)
+    after = _act(client, record.id, token, "read_synchros")
+    assert 'id="truth-panel"' in after.text
+    assert after.text.count("verdict-pass") + after.text.count("verdict-fail") == 10
+    panel = client.get(f"/benches/{record.id}/truth")
+    assert panel.status_code == 200
+    assert panel.text.lstrip().startswith('<section id="truth-panel"')
+
+
+def test_truth_absent_for_technician(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    page = client.get(f"/benches/{record.id}").text
+    token = csrf_from(page)
+    responses = [page]
+    for action, params in (
+        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("align", {"duration_s": 3600}),
+        ("navigate", {}),
+        ("drift_run", {"gyro": "north", "duration_s": 120}),
+    ):
+        responses.append(_act(client, record.id, token, action, **params).text)
+        responses.append(_act(client, record.id, token, action, htmx=False, **params).text)
+    responses.append(client.get(f"/benches/{record.id}/strip-chart", headers=HX).text)
+    responses.append(client.get(f"/benches/{record.id}/events.csv").text)
+    responses.append(client.get(f"/benches/{record.id}", headers=HX).text)
+    record = db.get(BenchRecord, record.id)  # type: ignore[assignment]
+    markers = [*_truth_markers(db, record), "verdict-pass", "verdict-fail", "seed 11"]
+    for text in responses:
+        for marker in markers:
+            assert marker not in text, marker
+    forbidden = client.get(f"/benches/{record.id}/truth")
+    assert forbidden.status_code == 403
+    assert "Hidden truth" not in forbidden.text
+
+
+# --- the CSV -----------------------------------------------------------------------------------
+
+
+def test_events_csv(client: TestClient, technician: User, db: Session) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    token = csrf_from(client.get(f"/benches/{record.id}").text)
+    _act(client, record.id, token, "read_compass")
+    _act(client, record.id, token, "tap_barrel", direction="cw")
+    response = client.get(f"/benches/{record.id}/events.csv")
+    assert response.status_code == 200
+    assert response.headers["content-type"].startswith("text/csv")
+    assert f"bench-{record.id}-events.csv" in response.headers["content-disposition"]
+    rows = list(csv.DictReader(io.StringIO(response.text)))
+    assert [r["action"] for r in rows] == ["read_compass", "tap_barrel"]
+    assert rows[1]["user"] == "tech" and json.loads(rows[1]["params"]) == {"direction": "cw"}
+    assert f'href="/benches/{record.id}/events.csv"' in client.get(f"/benches/{record.id}").text
+
+
+def test_bench_routes_need_login(client: TestClient, db: Session) -> None:
+    record = _bench(db)
+    for path in ("", "/events.csv", "/truth", "/strip-chart"):
+        response = client.get(f"/benches/{record.id}{path}")
+        assert response.status_code == 303
+        assert response.headers["location"].startswith("/login")
+
+
+# --- helpers ---------------------------------------------------------------------------------
+
+
+def test_format_hms() -> None:
+    assert format_hms(0) == "0:00:00"
+    assert format_hms(3725.4) == "1:02:05"
+    assert format_hms(172800) == "48:00:00"
+
+
+def test_grade_limits() -> None:
+    truth = {
+        "accel_bias_g": {"north": 5e-6, "east": -2e-5, "vertical": None},
+        "gyro_drift_deg_per_h": {"north": 0.019, "east": 0.021, "azimuth": -0.029},
+        "table_azimuth_misalignment_arcmin": 0.75,
+        "table_level_error_arcsec": {"north_south": 12.0, "east_west": -31.0},
+    }
+    verdicts = [(g.item, g.limit, g.passed) for g in grade(truth)]
+    assert verdicts == [
+        ("North accelerometer bias", 1e-5, True),
+        ("East accelerometer bias", 1e-5, False),
+        ("Vertical accelerometer bias", 1e-5, None),
+        ("North gyro drift", 0.02, True),
+        ("East gyro drift", 0.02, False),
+        ("Azimuth gyro drift", 0.03, True),
+        ("Table azimuth misalignment", 0.5, False),
+        ("Table azimuth misalignment", 1.0, True),
+        ("Table level N/S", 30.0, True),
+        ("Table level E/W", 30.0, False),
+    ]
+
+
+def test_drawing_to_scale() -> None:
+    d = table_drawing({"tilt_deg": 60.0, "azimuth_deg": 90.0, "barrel_scale_deg": 0.0}, False)
+    assert (d["width"], d["depth"], d["height"]) == (17.0, 12.625, 7.0)
+    assert d["platen_r"] * 2 == 7.875
+    assert d["cos_tilt"] == pytest.approx(0.5)
+    level = table_drawing({"leveling_screw_turns": {"1": 1.0, "2": 0.0, "3": 0.0}}, False)
+    # one turn of screw 1 (north): 0.5 mm over the screw triangle, drawn ×10
+    assert level["screws"][0]["height"] == pytest.approx(0.5 / 25.4 * 10)
+    assert level["plate_tilt_deg"] > 0
