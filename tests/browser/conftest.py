@@ -90,9 +90,18 @@ def page(browser):  # type: ignore[no-untyped-def]
     failed: list[str] = []
     pg.on("requestfailed", lambda req: failed.append(req.url))
     pg.on("request", lambda req: failed.append(req.url) if "127.0.0.1" not in req.url else None)
+    console_errors: list[str] = []
+    pg.on(
+        "console",
+        lambda msg: console_errors.append(msg.text) if msg.type == "error" else None,
+    )
+    pg.on("pageerror", lambda exc: console_errors.append(str(exc)))
     yield pg
     context.close()
     assert not failed, f"requests failed or left the machine: {failed}"
+    # 4xx answers htmx reports are expected in some tests; script errors and CSP blocks are not.
+    bad = [m for m in console_errors if "status of 4" not in m]
+    assert not bad, f"browser console errors: {bad}"
 
 
 @pytest.fixture
@@ -105,3 +114,16 @@ def admin_page(page, live_server: str):  # type: ignore[no-untyped-def]
     page.get_by_role("button", name="Create administrator").click()
     page.wait_for_url(live_server + "/")
     return page
+
+
+def wait_js(page, expression: str, timeout: float = 30000) -> None:  # type: ignore[no-untyped-def]
+    """Wait until a JavaScript expression is truthy.
+
+    Like ``page.wait_for_function``, but evaluated through the DevTools protocol, which the
+    pages' strict Content-Security-Policy (no eval) does not block.
+    """
+    deadline = time.monotonic() + timeout / 1000
+    while not page.evaluate(f"() => Boolean({expression})"):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for: {expression}")
+        page.wait_for_timeout(50)

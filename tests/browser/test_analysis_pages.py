@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from app.web.analysis import CALCULATORS
+from tests.browser.conftest import wait_js
 
 pytestmark = pytest.mark.browser
 
@@ -28,8 +29,9 @@ def test_live_update_and_error(admin_page, live_server: str, artifacts: Path) ->
     heading = page.locator("#result h2")
     assert heading.inner_text() == "4 platforms"
     page.get_by_label("Half-interval k").fill("2")
-    page.wait_for_function(
-        "document.querySelector('#result h2') && document.querySelector('#result h2').innerText !== '4 platforms'"
+    wait_js(
+        page,
+        "document.querySelector('#result h2') && document.querySelector('#result h2').innerText !== '4 platforms'",
     )
     assert heading.inner_text() == "70 platforms"  # ceil((1.96*8.5/2)^2) = ceil(69.4)
     page.locator("figure[data-plot] canvas").wait_for()

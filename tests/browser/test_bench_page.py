@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.browser.conftest import wait_js
+
 pytestmark = pytest.mark.browser
 
 
@@ -58,33 +60,29 @@ def test_bench_flow_and_strip_chart(admin_page, live_server: str, artifacts: Pat
     _act(page, "drift_run")
     figure = page.locator("figure[data-strip-chart]")
     figure.locator("canvas").first.wait_for()
-    page.wait_for_function(
-        "document.querySelector('figure[data-strip-chart]').dataset.playing === 'true'"
-    )
+    wait_js(page, "document.querySelector('figure[data-strip-chart]').dataset.playing === 'true'")
     result = figure.locator(".drift-result").inner_text()
     assert result.endswith("°/h")
     progress = figure.locator("progress")
     assert progress.get_attribute("max") == "600"
     # the progress bar advances in simulated time
-    page.wait_for_function(
-        "Number(document.querySelector('figure[data-strip-chart] progress').value) > 0"
-    )
+    wait_js(page, "Number(document.querySelector('figure[data-strip-chart] progress').value) > 0")
     first = _played(page)
-    page.wait_for_function(
-        f"Number(document.querySelector('figure[data-strip-chart]').dataset.playedS) > {first}"
+    wait_js(
+        page,
+        f"Number(document.querySelector('figure[data-strip-chart]').dataset.playedS) > {first}",
     )
     # fast-forward ×10 for a partial screenshot, then ×60 to the end
     figure.get_by_role("button", name="×10").click()
     assert figure.get_attribute("data-rate") == "10"
     assert figure.get_by_role("button", name="×10").get_attribute("aria-pressed") == "true"
-    page.wait_for_function(
-        "Number(document.querySelector('figure[data-strip-chart]').dataset.playedS) > 60"
-    )
+    wait_js(page, "Number(document.querySelector('figure[data-strip-chart]').dataset.playedS) > 60")
     assert figure.locator(".drift-result").inner_text() == result  # never depends on playback
     page.locator("#strip-chart").screenshot(path=str(artifacts / "strip-chart.png"))
     figure.get_by_role("button", name="×60").click()
     assert figure.get_attribute("data-rate") == "60"
-    page.wait_for_function(
+    wait_js(
+        page,
         "document.querySelector('figure[data-strip-chart]').dataset.playing === 'false'",
         timeout=60000,
     )

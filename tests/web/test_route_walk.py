@@ -54,3 +54,11 @@ def test_public_routes_answer(client: TestClient, technician: User) -> None:
 def test_htmx_request_gets_hx_redirect(client: TestClient) -> None:
     response = client.get("/analysis", headers={"HX-Request": "true"})
     assert response.headers["HX-Redirect"].startswith("/login")
+
+
+def test_security_headers(client: TestClient) -> None:
+    response = client.get("/login")
+    csp = response.headers["content-security-policy"]
+    assert "script-src 'self';" in csp and "default-src 'self'" in csp
+    assert response.headers["x-content-type-options"] == "nosniff"
+    assert response.headers["x-frame-options"] == "DENY"
