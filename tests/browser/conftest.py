@@ -88,7 +88,11 @@ def page(browser):  # type: ignore[no-untyped-def]
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     pg = context.new_page()
     failed: list[str] = []
-    pg.on("requestfailed", lambda req: failed.append(req.url))
+    # A request cut short by the next navigation (net::ERR_ABORTED) is not a failure.
+    pg.on(
+        "requestfailed",
+        lambda req: None if "ERR_ABORTED" in (req.failure or "") else failed.append(req.url),
+    )
     pg.on("request", lambda req: failed.append(req.url) if "127.0.0.1" not in req.url else None)
     console_errors: list[str] = []
     pg.on(
