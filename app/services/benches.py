@@ -14,15 +14,38 @@ from app.db.benches import (
     AppliedAction,
     StaleSequenceError,
     apply_action,
+    create_bench,
     list_events,
     list_platforms,
     load_bench,
     lock_bench,
 )
-from app.schemas.benches import BenchEventPublic, BenchPublic, BenchSummary, PlatformPublic
+from app.schemas.benches import (
+    BenchCreate,
+    BenchEventPublic,
+    BenchPublic,
+    BenchSummary,
+    PlatformPublic,
+)
 from app.sim import ActionNotAllowed, InvalidAction
 
-__all__ = ["act", "bench_public", "event_public", "get_bench_or_404", "summary"]
+__all__ = ["act", "bench_public", "create_from", "event_public", "get_bench_or_404", "summary"]
+
+
+def create_from(session: Session, body: BenchCreate, *, actor: str | None) -> BenchRecord:
+    """Create (and commit) a bench from the validated create request: the API and the page."""
+    record = create_bench(
+        session,
+        name=body.name,
+        latitude_deg=body.latitude_deg,
+        seed=body.seed,
+        readout_device=body.readout_device,
+        earth_preset=body.earth_preset,
+        site_id=body.site_id,
+        actor=actor,
+    )
+    session.commit()
+    return record
 
 
 def get_bench_or_404(session: Session, bench_id: int) -> BenchRecord:

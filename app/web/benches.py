@@ -30,7 +30,7 @@ from sqlalchemy.orm import Session
 
 from app.api.csvout import csv_response
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import create_bench, list_benches, list_events, load_bench
+from app.db.benches import list_benches, list_events, load_bench
 from app.db.models import ReadoutDevice, Role, Site, User
 from app.db.sites import list_sites
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
@@ -873,17 +873,7 @@ def benches_create(
         errors["latitude_deg"] = "Enter the latitude in degrees (north positive), or choose a site."
     if body is not None and not errors:
         try:
-            record = create_bench(
-                session,
-                name=body.name,
-                latitude_deg=body.latitude_deg,
-                seed=body.seed,
-                readout_device=body.readout_device,
-                earth_preset=body.earth_preset,
-                site_id=body.site_id,
-                actor=user.username,
-            )
-            session.commit()
+            record = svc.create_from(session, body, actor=user.username)
             return RedirectResponse(f"/benches/{record.id}", status_code=303)
         except ValueError as exc:
             session.rollback()

@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Body, Depends, Query, status
 
 from app.api.csvout import csv_response
-from app.db.benches import create_bench, list_benches, load_bench
+from app.db.benches import list_benches, load_bench
 from app.db.models import Role, Site, User
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.benches import (
@@ -64,17 +64,7 @@ def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCr
         from fastapi import HTTPException
 
         raise HTTPException(status_code=422, detail=f"site_id: no site with id {body.site_id}")
-    record = create_bench(
-        session,
-        name=body.name,
-        latitude_deg=body.latitude_deg,
-        seed=body.seed,
-        readout_device=body.readout_device,
-        earth_preset=body.earth_preset,
-        site_id=body.site_id,
-        actor=user.username,
-    )
-    session.commit()
+    record = svc.create_from(session, body, actor=user.username)
     return BenchCreated(**svc.summary(record).model_dump(), seed=record.seed)
 
 
