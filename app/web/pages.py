@@ -11,6 +11,7 @@ from fastapi.responses import RedirectResponse, Response
 from sqlalchemy import select
 
 from app.db.base import utcnow
+from app.db.benches import list_benches
 from app.db.models import ApiToken, ReadoutDevice, Role, User
 from app.db.sites import MAX_GYROCOMPASS_LATITUDE_DEG, SiteExistsError, create_site, list_sites
 from app.db.users import create_token, revoke_token
@@ -33,7 +34,12 @@ def dashboard(request: Request, user: PageUser, session: SessionDep) -> Response
     return render(
         request,
         "dashboard.html",
-        {"title": "Dashboard", "sites": sites, "readout_labels": READOUT_LABELS},
+        {
+            "title": "Dashboard",
+            "sites": sites,
+            "benches": list_benches(session),
+            "readout_labels": READOUT_LABELS,
+        },
     )
 
 

@@ -8,7 +8,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.audit import verify_audit
-from app.db.models import Site, User
+from app.db.models import ReadoutDevice, Site, User
+from app.db.sites import create_site
 from app.web.templating import NAV
 from tests.conftest import csrf_from, login
 
@@ -95,3 +96,15 @@ def test_tokens_page_issues_and_revokes(client: TestClient, technician: User) ->
         f"/account/tokens/{token_id.group(1)}/revoke", data={"csrf_token": csrf_from(page.text)}
     )
     assert client.get("/api/v1/me", headers=headers).status_code == 401
+
+
+def test_dashboard_lists_benches(client: TestClient, technician: User, db: Session) -> None:
+    from app.db.benches import create_bench
+
+    create_site(db, name="Van 9", latitude_deg=40.0, readout_device=ReadoutDevice.synchro_bridge)
+    bench = create_bench(db, name="Bench on van 9", latitude_deg=40.0, seed=1)
+    db.commit()
+    login(client, "tech")
+    text = client.get("/").text
+    assert f'href="/benches/{bench.id}"' in text
+    assert "Bench on van 9" in text
