@@ -147,10 +147,6 @@ class PageAuthInfo:
     user: User
     web_session: WebSession
 
-    @property
-    def csrf_token(self) -> str:
-        return self.web_session.csrf_token
-
 
 def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
     cookie = request.cookies.get(SESSION_COOKIE)

@@ -18,7 +18,13 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.deps import CsrfError, LoginRequired, PageForbidden
 
-__all__ = ["ErrorBody", "install_error_handlers", "validation_message"]
+__all__ = [
+    "RANGE_ERROR_TYPES",
+    "ErrorBody",
+    "install_error_handlers",
+    "range_text",
+    "validation_message",
+]
 
 log = logging.getLogger("surveyless")
 
@@ -63,7 +69,7 @@ def _body_model(request: Request | None) -> type[BaseModel] | None:
     return None
 
 
-def _range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) -> str:
+def range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) -> str:
     """'allowed: -85 ≤ latitude_deg ≤ 85' from the schema's constraints, if it has them."""
     parts = [p for p in loc if p != "body"]
     field_info = None
@@ -106,12 +112,12 @@ def validation_message(errors: list[dict[str, Any]], request: Request | None = N
             parts.append(msg)  # a cross-field check: its message starts with the field name
             continue
         name = _field_name(loc)
-        extra = _range_text(model, loc) if kind in _RANGE_ERRORS else _allowed(error)
+        extra = range_text(model, loc) if kind in RANGE_ERROR_TYPES else _allowed(error)
         parts.append(f"{name}: {msg}{extra}")
     return "; ".join(parts)
 
 
-_RANGE_ERRORS = {"greater_than_equal", "greater_than", "less_than_equal", "less_than"}
+RANGE_ERROR_TYPES = {"greater_than_equal", "greater_than", "less_than_equal", "less_than"}
 
 
 def _jsonable_errors(errors: list[Any]) -> list[dict[str, Any]]:

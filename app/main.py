@@ -144,8 +144,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.add_middleware(SecurityHeadersMiddleware)
 
     from app.api import router as api_router
+    from app.paths import STATIC_DIR
     from app.web import router as web_router
-    from app.web.assets import STATIC_DIR
 
     app.include_router(api_router)
     app.include_router(web_router)

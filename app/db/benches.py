@@ -17,7 +17,7 @@ from collections import OrderedDict
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
@@ -221,7 +221,6 @@ def _chain_hash_at(session: Session, record: BenchRecord, sequence: int) -> str 
 class LoadedBench:
     bench: Bench
     chain_hash: str
-    replayed_events: int
 
 
 def load_bench(session: Session, record: BenchRecord, *, use_snapshots: bool = True) -> LoadedBench:
@@ -264,7 +263,7 @@ def load_bench(session: Session, record: BenchRecord, *, use_snapshots: bool = T
             record.id,
             _Cached(record.last_sequence, chain, json.dumps(bench.to_snapshot())),
         )
-    return LoadedBench(bench=bench, chain_hash=chain, replayed_events=len(events))
+    return LoadedBench(bench=bench, chain_hash=chain)
 
 
 @dataclass(frozen=True)
@@ -349,11 +348,3 @@ def apply_action(
 
 def _sha(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-def count_events(session: Session, bench_id: int) -> int:
-    return int(
-        session.execute(
-            select(func.count()).select_from(BenchEvent).where(BenchEvent.bench_id == bench_id)
-        ).scalar_one()
-    )

@@ -38,12 +38,16 @@ from app.stats.averaging import platforms_required
 
 __all__ = [
     "DEFAULT_PLATFORMS_AVERAGED",
+    "budget_out",
     "compute_acceptance",
     "compute_alignment_response",
     "compute_error_budget",
     "compute_loop_gains",
     "compute_platforms_required",
     "earth_from",
+    "error_budget_for",
+    "gains_for",
+    "sources_for",
 ]
 
 DEFAULT_PLATFORMS_AVERAGED = 4
@@ -58,13 +62,16 @@ def earth_from(spec: EarthIn) -> EarthModel:
     )
 
 
-def _gains(level_tau_s: float, gyro_tau_s: float, earth: EarthIn) -> LoopGains:
-    return design_loop_gains(earth_from(earth), level_tau_s, gyro_tau_s)
+def gains_for(params: LoopGainsIn | ErrorBudgetIn) -> LoopGains:
+    """Loop gains from a request's time constants and Earth model (5.65–5.70)."""
+    return design_loop_gains(
+        earth_from(params.earth), params.level_time_constant_s, params.gyrocompass_time_constant_s
+    )
 
 
 def compute_loop_gains(params: LoopGainsIn) -> LoopGainsOut:
     """Loop gains from the time constants (thesis 5.65–5.70)."""
-    gains = _gains(params.level_time_constant_s, params.gyrocompass_time_constant_s, params.earth)
+    gains = gains_for(params)
     earth = gains.earth
     return LoopGainsOut(
         k_rn=gains.k_rn,
@@ -85,7 +92,8 @@ def compute_loop_gains(params: LoopGainsIn) -> LoopGainsOut:
     )
 
 
-def _sources(params: ErrorBudgetIn, initial_tilt_arcmin: float = 30.0) -> ErrorSources:
+def sources_for(params: ErrorBudgetIn, initial_tilt_arcmin: float = 30.0) -> ErrorSources:
+    """The error sources of a request, in the core's SI units."""
     return ErrorSources.from_api_units(
         accel_bias_north_g=params.accel_bias_north_g,
         accel_bias_east_g=params.accel_bias_east_g,
@@ -99,7 +107,8 @@ def _sources(params: ErrorBudgetIn, initial_tilt_arcmin: float = 30.0) -> ErrorS
     )
 
 
-def _budget_out(budget: ErrorBudget) -> ErrorBudgetOut:
+def budget_out(budget: ErrorBudget) -> ErrorBudgetOut:
+    """The API shape of an error budget."""
     return ErrorBudgetOut(
         level_north_south=LevelBudgetOut(
             terms_arcsec=budget.level_north_south.terms_arcsec,
@@ -115,16 +124,20 @@ def _budget_out(budget: ErrorBudget) -> ErrorBudgetOut:
     )
 
 
+def error_budget_for(params: ErrorBudgetIn) -> ErrorBudget:
+    """The core's error budget for a request (the page also combines it with the readout)."""
+    return error_budget(params.latitude_deg, sources_for(params), gains_for(params))
+
+
 def compute_error_budget(params: ErrorBudgetIn) -> ErrorBudgetOut:
     """Steady-state error budget (thesis 5.18–5.24, 5.35–5.44, 5.55–5.64, 5.89–5.91)."""
-    gains = _gains(params.level_time_constant_s, params.gyrocompass_time_constant_s, params.earth)
-    return _budget_out(error_budget(params.latitude_deg, _sources(params), gains))
+    return budget_out(error_budget_for(params))
 
 
 def compute_alignment_response(params: AlignmentResponseIn) -> AlignmentResponseOut:
     """Time response of level and azimuth during alignment, with its steady state."""
-    gains = _gains(params.level_time_constant_s, params.gyrocompass_time_constant_s, params.earth)
-    sources = _sources(params, params.initial_tilt_arcmin)
+    gains = gains_for(params)
+    sources = sources_for(params, params.initial_tilt_arcmin)
     response = alignment_response(
         params.latitude_deg,
         sources,
@@ -139,7 +152,7 @@ def compute_alignment_response(params: AlignmentResponseIn) -> AlignmentResponse
         level_north_south_arcsec=response.level_north_south_arcsec.tolist(),
         level_east_west_arcsec=response.level_east_west_arcsec.tolist(),
         azimuth_arcmin=response.azimuth_arcmin.tolist(),
-        steady_state=_budget_out(error_budget(params.latitude_deg, sources, gains)),
+        steady_state=budget_out(error_budget(params.latitude_deg, sources, gains)),
     )
 
 

@@ -20,8 +20,7 @@ from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
 from app.deps import PageUser, csrf_guard
-from app.errors import _RANGE_ERRORS, _range_text
-from app.physics.budget import error_budget
+from app.errors import RANGE_ERROR_TYPES, range_text
 from app.physics.readout import readout_error_budget
 from app.physics.response import compare_rough_alignment
 from app.schemas.analysis import (
@@ -161,7 +160,8 @@ def _budget_rows(terms: dict[str, float], unit: str) -> list[dict[str, Any]]:
 
 
 def _build_error_budget(params: ErrorBudgetIn) -> dict[str, Any]:
-    out = svc.compute_error_budget(params)
+    budget = svc.error_budget_for(params)
+    out = svc.budget_out(budget)
     axes = [
         (
             "North/south level θ_N",
@@ -183,10 +183,6 @@ def _build_error_budget(params: ErrorBudgetIn) -> dict[str, Any]:
         {"title": t, "eqs": eqs, "rows": _budget_rows(terms, unit), "rss": rss, "unit": unit}
         for t, eqs, terms, rss, unit in axes
     ]
-    gains = svc._gains(
-        params.level_time_constant_s, params.gyrocompass_time_constant_s, params.earth
-    )
-    budget = error_budget(params.latitude_deg, svc._sources(params), gains)
     readout = {
         device: readout_error_budget(budget, device)
         for device in ("synchro_bridge", "angle_indicator")
@@ -246,10 +242,8 @@ def _build_alignment(params: AlignmentResponseIn) -> dict[str, Any]:
 
 
 def _build_small_angle(params: AlignmentResponseIn) -> dict[str, Any]:
-    gains = svc._gains(
-        params.level_time_constant_s, params.gyrocompass_time_constant_s, params.earth
-    )
-    sources = svc._sources(params, params.initial_tilt_arcmin)
+    gains = svc.gains_for(params)
+    sources = svc.sources_for(params, params.initial_tilt_arcmin)
     psi_list = (1.0, 5.0, 10.0, 20.0)
     rows = compare_rough_alignment(
         params.latitude_deg, sources, gains, psi_list, params.duration_s, 30.0
@@ -473,10 +467,10 @@ def _field_errors(calc: Calculator, exc: ValidationError) -> tuple[dict[str, str
         loc = [str(p) for p in err["loc"]]
         name = "earth_preset" if loc[:1] == ["earth"] else (loc[0] if loc else "")
         message = err["msg"].removeprefix("Value error, ")
-        if err["type"] in _RANGE_ERRORS:
-            message += _range_text(calc.schema, loc)
+        if err["type"] in RANGE_ERROR_TYPES:
+            message += range_text(calc.schema, loc)
         elif err["type"] in {"float_parsing", "int_parsing", "float_type", "int_type"}:
-            message = "Enter a number" + (_range_text(calc.schema, loc) or ".")
+            message = "Enter a number" + (range_text(calc.schema, loc) or ".")
         if not name and ":" in message:
             # A cross-field check names its field first ("guardband_arcmin: must be ...").
             head, _, rest = message.partition(":")

@@ -2,16 +2,7 @@
 
 from __future__ import annotations
 
-from app.paths import PROJECT_ROOT, STATIC_DIR, TEMPLATES_DIR
-
-__all__ = [
-    "HTMX_VERSION",
-    "PROJECT_ROOT",
-    "STATIC_DIR",
-    "SWAGGER_UI_VERSION",
-    "TEMPLATES_DIR",
-    "UPLOT_VERSION",
-]
+__all__ = ["HTMX_VERSION", "SWAGGER_UI_VERSION", "UPLOT_VERSION"]
 
 HTMX_VERSION = "2.0.11"
 UPLOT_VERSION = "1.6.32"

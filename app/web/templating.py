@@ -13,13 +13,13 @@ from fastapi.templating import Jinja2Templates
 from jinja2 import Template
 
 from app.db.models import Role
-from app.web.assets import HTMX_VERSION, TEMPLATES_DIR, UPLOT_VERSION
-from app.web.events import EVENTS
+from app.paths import TEMPLATES_DIR
+from app.web.assets import HTMX_VERSION, UPLOT_VERSION
 
 __all__ = ["NAV", "render", "render_error", "templates"]
 
 templates = Jinja2Templates(directory=str(TEMPLATES_DIR))
-templates.env.globals.update(htmx_version=HTMX_VERSION, uplot_version=UPLOT_VERSION, events=EVENTS)
+templates.env.globals.update(htmx_version=HTMX_VERSION, uplot_version=UPLOT_VERSION)
 
 #: The main navigation: (path, label). Every area exists as a page.
 NAV = [

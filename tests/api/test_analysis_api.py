@@ -54,7 +54,7 @@ def test_loop_gains_bott1971_and_override(client: TestClient, auth: dict[str, st
         headers=auth,
     ).json()
     assert override["earth"]["earth_rate_rad_s"] == 7.0e-5
-    assert override["k_n"] == pytest.approx(body["k_n"] * 0 + (1 / 900) / (3 * 7.0e-5), rel=1e-12)
+    assert override["k_n"] == pytest.approx((1 / 900) / (3 * 7.0e-5), rel=1e-12)  # α/(3Ω)
 
 
 def test_error_budget_terms(client: TestClient, auth: dict[str, str]) -> None:
@@ -84,7 +84,7 @@ def test_alignment_response_shape_and_end(client: TestClient, auth: dict[str, st
         assert len(body[key]) == n
     steady = body["steady_state"]
     assert body["azimuth_arcmin"][-1] == pytest.approx(
-        steady["azimuth"]["rss_arcmin"] * 0 + sum(steady["azimuth"]["terms_arcmin"].values()),
+        sum(steady["azimuth"]["terms_arcmin"].values()),
         abs=1e-3,
     )
     assert body["azimuth_arcmin"][0] == pytest.approx(60.0, rel=1e-9)  # ψ0 = 1°

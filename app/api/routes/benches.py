@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Depends, Query, status
+from fastapi import APIRouter, Body, Depends, HTTPException, Query, status
 
 from app.api.csvout import csv_response
 from app.db.benches import list_benches, load_bench
@@ -61,8 +61,6 @@ def get_benches(
 )
 def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCreated:
     if body.site_id is not None and session.get(Site, body.site_id) is None:
-        from fastapi import HTTPException
-
         raise HTTPException(status_code=422, detail=f"site_id: no site with id {body.site_id}")
     record = svc.create_from(session, body, actor=user.username)
     return BenchCreated(**svc.summary(record).model_dump(), seed=record.seed)
@@ -115,8 +113,6 @@ def post_action(
     if expected is not None and (
         isinstance(expected, bool) or not isinstance(expected, int) or expected < 0
     ):
-        from fastapi import HTTPException
-
         raise HTTPException(status_code=422, detail="expected_sequence: must be a whole number ≥ 0")
     applied = svc.act(
         session,
