@@ -85,7 +85,8 @@ def _password() -> str:
 
 def cmd_user_add(args: argparse.Namespace) -> None:
     from app.db.models import Role
-    from app.db.users import USERNAME_PATTERN, UserExistsError, create_user
+    from app.services.accounts import USERNAME_PATTERN, add_user
+    from app.services.errors import DomainError
 
     if not re.fullmatch(USERNAME_PATTERN, args.name):
         raise CliError("NAME must be 1 to 64 letters, digits, dots, dashes or underscores")
@@ -93,26 +94,24 @@ def cmd_user_add(args: argparse.Namespace) -> None:
     _migrate()
     with _session() as session:
         try:
-            user = create_user(
+            user = add_user(
                 session, username=args.name, password=password, role=Role(args.role), actor="cli"
             )
-        except (UserExistsError, ValueError) as exc:
-            raise CliError(str(exc)) from exc
-        session.commit()
+        except DomainError as exc:
+            raise CliError(exc.message) from exc
         print(f"created {user.role.value} {user.username!r}")
 
 
 def cmd_token_add(args: argparse.Namespace) -> None:
-    from app.db.users import create_token, get_user_by_username
+    from app.services.accounts import issue_token_for
+    from app.services.errors import DomainError
 
     _migrate()
     with _session() as session:
-        user = get_user_by_username(session, args.name)
-        if user is None:
-            raise CliError(f"no user named {args.name!r} (create one with 'surveyless user add')")
-        issued = create_token(session, user=user, label=args.label, actor="cli")
-        session.commit()
-        print(issued.token)
+        try:
+            print(issue_token_for(session, args.name, label=args.label, actor="cli"))
+        except DomainError as exc:
+            raise CliError(exc.message) from exc
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -13,9 +13,10 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.bench_models import BenchRecord
-from app.db.benches import create_bench, register_platform
+from app.db.benches import insert_bench, register_platform
 from app.db.models import ReadoutDevice, Role, Site
-from app.db.sites import create_site
+from app.db.session import writing
+from app.db.sites import insert_site
 from app.db.users import create_user, get_user_by_username
 
 __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
@@ -45,7 +46,16 @@ DEMO_USERS = (
 
 
 def seed_demo(session: Session) -> list[DemoLogin]:
-    """Create whatever of the demo data is missing (idempotent); return the demo logins."""
+    """Create whatever of the demo data is missing (idempotent); return the demo logins.
+
+    One write transaction, at start-up: the demo's own fixed values need no validation.
+    """
+    with writing(session):
+        _seed(session)
+    return list(DEMO_USERS)
+
+
+def _seed(session: Session) -> None:
     for login in DEMO_USERS:
         if get_user_by_username(session, login.username) is None:
             create_user(
@@ -60,7 +70,7 @@ def seed_demo(session: Session) -> list[DemoLogin]:
         session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one_or_none()
         is None
     ):
-        create_site(
+        insert_site(
             session,
             name=DEMO_SITE_NAME,
             latitude_deg=DEMO_SITE_LATITUDE_DEG,
@@ -74,16 +84,15 @@ def seed_demo(session: Session) -> list[DemoLogin]:
         select(BenchRecord).where(BenchRecord.name == DEMO_BENCH_NAME)
     ).scalar_one_or_none()
     if bench is None:
-        bench = create_bench(
+        bench = insert_bench(
             session,
             name=DEMO_BENCH_NAME,
             latitude_deg=site.latitude_deg,
             seed=DEMO_BENCH_SEED,
             readout_device=site.readout_device.value,
+            earth_preset="wgs84",
             site_id=site.id,
             actor="demo",
         )
     for serial in DEMO_PLATFORM_SERIALS:
         register_platform(session, bench.id, DEMO_PLATFORM_MODEL, serial, actor="demo")
-    session.commit()
-    return list(DEMO_USERS)

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
-from app.db.session import session_scope
+from app.db.session import end_read, session_scope
 from app.db.users import resolve_session, resolve_token
 from app.security import constant_time_equal
 
@@ -103,9 +103,7 @@ def api_user(
     user = resolve_token(session, token.strip())
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
-    # End the read transaction now: on SQLite it holds the write lock (BEGIN IMMEDIATE), and a
-    # long computation must not keep other requests waiting.
-    session.commit()
+    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
     request.state.user = UserView.of(user)
     return user
 
@@ -155,7 +153,7 @@ def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
         target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
         raise LoginRequired(quote(target, safe="/?=&"))
     info = PageAuthInfo(user=record.user, web_session=record)
-    session.commit()  # see api_user: never hold the database while the page computes
+    end_read(session)  # see api_user: never hold the database while the page computes
     request.state.user = UserView.of(record.user)
     request.state.csrf_token = record.csrf_token
     return info

@@ -145,7 +145,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
 
     from app.api import router as api_router
     from app.paths import STATIC_DIR
-    from app.web import router as web_router
+    from app.web.router import router as web_router
 
     app.include_router(api_router)
     app.include_router(web_router)

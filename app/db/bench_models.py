@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import Float, ForeignKey, Integer, String, Text, UniqueConstraint
+from sqlalchemy import Float, ForeignKey, Index, Integer, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db.base import Base, UTCDateTime, utcnow
@@ -32,6 +32,9 @@ class BenchRecord(Base):
     earth_preset: Mapped[str] = mapped_column(String(32), default="wgs84")
     #: Sequence number of the newest event (0 before any); the optimistic-concurrency version.
     last_sequence: Mapped[int] = mapped_column(Integer, default=0)
+    #: The simulation version whose rules created this bench's history (``app.sim``); a bench
+    #: is replayed only by a server that runs the same rules.
+    simulation_version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(64), nullable=True)
 
@@ -40,7 +43,11 @@ class BenchEvent(Base):
     """One technician action on a bench, in order. Rows are only ever inserted."""
 
     __tablename__ = "bench_events"
-    __table_args__ = (UniqueConstraint("bench_id", "sequence", name="uq_bench_events_sequence"),)
+    __table_args__ = (
+        UniqueConstraint("bench_id", "sequence", name="uq_bench_events_sequence"),
+        # The newest event of an action (an instrument's last reading) without a scan.
+        Index("ix_bench_events_bench_action_sequence", "bench_id", "action", "sequence"),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     bench_id: Mapped[int] = mapped_column(ForeignKey("benches.id", ondelete="CASCADE"))

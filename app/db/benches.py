@@ -1,96 +1,59 @@
-"""Repository of benches: creation, rebuild by replay, and serialised actions.
+"""Rows and queries of benches: the bench record, its append-only event log, snapshots, shelf.
 
-The bench state is rebuilt from the newest snapshot plus the events after it (DESIGN.md 2).
-A per-process cache keeps the newest serialised state of recently used benches; it is only a
-cache — a second worker or a restarted server rebuilds the same state from the database.
-Actions on one bench are serialised by locking its row (``SELECT … FOR UPDATE`` on PostgreSQL;
-SQLite transactions start with ``BEGIN IMMEDIATE``), and ``(bench_id, sequence)`` is unique, so
-no event is lost or duplicated.
+No use case lives here (that is ``app/services/benches.py``): these functions read rows, or
+write the rows a service hands them inside the service's ``writing`` transaction.
+
+Integrity of the event log: ``(bench_id, sequence)`` is unique, and the bench row's
+``last_sequence`` is advanced by a compare-and-set (:func:`claim_next_sequence`), so two
+writers — threads or server processes — can never both store sequence *n*. Each event carries
+a chain hash over the whole history before it (:func:`next_chain_hash`), so a cached state is
+used only for exactly the history it was built from.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import threading
-from collections import OrderedDict
-from dataclasses import asdict, dataclass
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
-from app.sim import Bench, BenchConfig, validate_params
+from app.sim import BenchConfig
 
 __all__ = [
     "SNAPSHOT_EVERY",
-    "AppliedAction",
-    "StaleSequenceError",
-    "apply_action",
     "bench_config",
-    "create_bench",
+    "chain_hash_at",
+    "claim_next_sequence",
+    "count_events",
+    "genesis_hash",
+    "get_bench",
+    "insert_bench",
+    "insert_event",
+    "insert_snapshot",
+    "last_event",
+    "latest_events_of",
+    "latest_snapshot",
     "list_benches",
     "list_events",
-    "load_bench",
+    "list_platforms",
+    "lock_bench",
+    "next_chain_hash",
+    "recent_events",
+    "register_platform",
 ]
 
 #: A snapshot is stored after every this many events.
 SNAPSHOT_EVERY = 50
-_CACHE_SIZE = 64
-
-
-class StaleSequenceError(Exception):
-    """The client's ``expected_sequence`` is not the bench's newest event (→ 409)."""
-
-    def __init__(self, expected: int, actual: int) -> None:
-        super().__init__(
-            f"expected_sequence {expected} is stale: the bench is at sequence {actual}; "
-            "reload the bench and try again"
-        )
-        self.expected = expected
-        self.actual = actual
-
-
-@dataclass(frozen=True)
-class _Cached:
-    sequence: int
-    chain_hash: str
-    state: str
-
-
-class _StateCache:
-    """bench id → the serialised state after one event, with that event's chain hash."""
-
-    def __init__(self, size: int) -> None:
-        self._size = size
-        self._data: OrderedDict[int, _Cached] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, bench_id: int) -> _Cached | None:
-        with self._lock:
-            item = self._data.get(bench_id)
-            if item is not None:
-                self._data.move_to_end(bench_id)
-            return item
-
-    def put(self, bench_id: int, item: _Cached) -> None:
-        with self._lock:
-            self._data[bench_id] = item
-            self._data.move_to_end(bench_id)
-            while len(self._data) > self._size:
-                self._data.popitem(last=False)
-
-    def clear(self) -> None:
-        with self._lock:
-            self._data.clear()
-
-
-state_cache = _StateCache(_CACHE_SIZE)
 
 
 def bench_config(record: BenchRecord) -> BenchConfig:
+    """The simulation configuration stored with a bench."""
     return BenchConfig(
         latitude_deg=record.latitude_deg,
         seed=record.seed,
@@ -99,18 +62,36 @@ def bench_config(record: BenchRecord) -> BenchConfig:
     )
 
 
-def create_bench(
+def genesis_hash(config: BenchConfig) -> str:
+    """The chain hash before any event: it covers the bench's configuration."""
+    return _sha(canonical_json(asdict(config)))
+
+
+def next_chain_hash(prev: str, action: str, params_json: str) -> str:
+    """The chain hash of an event: sha256(previous chain hash | action | params)."""
+    return _sha(f"{prev}|{action}|{params_json}")
+
+
+def get_bench(session: Session, bench_id: int) -> BenchRecord | None:
+    return session.get(BenchRecord, bench_id)
+
+
+def list_benches(session: Session) -> list[BenchRecord]:
+    return list(session.execute(select(BenchRecord).order_by(BenchRecord.id)).scalars())
+
+
+def insert_bench(
     session: Session,
     *,
     name: str,
     latitude_deg: float,
     seed: int,
-    readout_device: str = "synchro_bridge",
-    earth_preset: str = "wgs84",
-    site_id: int | None = None,
-    actor: str | None = None,
+    readout_device: str,
+    earth_preset: str,
+    site_id: int | None,
+    actor: str | None,
 ) -> BenchRecord:
-    """Create a bench. The configuration is validated by building the simulated bench."""
+    """Insert a bench row (with its audit entry). The caller has validated the configuration."""
     record = BenchRecord(
         name=name,
         latitude_deg=latitude_deg,
@@ -121,7 +102,6 @@ def create_bench(
         created_by=actor,
         last_sequence=0,
     )
-    Bench.new(bench_config(record))  # raises ValueError for an impossible configuration
     session.add(record)
     session.flush()
     append_audit(
@@ -179,35 +159,86 @@ def register_platform(
     return record
 
 
-def list_benches(session: Session) -> list[BenchRecord]:
-    return list(session.execute(select(BenchRecord).order_by(BenchRecord.id)).scalars())
+def list_events(
+    session: Session, bench_id: int, *, after: int = 0, limit: int | None = None
+) -> list[BenchEvent]:
+    """Events after sequence ``after``, oldest first, at most ``limit`` of them."""
+    query = (
+        select(BenchEvent)
+        .where(BenchEvent.bench_id == bench_id, BenchEvent.sequence > after)
+        .order_by(BenchEvent.sequence)
+    )
+    if limit is not None:
+        query = query.limit(limit)
+    return list(session.execute(query).scalars())
 
 
-def list_events(session: Session, bench_id: int, *, after: int = 0) -> list[BenchEvent]:
+def recent_events(session: Session, bench_id: int, limit: int) -> list[BenchEvent]:
+    """The newest ``limit`` events, newest first (an index range scan: cost independent of
+    how long the history is)."""
     return list(
         session.execute(
             select(BenchEvent)
-            .where(BenchEvent.bench_id == bench_id, BenchEvent.sequence > after)
-            .order_by(BenchEvent.sequence)
+            .where(BenchEvent.bench_id == bench_id)
+            .order_by(BenchEvent.sequence.desc())
+            .limit(limit)
         ).scalars()
     )
 
 
-def genesis_hash(config: BenchConfig) -> str:
-    """The chain hash before any event: it covers the bench's configuration."""
-    return _sha(canonical_json(asdict(config)))
+def count_events(session: Session, bench_id: int) -> int:
+    return int(
+        session.execute(
+            select(func.count()).select_from(BenchEvent).where(BenchEvent.bench_id == bench_id)
+        ).scalar_one()
+    )
 
 
-def next_chain_hash(prev: str, action: str, params_json: str) -> str:
-    return _sha(f"{prev}|{action}|{params_json}")
+def last_event(
+    session: Session, bench_id: int, action: str, *, sequence: int | None = None
+) -> BenchEvent | None:
+    """The newest event of ``action`` (or exactly the one at ``sequence``, if of that action)."""
+    query = select(BenchEvent).where(BenchEvent.bench_id == bench_id, BenchEvent.action == action)
+    if sequence is not None:
+        query = query.where(BenchEvent.sequence == sequence)
+    return session.execute(query.order_by(BenchEvent.sequence.desc()).limit(1)).scalar_one_or_none()
 
 
-def _replay(bench: Bench, events: list[BenchEvent]) -> None:
-    for event in events:
-        bench.apply(event.action, json.loads(event.params), event.sequence)
+def latest_events_of(
+    session: Session, bench_id: int, actions: Iterable[str]
+) -> dict[str, BenchEvent]:
+    """action → its newest event, for each of ``actions`` that has one (the last reading of
+    each instrument), by the ``(bench_id, action, sequence)`` index."""
+    names = sorted(set(actions))
+    newest = (
+        select(func.max(BenchEvent.sequence))
+        .where(BenchEvent.bench_id == bench_id, BenchEvent.action.in_(names))
+        .group_by(BenchEvent.action)
+    )
+    rows = session.execute(
+        select(BenchEvent).where(BenchEvent.bench_id == bench_id, BenchEvent.sequence.in_(newest))
+    ).scalars()
+    return {event.action: event for event in rows}
 
 
-def _chain_hash_at(session: Session, record: BenchRecord, sequence: int) -> str | None:
+def latest_snapshot(
+    session: Session, bench_id: int, *, at_most: int, after: int = 0
+) -> BenchSnapshot | None:
+    """The newest snapshot with ``after < sequence ≤ at_most``."""
+    return session.execute(
+        select(BenchSnapshot)
+        .where(
+            BenchSnapshot.bench_id == bench_id,
+            BenchSnapshot.sequence <= at_most,
+            BenchSnapshot.sequence > after,
+        )
+        .order_by(BenchSnapshot.sequence.desc())
+        .limit(1)
+    ).scalar_one_or_none()
+
+
+def chain_hash_at(session: Session, record: BenchRecord, sequence: int) -> str | None:
+    """The chain hash after event ``sequence`` (the genesis hash at 0), None if no such event."""
     if sequence == 0:
         return genesis_hash(bench_config(record))
     return session.execute(
@@ -217,107 +248,54 @@ def _chain_hash_at(session: Session, record: BenchRecord, sequence: int) -> str 
     ).scalar_one_or_none()
 
 
-@dataclass
-class LoadedBench:
-    bench: Bench
-    chain_hash: str
-
-
-def load_bench(session: Session, record: BenchRecord, *, use_snapshots: bool = True) -> LoadedBench:
-    """Rebuild the bench state after its newest event (cache → snapshot → replay)."""
-    config = bench_config(record)
-    start = 0
-    bench: Bench | None = None
-    if use_snapshots:
-        cached = state_cache.get(record.id)
-        if (
-            cached is not None
-            and cached.sequence <= record.last_sequence
-            and _chain_hash_at(session, record, cached.sequence) == cached.chain_hash
-        ):
-            start = cached.sequence
-            bench = Bench.from_snapshot(config, json.loads(cached.state))
-        if start < record.last_sequence:
-            snapshot = session.execute(
-                select(BenchSnapshot)
-                .where(
-                    BenchSnapshot.bench_id == record.id,
-                    BenchSnapshot.sequence <= record.last_sequence,
-                    BenchSnapshot.sequence > start,
-                )
-                .order_by(BenchSnapshot.sequence.desc())
-                .limit(1)
-            ).scalar_one_or_none()
-            if snapshot is not None:
-                start = snapshot.sequence
-                bench = Bench.from_snapshot(config, json.loads(snapshot.state))
-    if bench is None:
-        bench = Bench.new(config)
-        start = 0
-    events = list_events(session, record.id, after=start)
-    _replay(bench, events)
-    chain = events[-1].chain_hash if events else _chain_hash_at(session, record, start)
-    assert chain is not None
-    if use_snapshots and events:
-        state_cache.put(
-            record.id,
-            _Cached(record.last_sequence, chain, json.dumps(bench.to_snapshot())),
-        )
-    return LoadedBench(bench=bench, chain_hash=chain)
-
-
-@dataclass(frozen=True)
-class AppliedAction:
-    event: BenchEvent
-    readings: dict[str, Any]
-    bench: Bench
-
-
 def lock_bench(session: Session, bench_id: int) -> BenchRecord | None:
+    """The bench row, locked for this write transaction (``FOR UPDATE`` on PostgreSQL; SQLite's
+    ``BEGIN IMMEDIATE`` already holds the database) and freshly read."""
     return session.execute(
-        select(BenchRecord).where(BenchRecord.id == bench_id).with_for_update()
+        select(BenchRecord)
+        .where(BenchRecord.id == bench_id)
+        .with_for_update()
+        .execution_options(populate_existing=True)
     ).scalar_one_or_none()
 
 
-def apply_action(
-    session: Session,
-    record: BenchRecord,
-    *,
-    action: str,
-    params: dict[str, Any],
-    actor: str | None,
-    expected_sequence: int | None = None,
-) -> AppliedAction:
-    """Apply one action to a bench locked by :func:`lock_bench` and append its event.
+def claim_next_sequence(session: Session, bench_id: int, previous: int) -> bool:
+    """Advance the bench's ``last_sequence`` from ``previous`` to ``previous + 1``, only if it
+    still is ``previous`` (compare-and-set). False when another writer got there first."""
+    result = session.execute(
+        update(BenchRecord)
+        .where(BenchRecord.id == bench_id, BenchRecord.last_sequence == previous)
+        .values(last_sequence=previous + 1)
+        .execution_options(synchronize_session=False)
+    )
+    return bool(getattr(result, "rowcount", 0) == 1)
 
-    Raises
-    ------
-    StaleSequenceError
-        ``expected_sequence`` given and not the bench's newest sequence.
-    app.sim.ActionNotAllowed, app.sim.InvalidAction
-        From the simulated bench; nothing is stored then.
-    """
-    if expected_sequence is not None and expected_sequence != record.last_sequence:
-        raise StaleSequenceError(expected_sequence, record.last_sequence)
-    params = validate_params(action, params)
-    loaded = load_bench(session, record)
-    bench = loaded.bench
-    sequence = record.last_sequence + 1
-    result = bench.apply(action, params, sequence)
-    readings = json.loads(json.dumps(result.readings))
+
+def insert_event(
+    session: Session,
+    *,
+    bench_id: int,
+    sequence: int,
+    action: str,
+    params: Mapping[str, Any],
+    readings: Mapping[str, Any],
+    sim_time_s: float,
+    chain_hash: str,
+    actor: str | None,
+) -> BenchEvent:
+    """Append one event row (with its audit entry)."""
     params_json = json.dumps(params, sort_keys=True)
     event = BenchEvent(
-        bench_id=record.id,
+        bench_id=bench_id,
         sequence=sequence,
         action=action,
         params=params_json,
-        chain_hash=next_chain_hash(loaded.chain_hash, action, params_json),
+        chain_hash=chain_hash,
         readings=json.dumps(readings, sort_keys=True),
-        sim_time_s=float(result.sim_time_s),
+        sim_time_s=sim_time_s,
         user=actor,
     )
     session.add(event)
-    record.last_sequence = sequence
     session.flush()
     append_audit(
         session,
@@ -326,24 +304,20 @@ def apply_action(
         entity="bench_events",
         entity_id=event.id,
         content={
-            "bench_id": record.id,
+            "bench_id": bench_id,
             "sequence": sequence,
             "action": action,
-            "params": params,
+            "params": dict(params),
             "readings_sha256": _sha(event.readings),
-            "sim_time_s": event.sim_time_s,
+            "sim_time_s": sim_time_s,
         },
     )
-    if action == "mount_platform":
-        register_platform(
-            session, record.id, str(params.get("model")), str(params.get("serial")), actor=actor
-        )
-    state = json.dumps(bench.to_snapshot())
-    if sequence % SNAPSHOT_EVERY == 0:
-        session.add(BenchSnapshot(bench_id=record.id, sequence=sequence, state=state))
-        session.flush()
-    state_cache.put(record.id, _Cached(sequence, event.chain_hash, state))
-    return AppliedAction(event=event, readings=readings, bench=bench)
+    return event
+
+
+def insert_snapshot(session: Session, bench_id: int, sequence: int, state: str) -> None:
+    session.add(BenchSnapshot(bench_id=bench_id, sequence=sequence, state=state))
+    session.flush()
 
 
 def _sha(text: str) -> str:

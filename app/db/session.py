@@ -1,54 +1,103 @@
-"""Engine and session factory.
+"""Engine, session factory and the two kinds of transaction.
 
-SQLite (the default, one laptop at a remote site) runs in WAL mode with foreign keys on and
-``BEGIN IMMEDIATE`` transactions, so concurrent writers wait for each other instead of failing;
-PostgreSQL is used for a shared multi-site logbook.
+Transactions say what they do (DESIGN.md §2):
+
+- **Reads** use SQLAlchemy's ordinary autobegin. On SQLite that is a *deferred* ``BEGIN``: in WAL
+  mode a reader takes no lock that blocks a writer, and many read at once. A reader ends its
+  transaction with :func:`end_read` as soon as its rows are loaded, before it computes or
+  renders, so no snapshot is held across a computation.
+- **Writes** go through :func:`writing`, which starts the transaction with ``BEGIN IMMEDIATE`` on
+  SQLite (the write lock is taken at once, so a second writer waits for it up to the busy timeout
+  instead of failing on a lock upgrade) and commits at the end of the block. A unit of work that
+  writes loads what it needs, computes, and only then opens its short ``writing`` block.
+  PostgreSQL needs no such care: its row locks are taken by the statements themselves.
+
+A burst waits rather than fails: the pool is sized for the server's worker threads, and SQLite
+waits up to :data:`SQLITE_BUSY_TIMEOUT_S` for the write lock. A request that still cannot get the
+database gets a 503 with ``Retry-After`` (see :func:`is_database_busy` and ``app/errors.py``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.orm import Session, sessionmaker
 
-__all__ = ["make_engine", "make_session_factory", "session_scope"]
+__all__ = [
+    "POOL_SIZE",
+    "POOL_TIMEOUT_S",
+    "SQLITE_BUSY_TIMEOUT_S",
+    "end_read",
+    "is_database_busy",
+    "make_engine",
+    "make_session_factory",
+    "session_scope",
+    "writing",
+]
+
+#: Connections kept open: one per server worker thread that may hold one at a time (AnyIO's
+#: thread pool runs 40 synchronous handlers at once; transactions are short, so fewer suffice).
+POOL_SIZE = 20
+#: Extra connections opened under a burst, closed again when it has passed.
+POOL_MAX_OVERFLOW = 20
+#: How long a request waits for a free connection before it gets a 503.
+POOL_TIMEOUT_S = 10.0
+#: How long a SQLite writer waits for another writer's lock before it gets a 503.
+SQLITE_BUSY_TIMEOUT_S = 10.0
+
+#: Execution option that makes :func:`_on_begin` start a SQLite transaction IMMEDIATE.
+_WRITE_OPTION = "surveyless_write"
 
 
 def make_engine(url: str, *, echo: bool = False) -> Engine:
     """Create an engine for ``url``, configuring SQLite pragmas and the parent folder."""
     parsed = make_url(url)
+    pool: dict[str, Any] = {
+        "pool_size": POOL_SIZE,
+        "max_overflow": POOL_MAX_OVERFLOW,
+        "pool_timeout": POOL_TIMEOUT_S,
+    }
     if parsed.get_backend_name() == "sqlite":
         database = parsed.database
-        if database and database != ":memory:" and not database.startswith("file:"):
+        in_memory = not database or database == ":memory:" or database.startswith("file:")
+        if not in_memory:
+            assert database is not None
             Path(database).parent.mkdir(parents=True, exist_ok=True)
         engine = create_engine(
-            url, echo=echo, connect_args={"check_same_thread": False, "timeout": 30}
+            url,
+            echo=echo,
+            connect_args={"check_same_thread": False, "timeout": SQLITE_BUSY_TIMEOUT_S},
+            **({} if in_memory else pool),
         )
         _configure_sqlite(engine)
         return engine
     if parsed.get_backend_name() == "postgresql" and parsed.drivername == "postgresql":
         parsed = parsed.set(drivername="postgresql+psycopg")
-    return create_engine(parsed, echo=echo, pool_pre_ping=True)
+    return create_engine(parsed, echo=echo, pool_pre_ping=True, **pool)
 
 
 def _configure_sqlite(engine: Engine) -> None:
     @event.listens_for(engine, "connect")
     def _on_connect(dbapi_connection: Any, _record: Any) -> None:
-        # Take transaction control from pysqlite so BEGIN IMMEDIATE below is what runs.
+        # Take transaction control from pysqlite so the BEGIN below is what runs.
         dbapi_connection.isolation_level = None
         cursor = dbapi_connection.cursor()
         cursor.execute("PRAGMA journal_mode=WAL")
         cursor.execute("PRAGMA foreign_keys=ON")
-        cursor.execute("PRAGMA busy_timeout=30000")
+        cursor.execute(f"PRAGMA busy_timeout={int(SQLITE_BUSY_TIMEOUT_S * 1000)}")
         cursor.close()
 
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Any) -> None:
-        connection.exec_driver_sql("BEGIN IMMEDIATE")
+        write = connection.get_execution_options().get(_WRITE_OPTION, False)
+        connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
 
 def make_session_factory(engine: Engine) -> sessionmaker[Session]:
@@ -65,3 +114,52 @@ def session_scope(factory: sessionmaker[Session]) -> Iterator[Session]:
         raise
     finally:
         session.close()
+
+
+def end_read(session: Session) -> None:
+    """End a read transaction, keeping the loaded objects usable (they are not expired).
+
+    Called as soon as a request has read what it needs: the connection goes back to the pool
+    and no snapshot is held while the request computes or renders.
+
+    Raises
+    ------
+    RuntimeError
+        When the session holds unsaved changes: writes belong in :func:`writing`.
+    """
+    if session.new or session.dirty or session.deleted:
+        raise RuntimeError("end_read() on a session with unsaved changes; use writing()")
+    if session.in_transaction():
+        session.commit()  # a read-only commit: nothing is written, nothing is expired
+
+
+@contextmanager
+def writing(session: Session) -> Iterator[Session]:
+    """A short write transaction: ``BEGIN IMMEDIATE`` on SQLite, committed at the end.
+
+    Any read transaction still open is ended first, so the write starts from a fresh snapshot
+    and takes the lock at once. On an exception the transaction is rolled back and the
+    exception propagates.
+    """
+    end_read(session)
+    session.connection(execution_options={_WRITE_OPTION: True})
+    try:
+        yield session
+        session.commit()
+    except BaseException:
+        session.rollback()
+        raise
+
+
+def is_database_busy(exc: BaseException) -> bool:
+    """True for the errors that mean "the database is busy now, try again shortly".
+
+    SQLite's "database is locked" after the busy timeout, and a pool with no free connection
+    within :data:`POOL_TIMEOUT_S`. They become 503 with ``Retry-After``, never 500.
+    """
+    if isinstance(exc, PoolTimeoutError):
+        return True
+    if isinstance(exc, OperationalError):
+        text = str(exc.orig).lower() if exc.orig is not None else str(exc).lower()
+        return "database is locked" in text or "database table is locked" in text
+    return False

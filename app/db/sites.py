@@ -1,4 +1,4 @@
-"""Repository functions for sites."""
+"""Rows and queries of sites."""
 
 from __future__ import annotations
 
@@ -8,21 +8,18 @@ from sqlalchemy.orm import Session
 from app.db.audit import append_audit
 from app.db.models import ReadoutDevice, Site, User
 
-__all__ = ["MAX_GYROCOMPASS_LATITUDE_DEG", "SiteExistsError", "create_site", "list_sites"]
-
-#: Beyond this latitude gyrocompassing is not possible: sec φ diverges (thesis 5.57).
-MAX_GYROCOMPASS_LATITUDE_DEG = 85.0
-
-
-class SiteExistsError(ValueError):
-    pass
+__all__ = ["get_site_by_name", "insert_site", "list_sites"]
 
 
 def list_sites(session: Session) -> list[Site]:
     return list(session.execute(select(Site).order_by(Site.name)).scalars())
 
 
-def create_site(
+def get_site_by_name(session: Session, name: str) -> Site | None:
+    return session.execute(select(Site).where(Site.name == name)).scalar_one_or_none()
+
+
+def insert_site(
     session: Session,
     *,
     name: str,
@@ -33,13 +30,7 @@ def create_site(
     platform_model: str = "",
     actor: User | None = None,
 ) -> Site:
-    if abs(latitude_deg) > MAX_GYROCOMPASS_LATITUDE_DEG:
-        raise ValueError(
-            f"latitude_deg must be within ±{MAX_GYROCOMPASS_LATITUDE_DEG:g}° "
-            "(a platform cannot gyrocompass nearer the poles: sec φ diverges)"
-        )
-    if session.execute(select(Site).where(Site.name == name)).scalar_one_or_none() is not None:
-        raise SiteExistsError(f"a site named {name!r} already exists")
+    """Insert a site row (with its audit entry); the service has validated it."""
     site = Site(
         name=name,
         latitude_deg=latitude_deg,

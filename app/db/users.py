@@ -9,8 +9,8 @@ import secrets
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
-from sqlalchemy import func, select
-from sqlalchemy.orm import Session
+from sqlalchemy import func, or_, select
+from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_audit
 from app.db.base import utcnow
@@ -183,19 +183,22 @@ def create_token(
 
 
 def resolve_token(session: Session, token: str) -> User | None:
-    """The active user for a bearer token, or None (unknown, revoked, expired, inactive)."""
-    record = session.execute(
-        select(ApiToken).where(ApiToken.token_hash == hash_token(token))
-    ).scalar_one_or_none()
+    """The active user for a bearer token, or None (unknown, revoked, expired, inactive).
+
+    One query on the unique ``token_hash`` index, joined to the user (no lazy load), checked
+    on every request: a revoked token is refused at once.
+    """
     now = utcnow()
-    if record is None or record.revoked_at is not None:
-        return None
-    if record.expires_at is not None and record.expires_at <= now:
-        return None
-    user = record.user
-    if not user.is_active:
-        return None
-    return user
+    return session.execute(
+        select(User)
+        .join(ApiToken, ApiToken.user_id == User.id)
+        .where(
+            ApiToken.token_hash == hash_token(token),
+            ApiToken.revoked_at.is_(None),
+            or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > now),
+            User.is_active.is_(True),
+        )
+    ).scalar_one_or_none()
 
 
 def revoke_token(session: Session, record: ApiToken, *, actor: str) -> None:
@@ -233,14 +236,21 @@ def create_session(session: Session, *, user: User, lifetime_s: int) -> IssuedSe
 
 
 def resolve_session(session: Session, cookie_value: str) -> WebSession | None:
-    record = session.execute(
-        select(WebSession).where(WebSession.token_hash == hash_token(cookie_value))
+    """The live browser session for a cookie, with its user loaded, or None.
+
+    One query on the unique ``token_hash`` index, joined to the user (no lazy load).
+    """
+    return session.execute(
+        select(WebSession)
+        .join(User, WebSession.user_id == User.id)
+        .options(contains_eager(WebSession.user))
+        .where(
+            WebSession.token_hash == hash_token(cookie_value),
+            WebSession.revoked_at.is_(None),
+            WebSession.expires_at > utcnow(),
+            User.is_active.is_(True),
+        )
     ).scalar_one_or_none()
-    if record is None or record.revoked_at is not None or record.expires_at <= utcnow():
-        return None
-    if not record.user.is_active:
-        return None
-    return record
 
 
 def revoke_session(session: Session, record: WebSession) -> None:

@@ -1,25 +1,37 @@
-"""Bench operations shared by the REST API and the bench pages."""
+"""The bench use cases: create a bench, see it, act on it, read its log and its truth.
+
+Shared by the REST API and the pages (and by the procedures later). Each function owns its
+transactions (``app/db/session.py``): reads end before anything is computed; an action is
+computed from the loaded state first and then stored in one short write transaction that
+advances the bench's sequence by compare-and-set, so concurrent writers (threads or server
+processes) serialise on the database and none holds its lock while the simulation runs.
+
+The state of a bench is rebuilt from the newest snapshot plus the events after it
+(DESIGN.md §2); a per-process cache keeps the newest serialised state of recently used
+benches, validated against the stored chain hash, so a second worker or a restarted server
+always rebuilds exactly the stored history.
+"""
 
 from __future__ import annotations
 
 import json
+import random
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
-from fastapi import HTTPException
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.attributes import set_committed_value
 
+from app.db import benches as store
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import (
-    AppliedAction,
-    StaleSequenceError,
-    apply_action,
-    create_bench,
-    list_events,
-    list_platforms,
-    load_bench,
-    lock_bench,
-)
+from app.db.models import Site
+from app.db.session import end_read, writing
 from app.schemas.benches import (
     BenchCreate,
     BenchEventPublic,
@@ -27,32 +39,166 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
-from app.sim import ActionNotAllowed, InvalidAction
+from app.services.errors import Invalid, NotAllowedNow, NotFound, Stale
+from app.sim import ActionNotAllowed, Bench, InvalidAction, validate_params
 
-__all__ = ["act", "bench_public", "create_from", "event_public", "get_bench_or_404", "summary"]
+__all__ = [
+    "AppliedAction",
+    "LoadedBench",
+    "act",
+    "bench_public",
+    "create_bench",
+    "event_public",
+    "events_public",
+    "get_bench",
+    "list_summaries",
+    "load",
+    "state_cache",
+    "summary",
+    "truth",
+]
+
+#: How often an action is computed optimistically when another process stored an event
+#: meanwhile (with a short random back-off between tries); then it takes the bench's lock.
+OPTIMISTIC_ATTEMPTS = 4
+_BACKOFF_S = 0.002
+_CACHE_SIZE = 256
 
 
-def create_from(session: Session, body: BenchCreate, *, actor: str | None) -> BenchRecord:
-    """Create (and commit) a bench from the validated create request: the API and the page."""
-    record = create_bench(
-        session,
-        name=body.name,
-        latitude_deg=body.latitude_deg,
-        seed=body.seed,
-        readout_device=body.readout_device,
-        earth_preset=body.earth_preset,
-        site_id=body.site_id,
-        actor=actor,
-    )
-    session.commit()
-    return record
+# --- the per-process state cache ----------------------------------------------------------
 
 
-def get_bench_or_404(session: Session, bench_id: int) -> BenchRecord:
-    record = session.get(BenchRecord, bench_id)
+@dataclass(frozen=True)
+class _Cached:
+    sequence: int
+    chain_hash: str
+    state: str
+
+
+class _StateCache:
+    """bench id → the serialised state after one event, with that event's chain hash."""
+
+    def __init__(self, size: int) -> None:
+        self._size = size
+        self._data: OrderedDict[int, _Cached] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, bench_id: int) -> _Cached | None:
+        with self._lock:
+            item = self._data.get(bench_id)
+            if item is not None:
+                self._data.move_to_end(bench_id)
+            return item
+
+    def put(self, bench_id: int, item: _Cached) -> None:
+        with self._lock:
+            current = self._data.get(bench_id)
+            if current is not None and current.sequence > item.sequence:
+                return  # a newer state is already cached
+            self._data[bench_id] = item
+            self._data.move_to_end(bench_id)
+            while len(self._data) > self._size:
+                self._data.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+
+
+state_cache = _StateCache(_CACHE_SIZE)
+
+_bench_locks: dict[int, threading.Lock] = {}
+_bench_locks_guard = threading.Lock()
+
+
+@contextmanager
+def _serialised(bench_id: int) -> Iterator[None]:
+    """Actions on one bench from this process one at a time (no wasted recomputation); other
+    processes are serialised by the compare-and-set on the bench's sequence."""
+    with _bench_locks_guard:
+        lock = _bench_locks.setdefault(bench_id, threading.Lock())
+    with lock:
+        yield
+
+
+# --- reading ------------------------------------------------------------------------------
+
+
+def get_bench(session: Session, bench_id: int, *, refresh: bool = False) -> BenchRecord:
+    """The bench record, or :class:`NotFound`."""
+    record = store.get_bench(session, bench_id)
+    if record is not None and refresh:
+        session.refresh(record)
     if record is None:
-        raise HTTPException(status_code=404, detail=f"no bench with id {bench_id}")
+        raise NotFound(f"no bench with id {bench_id}")
     return record
+
+
+@dataclass
+class LoadedBench:
+    """A bench rebuilt after event ``sequence`` and the chain hash of that history."""
+
+    bench: Bench
+    sequence: int
+    chain_hash: str
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """What a rebuild needs from the database: a starting state and the events after it."""
+
+    start: int
+    state: str | None
+    chain_hash: str
+    events: list[BenchEvent]
+
+
+def _read_rows(session: Session, record: BenchRecord, *, use_snapshots: bool) -> _Rows:
+    target = record.last_sequence
+    start, state, chain = 0, None, store.genesis_hash(store.bench_config(record))
+    cached = state_cache.get(record.id) if use_snapshots else None
+    if (
+        cached is not None
+        and cached.sequence <= target
+        and store.chain_hash_at(session, record, cached.sequence) == cached.chain_hash
+    ):
+        start, state, chain = cached.sequence, cached.state, cached.chain_hash
+    if use_snapshots and start < target:
+        snapshot = store.latest_snapshot(session, record.id, at_most=target, after=start)
+        snapshot_chain = (
+            store.chain_hash_at(session, record, snapshot.sequence) if snapshot else None
+        )
+        if snapshot is not None and snapshot_chain is not None:
+            start, state, chain = snapshot.sequence, snapshot.state, snapshot_chain
+    events = store.list_events(session, record.id, after=start) if start < target else []
+    return _Rows(start=start, state=state, chain_hash=chain, events=events)
+
+
+def _rebuild(record: BenchRecord, rows: _Rows, *, use_snapshots: bool) -> LoadedBench:
+    config = store.bench_config(record)
+    bench = Bench.from_snapshot(config, json.loads(rows.state)) if rows.state else Bench.new(config)
+    for event in rows.events:
+        bench.apply(event.action, json.loads(event.params), event.sequence)
+    if not rows.events:
+        return LoadedBench(bench=bench, sequence=rows.start, chain_hash=rows.chain_hash)
+    newest = rows.events[-1]
+    if use_snapshots:
+        state_cache.put(
+            record.id, _Cached(newest.sequence, newest.chain_hash, json.dumps(bench.to_snapshot()))
+        )
+    return LoadedBench(bench=bench, sequence=newest.sequence, chain_hash=newest.chain_hash)
+
+
+def load(session: Session, record: BenchRecord, *, use_snapshots: bool = True) -> LoadedBench:
+    """Rebuild the bench state after its newest event (cache → snapshot → replay).
+
+    The rows are read first and the read transaction ended; the replay runs afterwards.
+    ``use_snapshots=False`` replays the whole log from the configuration (an audit of the
+    snapshots and the cache, and the benchmark's worst case).
+    """
+    rows = _read_rows(session, record, use_snapshots=use_snapshots)
+    end_read(session)
+    return _rebuild(record, rows, use_snapshots=use_snapshots)
 
 
 def summary(record: BenchRecord) -> BenchSummary:
@@ -69,8 +215,19 @@ def summary(record: BenchRecord) -> BenchSummary:
     )
 
 
+def list_summaries(session: Session) -> list[BenchSummary]:
+    data = [summary(r) for r in store.list_benches(session)]
+    end_read(session)
+    return data
+
+
 def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
-    state = load_bench(session, record).bench.public_state()
+    """What a technician can see on a bench (never the hidden truth)."""
+    platforms = [
+        PlatformPublic(id=p.id, model=p.model, serial=p.serial)
+        for p in store.list_platforms(session, record.id)
+    ]
+    state = load(session, record).bench.public_state()
     return BenchPublic(
         **summary(record).model_dump(),
         sim_time_s=state["sim_time_s"],
@@ -79,11 +236,14 @@ def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
         table=state.get("table") or {},
         last_action=state.get("last_action"),
         last_readings=state.get("last_readings"),
-        platforms_on_hand=[
-            PlatformPublic(id=p.id, model=p.model, serial=p.serial)
-            for p in list_platforms(session, record.id)
-        ],
+        platforms_on_hand=platforms,
     )
+
+
+def truth(session: Session, record: BenchRecord) -> dict[str, Any]:
+    """The hidden true values now in effect, and the seed (supervisor's view)."""
+    seed = record.seed
+    return {"seed": seed, **load(session, record).bench.truth()}
 
 
 def event_public(event: BenchEvent) -> BenchEventPublic:
@@ -99,8 +259,94 @@ def event_public(event: BenchEvent) -> BenchEventPublic:
     )
 
 
-def events_public(session: Session, bench_id: int) -> list[BenchEventPublic]:
-    return [event_public(e) for e in list_events(session, bench_id)]
+def events_public(
+    session: Session, bench_id: int, *, after: int = 0, limit: int | None = None
+) -> list[BenchEventPublic]:
+    """The ordered event log (or the page of it after sequence ``after``)."""
+    get_bench(session, bench_id)
+    events = store.list_events(session, bench_id, after=after, limit=limit)
+    end_read(session)
+    return [event_public(e) for e in events]
+
+
+# --- writing ------------------------------------------------------------------------------
+
+
+def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> BenchRecord:
+    """Create a bench from the validated create request (the API and the page).
+
+    Raises
+    ------
+    Invalid
+        The site does not exist, or the configuration cannot be simulated.
+    """
+    if body.site_id is not None and session.get(Site, body.site_id) is None:
+        raise Invalid(f"site_id: no site with id {body.site_id}")
+    record = BenchRecord(
+        name=body.name,
+        latitude_deg=body.latitude_deg,
+        seed=body.seed,
+        readout_device=body.readout_device,
+        earth_preset=body.earth_preset,
+    )
+    try:
+        Bench.new(store.bench_config(record))
+    except ValueError as exc:
+        raise Invalid(str(exc)) from None
+    with writing(session):
+        created = store.insert_bench(
+            session,
+            name=body.name,
+            latitude_deg=body.latitude_deg,
+            seed=body.seed,
+            readout_device=body.readout_device,
+            earth_preset=body.earth_preset,
+            site_id=body.site_id,
+            actor=actor,
+        )
+    return created
+
+
+@dataclass(frozen=True)
+class AppliedAction:
+    event: BenchEvent
+    readings: dict[str, Any]
+    bench: Bench
+
+
+class _Overtaken(Exception):
+    """Another writer stored the next event first."""
+
+
+@dataclass(frozen=True)
+class _Computed:
+    sequence: int
+    readings: dict[str, Any]
+    sim_time_s: float
+    chain_hash: str
+    state: str
+    bench: Bench
+
+
+def _compute(loaded: LoadedBench, action: str, params: dict[str, Any]) -> _Computed:
+    """Apply the action to the loaded state (pure computation: no database)."""
+    sequence = loaded.sequence + 1
+    try:
+        result = loaded.bench.apply(action, params, sequence)
+    except InvalidAction as exc:
+        raise Invalid(exc.message) from None
+    except ActionNotAllowed as exc:
+        raise NotAllowedNow(exc.message) from None
+    return _Computed(
+        sequence=sequence,
+        readings=json.loads(json.dumps(result.readings)),
+        sim_time_s=float(result.sim_time_s),
+        chain_hash=store.next_chain_hash(
+            loaded.chain_hash, action, json.dumps(params, sort_keys=True)
+        ),
+        state=json.dumps(loaded.bench.to_snapshot()),
+        bench=loaded.bench,
+    )
 
 
 def act(
@@ -112,39 +358,102 @@ def act(
     actor: str | None,
     expected_sequence: int | None = None,
 ) -> AppliedAction:
-    """Apply one action under the bench's lock and commit it; map sim errors to HTTP errors.
+    """Apply one action to a bench and store its event.
 
-    409: the bench is not in the state the action needs, or ``expected_sequence`` is stale.
-    422: unknown action or bad parameter (the message lists what is allowed).
+    The state is loaded and the action computed with no transaction open; then one short write
+    transaction advances the bench's sequence by compare-and-set and appends the event. When
+    another server process stored an event in between, the action is recomputed on the new
+    state (a few times, with a random back-off); should that keep happening, the last try
+    takes the bench's lock first, so every action makes progress.
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    Invalid
+        Unknown action or bad parameter (the message lists what is allowed).
+    NotAllowedNow
+        The bench is not in the state the action needs (the message says what comes first).
+    Stale
+        ``expected_sequence`` given and not the bench's newest sequence.
     """
     if not isinstance(action, str):
-        raise HTTPException(status_code=422, detail="action: required, a string naming the action")
-    record = lock_bench(session, bench_id)
-    if record is None:
-        raise HTTPException(status_code=404, detail=f"no bench with id {bench_id}")
+        raise Invalid("action: required, a string naming the action")
     try:
-        applied = apply_action(
-            session,
-            record,
-            action=action,
-            params=params,
-            actor=actor,
-            expected_sequence=expected_sequence,
-        )
-        session.commit()
+        params = validate_params(action, params)
     except InvalidAction as exc:
-        session.rollback()
-        raise HTTPException(status_code=422, detail=exc.message) from None
-    except ActionNotAllowed as exc:
-        session.rollback()
-        raise HTTPException(status_code=409, detail=exc.message) from None
-    except StaleSequenceError as exc:
-        session.rollback()
-        raise HTTPException(status_code=409, detail=str(exc)) from None
-    except IntegrityError:
-        session.rollback()
-        raise HTTPException(
-            status_code=409,
-            detail="another action on this bench was stored at the same time; reload and retry",
-        ) from None
-    return applied
+        raise Invalid(exc.message) from None
+    with _serialised(bench_id):
+        for attempt in range(OPTIMISTIC_ATTEMPTS):
+            record = get_bench(session, bench_id, refresh=True)
+            _check_expected(expected_sequence, record.last_sequence)
+            computed = _compute(load(session, record), action, params)
+            try:
+                with writing(session):
+                    if not store.claim_next_sequence(session, bench_id, computed.sequence - 1):
+                        raise _Overtaken()
+                    event = _append(session, record, action, params, computed, actor)
+            except (_Overtaken, IntegrityError):
+                _check_expected(expected_sequence, computed.sequence)
+                time.sleep(random.uniform(0, _BACKOFF_S * 2**attempt))
+                continue
+            return _applied(record, event, computed)
+        with writing(session):  # contended by other processes: take the bench's lock first
+            locked = store.lock_bench(session, bench_id)
+            if locked is None:
+                raise NotFound(f"no bench with id {bench_id}")
+            _check_expected(expected_sequence, locked.last_sequence)
+            rows = _read_rows(session, locked, use_snapshots=True)
+            computed = _compute(_rebuild(locked, rows, use_snapshots=True), action, params)
+            if not store.claim_next_sequence(session, bench_id, computed.sequence - 1):
+                raise RuntimeError("bench sequence moved while its row was locked")
+            event = _append(session, locked, action, params, computed, actor)
+        return _applied(locked, event, computed)
+
+
+def _check_expected(expected: int | None, actual: int) -> None:
+    if expected is not None and expected != actual:
+        raise _stale(expected, actual)
+
+
+def _append(
+    session: Session,
+    record: BenchRecord,
+    action: str,
+    params: dict[str, Any],
+    computed: _Computed,
+    actor: str | None,
+) -> BenchEvent:
+    """The rows of one action, inside the caller's write transaction."""
+    event = store.insert_event(
+        session,
+        bench_id=record.id,
+        sequence=computed.sequence,
+        action=action,
+        params=params,
+        readings=computed.readings,
+        sim_time_s=computed.sim_time_s,
+        chain_hash=computed.chain_hash,
+        actor=actor,
+    )
+    if action == "mount_platform":
+        store.register_platform(
+            session, record.id, str(params.get("model")), str(params.get("serial")), actor=actor
+        )
+    if computed.sequence % store.SNAPSHOT_EVERY == 0:
+        store.insert_snapshot(session, record.id, computed.sequence, computed.state)
+    return event
+
+
+def _applied(record: BenchRecord, event: BenchEvent, computed: _Computed) -> AppliedAction:
+    set_committed_value(record, "last_sequence", computed.sequence)
+    state_cache.put(record.id, _Cached(computed.sequence, computed.chain_hash, computed.state))
+    return AppliedAction(event=event, readings=computed.readings, bench=computed.bench)
+
+
+def _stale(expected: int, actual: int) -> Stale:
+    return Stale(
+        f"expected_sequence {expected} is stale: the bench is at sequence {actual}; "
+        "reload the bench and try again",
+        current=actual,
+    )

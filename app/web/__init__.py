@@ -1,15 +1,2 @@
-"""The htmx pages."""
-
-from __future__ import annotations
-
-from fastapi import APIRouter
-
-from app.web import analysis, auth, benches, pages
-
-__all__ = ["router"]
-
-router = APIRouter()
-router.include_router(auth.router)
-router.include_router(pages.router)
-router.include_router(analysis.router)
-router.include_router(benches.router)
+"""The htmx pages. The routers are assembled in ``app.web.router`` (importing this package
+loads no page module, so ``app.errors`` can use ``app.web.templating`` without a cycle)."""

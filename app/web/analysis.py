@@ -20,7 +20,6 @@ from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
 from app.deps import PageUser, csrf_guard
-from app.errors import RANGE_ERROR_TYPES, range_text
 from app.physics.readout import readout_error_budget
 from app.physics.response import compare_rough_alignment
 from app.schemas.analysis import (
@@ -30,6 +29,7 @@ from app.schemas.analysis import (
     LoopGainsIn,
     PlatformsRequiredIn,
 )
+from app.schemas.messages import RANGE_ERROR_TYPES, range_text
 from app.services import analysis as svc
 from app.stats.acceptance import acceptance_probabilities, table_sigma_from_platforms
 from app.stats.averaging import confidence_curves

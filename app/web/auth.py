@@ -10,20 +10,12 @@ from fastapi import APIRouter, Depends, Form, Request
 from fastapi.responses import RedirectResponse, Response
 from sqlalchemy.orm import Session
 
-from app.db.models import Role
-from app.db.users import (
-    MIN_PASSWORD_LENGTH,
-    USERNAME_PATTERN,
-    authenticate,
-    count_users,
-    create_session,
-    create_user,
-    login_wait_s,
-    record_login_attempt,
-    resolve_session,
-    revoke_session,
-)
+from app.db.session import end_read
+from app.db.users import resolve_session
 from app.deps import CSRF_COOKIE, SESSION_COOKIE, SessionDep, SettingsDep, csrf_guard
+from app.services import accounts
+from app.services.accounts import MIN_PASSWORD_LENGTH, USERNAME_PATTERN
+from app.services.errors import Conflict, Invalid, Throttled, Unauthenticated
 from app.web.templating import render
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
@@ -50,6 +42,7 @@ def _anonymous_csrf(request: Request, session: Session) -> tuple[str, bool]:
     (re-login), else a double-submit cookie's (made fresh when absent)."""
     cookie = request.cookies.get(SESSION_COOKIE)
     record = resolve_session(session, cookie) if cookie else None
+    end_read(session)
     if record is not None:
         return record.csrf_token, False
     token = request.cookies.get(CSRF_COOKIE)
@@ -98,29 +91,18 @@ def _login_form(
 
 @router.get("/login")
 def login_page(request: Request, session: SessionDep, next: str = "/") -> Response:
-    if count_users(session) == 0:
+    if accounts.user_count(session) == 0:
         return RedirectResponse("/setup", status_code=303)
     return _login_form(request, session, next_url=_safe_next(next))
 
 
-def _start_session(
-    request: Request, session: SessionDep, settings: SettingsDep, user_id: int, next_url: str
+def _session_response(
+    request: Request, settings: SettingsDep, cookie_value: str, next_url: str
 ) -> Response:
-    from app.db.models import User
-
-    old = request.cookies.get(SESSION_COOKIE)
-    if old:
-        record = resolve_session(session, old)
-        if record is not None:
-            revoke_session(session, record)
-    user = session.get(User, user_id)
-    assert user is not None
-    issued = create_session(session, user=user, lifetime_s=settings.session_lifetime_s)
-    session.commit()
     response = RedirectResponse(_safe_next(next_url), status_code=303)
     response.set_cookie(
         SESSION_COOKIE,
-        issued.cookie_value,
+        cookie_value,
         max_age=settings.session_lifetime_s,
         httponly=True,
         samesite="lax",
@@ -152,50 +134,43 @@ def login_submit(
             next_url=next_url,
             status_code=422,
         )
-    wait = login_wait_s(
-        session,
-        username=username,
-        address=address,
-        max_failures=settings.login_max_failures,
-        window_s=settings.login_window_s,
-    )
-    if wait:
-        minutes, seconds = divmod(wait, 60)
-        wait_text = f"{minutes} min {seconds} s" if minutes else f"{seconds} s"
+    try:
+        logged_in = accounts.log_in(
+            session,
+            username=username,
+            password=password,
+            address=address,
+            max_failures=settings.login_max_failures,
+            window_s=settings.login_window_s,
+            lifetime_s=settings.session_lifetime_s,
+            old_cookie=request.cookies.get(SESSION_COOKIE),
+        )
+    except Throttled as exc:
         response = _login_form(
             request,
             session,
-            error=f"Too many failed logins for {username!r} from this address. "
-            f"Try again in {wait_text}.",
+            error=exc.message,
             username=username,
             next_url=next_url,
             status_code=429,
         )
-        response.headers["Retry-After"] = str(wait)
+        response.headers["Retry-After"] = str(exc.wait_s)
         return response
-    user = authenticate(session, username, password)
-    record_login_attempt(session, username=username, address=address, succeeded=user is not None)
-    session.commit()
-    if user is None:
+    except Unauthenticated as exc:
         return _login_form(
             request,
             session,
-            error="Wrong username or password.",
+            error=exc.message,
             username=username,
             next_url=next_url,
             status_code=401,
         )
-    return _start_session(request, session, settings, user.id, next_url)
+    return _session_response(request, settings, logged_in.cookie_value, next_url)
 
 
 @router.post("/logout")
 def logout(request: Request, session: SessionDep) -> Response:
-    cookie = request.cookies.get(SESSION_COOKIE)
-    if cookie:
-        record = resolve_session(session, cookie)
-        if record is not None:
-            revoke_session(session, record)
-            session.commit()
+    accounts.log_out(session, request.cookies.get(SESSION_COOKIE))
     response = RedirectResponse("/login", status_code=303)
     response.delete_cookie(SESSION_COOKIE, path="/")
     return response
@@ -227,7 +202,7 @@ def _setup_form(
 
 @router.get("/setup")
 def setup_page(request: Request, session: SessionDep) -> Response:
-    if count_users(session) > 0:
+    if accounts.user_count(session) > 0:
         return RedirectResponse("/login", status_code=303)
     return _setup_form(request, session)
 
@@ -242,7 +217,7 @@ def setup_submit(
     password: Annotated[str, Form(max_length=1000)] = "",
     password_repeat: Annotated[str, Form(max_length=1000)] = "",
 ) -> Response:
-    if count_users(session) > 0:
+    if accounts.user_count(session) > 0:
         return RedirectResponse("/login", status_code=303)
     username = username.strip()
     errors: dict[str, str] = {}
@@ -252,6 +227,15 @@ def setup_submit(
         errors["password"] = f"At least {MIN_PASSWORD_LENGTH} characters."
     elif password != password_repeat:
         errors["password_repeat"] = "The two passwords differ."
+    if not errors:
+        try:
+            accounts.setup_first_admin(
+                session, username=username, full_name=full_name.strip(), password=password
+            )
+        except Conflict:
+            return RedirectResponse("/login", status_code=303)
+        except Invalid as exc:
+            errors["username"] = exc.message
     if errors:
         return _setup_form(
             request,
@@ -260,8 +244,13 @@ def setup_submit(
             values={"username": username, "full_name": full_name},
             status_code=422,
         )
-    user = create_user(
-        session, username=username, password=password, role=Role.admin, full_name=full_name.strip()
+    logged_in = accounts.log_in(
+        session,
+        username=username,
+        password=password,
+        address=request.client.host if request.client else "unknown",
+        max_failures=settings.login_max_failures,
+        window_s=settings.login_window_s,
+        lifetime_s=settings.session_lifetime_s,
     )
-    session.flush()
-    return _start_session(request, session, settings, user.id, "/")
+    return _session_response(request, settings, logged_in.cookie_value, "/")

@@ -28,15 +28,17 @@ from fastapi.responses import RedirectResponse, Response
 from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
-from app.api.csvout import csv_response
+from app.csvout import csv_response
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import list_benches, list_events, load_bench
+from app.db.benches import list_benches, list_events
 from app.db.models import ReadoutDevice, Role, Site, User
 from app.db.sites import list_sites
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.errors import status_for
 from app.physics.earth import PRESETS
 from app.schemas.benches import MAX_SEED, BenchCreate
 from app.services import benches as svc
+from app.services.errors import DomainError, Invalid, NotFound, Stale
 from app.sim import ACTIONS, ActionSpec, ParamSpec
 from app.web.templating import render
 
@@ -573,7 +575,7 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
 
 
 def _truth_context(session: Session, record: BenchRecord) -> dict[str, Any]:
-    truth = load_bench(session, record).bench.truth()
+    truth = svc.truth(session, record)
     return {"truth": truth, "grade": grade(truth)}
 
 
@@ -630,7 +632,7 @@ def bench_page(
     session: SessionDep,
     run: int | None = None,
 ) -> Response:
-    record = svc.get_bench_or_404(session, bench_id)
+    record = svc.get_bench(session, bench_id)
     return render(
         request,
         "benches/bench.html",
@@ -648,7 +650,7 @@ def bench_strip_chart(
     sequence: int | None = None,
 ) -> Response:
     """The strip chart of one drift run (htmx: the ``strip_chart`` block)."""
-    record = svc.get_bench_or_404(session, bench_id)
+    record = svc.get_bench(session, bench_id)
     context = _bench_context(request, session, record, user, chart_sequence=sequence)
     if sequence is not None and context["chart"] is None:
         raise HTTPException(
@@ -663,7 +665,7 @@ def bench_truth(
     request: Request, bench_id: int, user: SupervisorPage, session: SessionDep
 ) -> Response:
     """The hidden truth and the grade (supervisor or admin only)."""
-    record = svc.get_bench_or_404(session, bench_id)
+    record = svc.get_bench(session, bench_id)
     return render(
         request,
         "benches/bench.html",
@@ -675,7 +677,7 @@ def bench_truth(
 @router.get("/benches/{bench_id}/events.csv")
 def bench_events_csv(bench_id: int, user: PageUser, session: SessionDep) -> Response:
     """The event log as CSV for the logged-in user (same columns as the REST API's)."""
-    svc.get_bench_or_404(session, bench_id)
+    svc.get_bench(session, bench_id)
     return csv_response(
         svc.events_public(session, bench_id),
         ["id", "sequence", "action", "params", "readings", "sim_time_s", "user", "at"],
@@ -700,7 +702,7 @@ def bench_action(
     form: FormFields,
 ) -> Response:
     """Apply one action from a control form; htmx gets the live block (or the error box)."""
-    record = svc.get_bench_or_404(session, bench_id)
+    record = svc.get_bench(session, bench_id)
     name = (form.get("action") or "").strip()
     status = 200
     feedback: dict[str, Any]
@@ -722,14 +724,14 @@ def bench_action(
         }
     except ActionFormError as exc:
         status, feedback = 422, {"ok": False, "status": 422, "message": exc.message}
-    except HTTPException as exc:
-        if exc.status_code == 404:
-            raise
-        status = exc.status_code
-        feedback = {"ok": False, "status": status, "message": str(exc.detail)}
-        if "stale" in str(exc.detail):
+    except NotFound:
+        raise
+    except DomainError as exc:
+        status = status_for(exc)
+        feedback = {"ok": False, "status": status, "message": exc.message}
+        if isinstance(exc, Stale):
             feedback["stale"] = True
-    session.refresh(record)
+    record = svc.get_bench(session, bench_id, refresh=True)
     target = name if name in ACTIONS else "general"
     htmx = bool(request.headers.get("hx-request"))
     if not feedback["ok"] and htmx:
@@ -773,7 +775,7 @@ def _benches_page(
 ) -> Response:
     rows = []
     for record in list_benches(session):
-        state = load_bench(session, record).bench.public_state()
+        state = svc.load(session, record).bench.public_state()
         rows.append({"record": record, "platform": state.get("platform")})
     sites = list_sites(session)
     session.commit()  # everything is read: do not hold the database while the page renders
@@ -873,9 +875,9 @@ def benches_create(
         errors["latitude_deg"] = "Enter the latitude in degrees (north positive), or choose a site."
     if body is not None and not errors:
         try:
-            record = svc.create_from(session, body, actor=user.username)
+            record = svc.create_bench(session, body, actor=user.username)
             return RedirectResponse(f"/benches/{record.id}", status_code=303)
-        except ValueError as exc:
-            session.rollback()
-            errors["latitude_deg"] = str(exc)
+        except Invalid as exc:
+            key = exc.message.split(":", 1)[0] if ":" in exc.message else "latitude_deg"
+            errors[key if key in values else "latitude_deg"] = exc.message
     return _benches_page(request, session, errors=errors, values=values, status_code=422)

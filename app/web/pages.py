@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import math
-from datetime import timedelta
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Form, HTTPException, Request
+from fastapi import APIRouter, Depends, Form, Request
 from fastapi.responses import RedirectResponse, Response
-from sqlalchemy import select
 
 from app.db.base import utcnow
-from app.db.benches import list_benches
-from app.db.models import ApiToken, ReadoutDevice, Role, User
-from app.db.sites import MAX_GYROCOMPASS_LATITUDE_DEG, SiteExistsError, create_site, list_sites
-from app.db.users import create_token, revoke_token
+from app.db.models import ReadoutDevice, Role, User
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.physics.loops import MAX_LATITUDE_DEG
+from app.schemas.sites import SiteCreate
+from app.services import accounts, sites
+from app.services import benches as bench_service
+from app.services.errors import Conflict, Invalid
 from app.web.templating import render
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
@@ -30,14 +30,13 @@ READOUT_LABELS = {
 
 @router.get("/")
 def dashboard(request: Request, user: PageUser, session: SessionDep) -> Response:
-    sites = list_sites(session)
     return render(
         request,
         "dashboard.html",
         {
             "title": "Dashboard",
-            "sites": sites,
-            "benches": list_benches(session),
+            "sites": sites.list_sites(session),
+            "benches": bench_service.list_summaries(session),
             "readout_labels": READOUT_LABELS,
         },
     )
@@ -56,11 +55,11 @@ def _sites_page(
         "sites.html",
         {
             "title": "Sites",
-            "sites": list_sites(session),
+            "sites": sites.list_sites(session),
             "errors": errors or {},
             "values": values or {},
             "readout_labels": READOUT_LABELS,
-            "max_latitude": MAX_GYROCOMPASS_LATITUDE_DEG,
+            "max_latitude": MAX_LATITUDE_DEG,
         },
         status_code=status_code,
         hx_block="content",
@@ -110,8 +109,8 @@ def sites_create(
     lat = _parse_float(
         latitude_deg,
         "latitude_deg",
-        -MAX_GYROCOMPASS_LATITUDE_DEG,
-        MAX_GYROCOMPASS_LATITUDE_DEG,
+        -MAX_LATITUDE_DEG,
+        MAX_LATITUDE_DEG,
         errors,
     )
     unc = _parse_float(latitude_uncertainty_arcmin, "latitude_uncertainty_arcmin", 0, 60, errors)
@@ -122,21 +121,18 @@ def sites_create(
         device = ReadoutDevice.synchro_bridge
     if not errors:
         try:
-            create_site(
-                session,
+            body = SiteCreate(
                 name=name,
                 latitude_deg=lat,
                 latitude_uncertainty_arcmin=unc,
                 readout_device=device,
                 table_model=table_model.strip(),
                 platform_model=platform_model.strip(),
-                actor=user,
             )
-            session.commit()
+            sites.create_site(session, body, actor=user)
             return RedirectResponse("/sites", status_code=303)
-        except SiteExistsError as exc:
-            session.rollback()
-            errors["name"] = str(exc)
+        except (Conflict, Invalid) as exc:
+            errors["name"] = exc.message.removeprefix("name: ")
     return _sites_page(request, session, errors=errors, values=values, status_code=422)
 
 
@@ -191,11 +187,7 @@ def _account_page(
     status_code: int = 200,
     error: str | None = None,
 ) -> Response:
-    tokens = list(
-        session.execute(
-            select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
-        ).scalars()
-    )
+    tokens = accounts.list_tokens(session, user)
     return render(
         request,
         "account.html",
@@ -224,7 +216,7 @@ def account_token_create(
     label: Annotated[str, Form(max_length=200)] = "",
     expires_in_days: Annotated[str, Form(max_length=10)] = "",
 ) -> Response:
-    expires = None
+    days = None
     if expires_in_days.strip():
         if not expires_in_days.strip().isdigit() or not 1 <= int(expires_in_days) <= 3650:
             return _account_page(
@@ -234,9 +226,8 @@ def account_token_create(
                 status_code=422,
                 error="Expiry must be a whole number of days from 1 to 3650.",
             )
-        expires = utcnow() + timedelta(days=int(expires_in_days))
-    issued = create_token(session, user=user, label=label.strip(), expires_at=expires)
-    session.commit()
+        days = int(expires_in_days)
+    issued = accounts.issue_token(session, user, label=label.strip(), expires_in_days=days)
     return _account_page(request, user, session, new_token=issued.token)
 
 
@@ -244,9 +235,5 @@ def account_token_create(
 def account_token_revoke(
     request: Request, token_id: int, user: PageUser, session: SessionDep
 ) -> Response:
-    record = session.get(ApiToken, token_id)
-    if record is None or record.user_id != user.id:
-        raise HTTPException(status_code=404, detail=f"You have no token with id {token_id}.")
-    revoke_token(session, record, actor=user.username)
-    session.commit()
+    accounts.revoke_own_token(session, user, token_id)
     return _account_page(request, user, session)

@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from sqlalchemy.orm import Session
 
-from app.db.benches import state_cache
+from app.services.benches import state_cache
 from app.db.models import User
 from app.sim import Bench, BenchConfig
 from tests.conftest import bearer

@@ -1,7 +1,10 @@
 """Two clients acting on one bench at once: actions are serialised, nothing lost or duplicated.
 
 These tests commit for real (each thread has its own session, as two workers would), so they
-clean up the bench they make.
+clean up the bench they make. Within one process the service serialises actions on a bench with
+a lock; across processes the compare-and-set on the bench's sequence does. The tests run both
+ways: ``one_process`` keeps the lock, ``many_processes`` removes it, so the threads race on the
+database as separate server processes would.
 """
 
 from __future__ import annotations
@@ -9,16 +12,31 @@ from __future__ import annotations
 import json
 import threading
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
-from fastapi import HTTPException
 from sqlalchemy import Engine, delete, select
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import create_bench, list_events, load_bench, state_cache
-from app.services.benches import act
+from app.db.benches import list_events
+from app.schemas.benches import BenchCreate
+from app.services import benches as svc
+from app.services.benches import act, state_cache
+from app.services.errors import Stale
 from app.sim import Bench, BenchConfig
+
+
+@contextmanager
+def _no_lock(_bench_id: int) -> Iterator[None]:
+    yield
+
+
+@pytest.fixture(params=["one_process", "many_processes"], autouse=True)
+def processes(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    if request.param == "many_processes":
+        monkeypatch.setattr(svc, "_serialised", _no_lock)
+    return str(request.param)
 
 
 @pytest.fixture
@@ -29,9 +47,8 @@ def factory(engine: Engine) -> sessionmaker[Session]:
 @pytest.fixture
 def bench_id(factory: sessionmaker[Session]) -> Iterator[int]:
     with factory() as session:
-        record = create_bench(session, name="concurrent", latitude_deg=40.0, seed=5)
-        session.commit()
-        bid = record.id
+        body = BenchCreate(name="concurrent", latitude_deg=40.0, seed=5)
+        bid = svc.create_bench(session, body, actor="test").id
     yield bid
     with factory() as session:
         session.execute(delete(BenchRecord).where(BenchRecord.id == bid))
@@ -79,7 +96,7 @@ def test_parallel_actions_are_serialised(factory: sessionmaker[Session], bench_i
                 e.readings
             )
         state_cache.clear()
-        rebuilt = load_bench(session, record, use_snapshots=False).bench
+        rebuilt = svc.load(session, record, use_snapshots=False).bench
         assert rebuilt.public_state() == fresh.public_state()
 
 
@@ -101,8 +118,8 @@ def test_same_expected_sequence_one_wins(factory: sessionmaker[Session], bench_i
                     expected_sequence=0,
                 )
                 code = 200
-            except HTTPException as exc:
-                code = exc.status_code
+            except Stale:
+                code = 409
         with lock:
             outcomes.append(code)
 

@@ -15,9 +15,10 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.bench_models import BenchRecord
-from app.db.benches import create_bench, load_bench
 from app.db.models import ReadoutDevice, User
-from app.db.sites import create_site
+from app.db.sites import insert_site
+from app.schemas.benches import BenchCreate
+from app.services import benches as svc
 from app.sim import ACTIONS
 from app.web.benches import format_hms, grade, parse_action_form, table_drawing
 from tests.conftest import csrf_from, login
@@ -26,9 +27,9 @@ HX = {"HX-Request": "true"}
 
 
 def _bench(db: Session, name: str = "Van 3", seed: int = 11) -> BenchRecord:
-    record = create_bench(db, name=name, latitude_deg=40.0, seed=seed, actor="tech")
-    db.commit()
-    return record
+    return svc.create_bench(
+        db, BenchCreate(name=name, latitude_deg=40.0, seed=seed), actor="tech"
+    )
 
 
 def _act(
@@ -92,7 +93,7 @@ def test_create_bench_via_form(client: TestClient, technician: User, db: Session
 
 
 def test_create_bench_from_site_latitude(client: TestClient, supervisor: User, db: Session) -> None:
-    site = create_site(
+    site = insert_site(
         db, name="Rolla", latitude_deg=37.95, readout_device=ReadoutDevice.synchro_bridge
     )
     db.commit()
@@ -227,7 +228,7 @@ def test_choice_and_number_params_are_converted(
     assert screw.status_code == 200, screw.text
     barrel = _act(client, record.id, token, "rotate_barrel", degrees="-2.5")
     assert barrel.status_code == 200
-    state = load_bench(db, db.get(BenchRecord, record.id)).bench.public_state()  # type: ignore[arg-type]
+    state = svc.load(db, db.get(BenchRecord, record.id)).bench.public_state()  # type: ignore[arg-type]
     assert state["table"]["leveling_screw_turns"]["2"] == 1.5
     assert state["table"]["barrel_scale_deg"] == pytest.approx(357.5)
     assert parse_action_form({"action": "slew_azimuth", "degrees": "-90"})[1] == {"degrees": -90}
@@ -391,7 +392,7 @@ def test_drift_run_strip_chart(client: TestClient, technician: User, db: Session
 
 
 def _truth_markers(db: Session, record: BenchRecord) -> list[str]:
-    truth = load_bench(db, record).bench.truth()
+    truth = svc.load(db, record).bench.truth()
     return [
         "Hidden truth",
         'id="truth-panel"',

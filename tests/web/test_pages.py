@@ -9,7 +9,7 @@ from sqlalchemy.orm import Session
 
 from app.db.audit import verify_audit
 from app.db.models import ReadoutDevice, Site, User
-from app.db.sites import create_site
+from app.db.sites import insert_site
 from app.web.templating import NAV
 from tests.conftest import csrf_from, login
 
@@ -99,11 +99,13 @@ def test_tokens_page_issues_and_revokes(client: TestClient, technician: User) ->
 
 
 def test_dashboard_lists_benches(client: TestClient, technician: User, db: Session) -> None:
-    from app.db.benches import create_bench
+    from app.schemas.benches import BenchCreate
+    from app.services import benches as svc
 
-    create_site(db, name="Van 9", latitude_deg=40.0, readout_device=ReadoutDevice.synchro_bridge)
-    bench = create_bench(db, name="Bench on van 9", latitude_deg=40.0, seed=1)
-    db.commit()
+    insert_site(db, name="Van 9", latitude_deg=40.0, readout_device=ReadoutDevice.synchro_bridge)
+    bench = svc.create_bench(
+        db, BenchCreate(name="Bench on van 9", latitude_deg=40.0, seed=1), actor="tech"
+    )
     login(client, "tech")
     text = client.get("/").text
     assert f'href="/benches/{bench.id}"' in text

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Depends, HTTPException, Query, status
+from fastapi import APIRouter, Body, Depends, Query, status
 
-from app.api.csvout import csv_response
-from app.db.benches import list_benches, load_bench
-from app.db.models import Role, Site, User
+from app.csvout import csv_response
+from app.db.models import Role, User
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.benches import (
     ActionOut,
@@ -20,6 +19,7 @@ from app.schemas.benches import (
     BenchSummary,
 )
 from app.services import benches as svc
+from app.services.errors import Invalid
 from app.sim import actions_table
 
 router = APIRouter(tags=["benches"])
@@ -47,7 +47,7 @@ def get_benches(
     session: SessionDep,
     format: Annotated[Literal["json", "csv"], Query()] = "json",
 ) -> Any:
-    data = [svc.summary(r) for r in list_benches(session)]
+    data = svc.list_summaries(session)
     if format == "csv":
         return csv_response(data, list(BenchSummary.model_fields), "benches.csv")
     return BenchesPublic(data=data, count=len(data))
@@ -60,9 +60,7 @@ def get_benches(
     summary="Create a bench (a simulated tilt table with its instruments)",
 )
 def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCreated:
-    if body.site_id is not None and session.get(Site, body.site_id) is None:
-        raise HTTPException(status_code=422, detail=f"site_id: no site with id {body.site_id}")
-    record = svc.create_from(session, body, actor=user.username)
+    record = svc.create_bench(session, body, actor=user.username)
     return BenchCreated(**svc.summary(record).model_dump(), seed=record.seed)
 
 
@@ -77,7 +75,7 @@ def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
     summary="What a technician can see on a bench (never the hidden truth)",
 )
 def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic:
-    return svc.bench_public(session, svc.get_bench_or_404(session, bench_id))
+    return svc.bench_public(session, svc.get_bench(session, bench_id))
 
 
 @router.get(
@@ -85,8 +83,7 @@ def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic
     summary="The hidden true values now in effect (supervisor or admin)",
 )
 def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
-    record = svc.get_bench_or_404(session, bench_id)
-    return {"seed": record.seed, **load_bench(session, record).bench.truth()}
+    return svc.truth(session, svc.get_bench(session, bench_id))
 
 
 @router.post(
@@ -113,7 +110,7 @@ def post_action(
     if expected is not None and (
         isinstance(expected, bool) or not isinstance(expected, int) or expected < 0
     ):
-        raise HTTPException(status_code=422, detail="expected_sequence: must be a whole number ≥ 0")
+        raise Invalid("expected_sequence: must be a whole number ≥ 0")
     applied = svc.act(
         session,
         bench_id,
@@ -142,9 +139,10 @@ def get_events(
     _user: ApiUser,
     session: SessionDep,
     format: Annotated[Literal["json", "csv"], Query()] = "json",
+    after_sequence: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
+    limit: Annotated[int | None, Query(ge=1, le=100_000)] = None,
 ) -> Any:
-    svc.get_bench_or_404(session, bench_id)
-    events = svc.events_public(session, bench_id)
+    events = svc.events_public(session, bench_id, after=after_sequence, limit=limit)
     if format == "csv":
         return csv_response(
             events,

@@ -5,15 +5,13 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, status
+from fastapi import APIRouter, Depends, status
 from pydantic import Field
-from sqlalchemy import select
 
 from app.api.schemas import ApiModel, RequestModel, UserPublic
-from app.db.base import utcnow
-from app.db.models import ApiToken, Role, User
-from app.db.users import create_token, revoke_token
+from app.db.models import Role, User
 from app.deps import ApiUser, SessionDep, require_api_role
+from app.services import accounts
 
 router = APIRouter(tags=["account"])
 
@@ -48,9 +46,7 @@ def read_me(user: ApiUser) -> UserPublic:
 
 @router.get("/me/tokens", response_model=TokensPublic, summary="Your API tokens")
 def list_tokens(user: ApiUser, session: SessionDep) -> TokensPublic:
-    rows = session.execute(
-        select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id)
-    ).scalars()
+    rows = reversed(accounts.list_tokens(session, user))  # oldest first
     data = [TokenPublic.model_validate(r) for r in rows]
     return TokensPublic(data=data, count=len(data))
 
@@ -62,11 +58,9 @@ def list_tokens(user: ApiUser, session: SessionDep) -> TokensPublic:
     summary="Issue a new token (shown once)",
 )
 def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCreated:
-    from datetime import timedelta
-
-    expires = utcnow() + timedelta(days=body.expires_in_days) if body.expires_in_days else None
-    issued = create_token(session, user=user, label=body.label, expires_at=expires)
-    session.commit()
+    issued = accounts.issue_token(
+        session, user, label=body.label, expires_in_days=body.expires_in_days
+    )
     return TokenCreated(
         **TokenPublic.model_validate(issued.record).model_dump(), token=issued.token
     )
@@ -76,12 +70,7 @@ def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCre
     "/me/tokens/{token_id}", response_model=TokenPublic, summary="Revoke one of your tokens"
 )
 def delete_token(token_id: int, user: ApiUser, session: SessionDep) -> TokenPublic:
-    record = session.get(ApiToken, token_id)
-    if record is None or record.user_id != user.id:
-        raise HTTPException(status_code=404, detail=f"you have no token with id {token_id}")
-    revoke_token(session, record, actor=user.username)
-    session.commit()
-    return TokenPublic.model_validate(record)
+    return TokenPublic.model_validate(accounts.revoke_own_token(session, user, token_id))
 
 
 class UsersPublic(ApiModel):
@@ -93,6 +82,5 @@ class UsersPublic(ApiModel):
 def list_users(
     _admin: Annotated[User, Depends(require_api_role(Role.admin))], session: SessionDep
 ) -> UsersPublic:
-    rows = session.execute(select(User).order_by(User.username)).scalars()
-    data = [UserPublic.model_validate(u) for u in rows]
+    data = [UserPublic.model_validate(u) for u in accounts.list_users(session)]
     return UsersPublic(data=data, count=len(data))

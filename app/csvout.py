@@ -1,4 +1,7 @@
-"""CSV rendering of any listing (API.md: "Any listing as CSV with ?format=csv")."""
+"""CSV rendering of any listing (API.md: "Any listing as CSV with ?format=csv").
+
+Shared by the API (``?format=csv``) and the pages' CSV links, so both give the same columns.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +10,12 @@ import io
 import json
 from collections.abc import Iterable, Sequence
 from datetime import datetime
-from typing import Any, Literal
+from typing import Any
 
-from fastapi import Query
 from fastapi.responses import Response
 from pydantic import BaseModel
 
-__all__ = ["FormatQuery", "csv_response"]
-
-FormatQuery = Literal["json", "csv"]
-FORMAT_QUERY = Query(description="json (default) or csv")
+__all__ = ["csv_response"]
 
 
 def _cell(value: Any) -> Any:

@@ -1,0 +1,225 @@
+"""Account use cases: first run, log in and out, users, API tokens.
+
+Used by the login and account pages, the ``/api/v1/me`` routes and the CLI. Every write is one
+short ``writing`` transaction with its audit entry; checking a password (argon2, deliberately
+slow) happens before the write lock is taken.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from datetime import timedelta
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db import users as store
+from app.db.base import utcnow
+from app.db.models import ApiToken, Role, User
+from app.db.session import end_read, writing
+from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthenticated
+
+__all__ = [
+    "MIN_PASSWORD_LENGTH",
+    "USERNAME_PATTERN",
+    "add_user",
+    "issue_token",
+    "issue_token_for",
+    "list_tokens",
+    "list_users",
+    "log_in",
+    "log_out",
+    "revoke_own_token",
+    "setup_first_admin",
+    "user_count",
+]
+
+USERNAME_PATTERN = store.USERNAME_PATTERN
+MIN_PASSWORD_LENGTH = store.MIN_PASSWORD_LENGTH
+
+
+def user_count(session: Session) -> int:
+    count = store.count_users(session)
+    end_read(session)
+    return count
+
+
+def _check_new_user(username: str, password: str) -> None:
+    if not re.fullmatch(USERNAME_PATTERN, username):
+        raise Invalid("username: 1 to 64 letters, digits, dots, dashes or underscores")
+    if len(password) < MIN_PASSWORD_LENGTH:
+        raise Invalid(f"password: at least {MIN_PASSWORD_LENGTH} characters")
+
+
+def add_user(
+    session: Session,
+    *,
+    username: str,
+    password: str,
+    role: Role,
+    full_name: str = "",
+    actor: str | None = None,
+) -> User:
+    """Create a user (the CLI, the demo).
+
+    Raises
+    ------
+    Invalid
+        Bad username or too short a password.
+    Conflict
+        The username is taken.
+    """
+    _check_new_user(username, password)
+    with writing(session):
+        if store.get_user_by_username(session, username) is not None:
+            raise Conflict(f"username: user {username!r} already exists")
+        return store.create_user(
+            session,
+            username=username,
+            password=password,
+            role=role,
+            full_name=full_name,
+            actor=actor,
+        )
+
+
+def setup_first_admin(session: Session, *, username: str, full_name: str, password: str) -> User:
+    """Create the first admin of an empty database (the first-run page).
+
+    Raises
+    ------
+    Conflict
+        Users exist already: the first run is over.
+    """
+    _check_new_user(username, password)
+    with writing(session):
+        if store.count_users(session) > 0:
+            raise Conflict("the first administrator exists already; log in instead")
+        return store.create_user(
+            session, username=username, password=password, role=Role.admin, full_name=full_name
+        )
+
+
+@dataclass(frozen=True)
+class LoggedIn:
+    user: User
+    cookie_value: str
+
+
+def log_in(
+    session: Session,
+    *,
+    username: str,
+    password: str,
+    address: str,
+    max_failures: int,
+    window_s: int,
+    lifetime_s: int,
+    old_cookie: str | None = None,
+) -> LoggedIn:
+    """Check a login and start a browser session with a fresh id.
+
+    Raises
+    ------
+    Throttled
+        Too many failures for this user and address within the window.
+    Unauthenticated
+        Wrong username or password (the failure is recorded).
+    """
+    wait = store.login_wait_s(
+        session, username=username, address=address, max_failures=max_failures, window_s=window_s
+    )
+    if wait:
+        end_read(session)
+        minutes, seconds = divmod(wait, 60)
+        wait_text = f"{minutes} min {seconds} s" if minutes else f"{seconds} s"
+        raise Throttled(
+            f"Too many failed logins for {username!r} from this address. Try again in {wait_text}.",
+            wait_s=wait,
+        )
+    user = store.authenticate(session, username, password)  # argon2: outside the write lock
+    end_read(session)
+    with writing(session):
+        store.record_login_attempt(
+            session, username=username, address=address, succeeded=user is not None
+        )
+        if user is None:
+            refused = True
+        else:
+            refused = False
+            if old_cookie:
+                old = store.resolve_session(session, old_cookie)
+                if old is not None:
+                    store.revoke_session(session, old)
+            issued = store.create_session(session, user=user, lifetime_s=lifetime_s)
+    if refused or user is None:
+        raise Unauthenticated("Wrong username or password.")
+    return LoggedIn(user=user, cookie_value=issued.cookie_value)
+
+
+def log_out(session: Session, cookie: str | None) -> None:
+    """End the browser session of ``cookie`` (nothing to do for an unknown one)."""
+    if not cookie:
+        return
+    with writing(session):
+        record = store.resolve_session(session, cookie)
+        if record is not None:
+            store.revoke_session(session, record)
+
+
+def list_tokens(session: Session, user: User) -> list[ApiToken]:
+    rows = list(
+        session.execute(
+            select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
+        ).scalars()
+    )
+    end_read(session)
+    return rows
+
+
+def issue_token(
+    session: Session,
+    user: User,
+    *,
+    label: str = "",
+    expires_in_days: int | None = None,
+    actor: str | None = None,
+) -> store.IssuedToken:
+    """Issue an API token; the plain token is in the result, once."""
+    if expires_in_days is not None and not 1 <= expires_in_days <= 3650:
+        raise Invalid("expires_in_days: a whole number of days from 1 to 3650")
+    expires = utcnow() + timedelta(days=expires_in_days) if expires_in_days else None
+    with writing(session):
+        return store.create_token(session, user=user, label=label, expires_at=expires, actor=actor)
+
+
+def issue_token_for(session: Session, username: str, *, label: str, actor: str) -> str:
+    """Issue a token for the user named ``username`` (the CLI); return the plain token."""
+    user = store.get_user_by_username(session, username)
+    if user is None:
+        end_read(session)
+        raise NotFound(f"no user named {username!r} (create one with 'surveyless user add')")
+    return issue_token(session, user, label=label, actor=actor).token
+
+
+def revoke_own_token(session: Session, user: User, token_id: int) -> ApiToken:
+    """Revoke one of ``user``'s tokens at once.
+
+    Raises
+    ------
+    NotFound
+        ``user`` has no token with that id.
+    """
+    with writing(session):
+        record = session.get(ApiToken, token_id)
+        if record is None or record.user_id != user.id:
+            raise NotFound(f"you have no token with id {token_id}")
+        store.revoke_token(session, record, actor=user.username)
+    return record
+
+
+def list_users(session: Session) -> list[User]:
+    rows = list(session.execute(select(User).order_by(User.username)).scalars())
+    end_read(session)
+    return rows

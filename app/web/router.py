@@ -1,0 +1,15 @@
+"""Every page router, included in one place."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.web import analysis, auth, benches, pages
+
+__all__ = ["router"]
+
+router = APIRouter()
+router.include_router(auth.router)
+router.include_router(pages.router)
+router.include_router(analysis.router)
+router.include_router(benches.router)
