@@ -23,10 +23,10 @@ from sqlalchemy import select, text
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import create_bench, load_bench, state_cache
 from app.db.migrate import upgrade
 from app.db.session import make_engine
-from app.services.benches import act
+from app.schemas.benches import BenchCreate
+from app.services.benches import act, create_bench, load, state_cache
 
 CYCLE = [
     ("read_synchros", {}),
@@ -42,9 +42,8 @@ CYCLE = [
 
 def _populate(factory: sessionmaker[Session], n_events: int) -> int:
     with factory() as session:
-        bench = create_bench(session, name="bench", latitude_deg=40.0, seed=3)
-        session.commit()
-        bench_id = bench.id
+        body = BenchCreate(name="bench", latitude_deg=40.0, seed=3)
+        bench_id = create_bench(session, body, actor="bench").id
     setup = [
         ("mount_platform", {"model": "LN-12", "serial": "B-1"}),
         ("set_mode", {"mode": "align"}),
@@ -79,7 +78,7 @@ def run(n_events: int = 1000) -> dict[str, float]:
             with factory() as session:
                 record = session.get(BenchRecord, bench_id)
                 assert record is not None
-                load_bench(session, record, use_snapshots=use_snapshots)
+                load(session, record, use_snapshots=use_snapshots)
 
         def read_rows() -> None:
             with factory() as session:
