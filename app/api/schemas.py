@@ -22,6 +22,10 @@ ERROR_RESPONSES: dict[int | str, dict[str, object]] = {
         "model": ErrorBody,
         "description": "Invalid input: the message names the field and its range",
     },
+    503: {
+        "model": ErrorBody,
+        "description": "The database is busy: retry after the `Retry-After` seconds",
+    },
 }
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter
 
 from app.api.schemas import AuditVerifyPublic
-from app.db.audit import verify_audit
 from app.deps import ApiUser, SessionDep
+from app.services import audit as svc
 
 router = APIRouter(tags=["audit"])
 
@@ -17,7 +17,7 @@ router = APIRouter(tags=["audit"])
     summary="Recompute the audit hash chain and report the first bad entry",
 )
 def audit_verify(_user: ApiUser, session: SessionDep) -> AuditVerifyPublic:
-    result = verify_audit(session)
+    result = svc.verify(session)
     return AuditVerifyPublic(
         ok=result.ok, entries=result.entries, first_bad_entry=result.first_bad_entry
     )
