@@ -27,9 +27,7 @@ HX = {"HX-Request": "true"}
 
 
 def _bench(db: Session, name: str = "Van 3", seed: int = 11) -> BenchRecord:
-    return svc.create_bench(
-        db, BenchCreate(name=name, latitude_deg=40.0, seed=seed), actor="tech"
-    )
+    return svc.create_bench(db, BenchCreate(name=name, latitude_deg=40.0, seed=seed), actor="tech")
 
 
 def _act(
