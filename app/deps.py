@@ -5,9 +5,9 @@ checks and CSRF protection.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import AsyncIterator, Callable, Coroutine
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 from urllib.parse import quote
 
 from fastapi import Depends, HTTPException, Request, status
@@ -16,8 +16,8 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
-from app.db.session import end_read, session_scope
-from app.db.users import resolve_session, resolve_token
+from app.db.session import end_read
+from app.db.users import Principal, resolve_session, resolve_token
 from app.security import constant_time_equal
 
 __all__ = [
@@ -44,31 +44,30 @@ CSRF_HEADER = "x-csrf-token"
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
 
-def get_db(request: Request) -> Iterator[Session]:
-    yield from session_scope(request.app.state.session_factory)
+async def get_db(request: Request) -> AsyncIterator[Session]:
+    """The request's database session.
+
+    The dependencies of this module are ``async``: FastAPI runs a synchronous dependency in a
+    worker thread, and each such hop costs more than the work these do (create a session, one
+    indexed lookup); the handler itself still runs in a worker thread when it is synchronous.
+    """
+    session: Session = request.app.state.session_factory()
+    try:
+        yield session
+    except BaseException:
+        session.rollback()
+        raise
+    finally:
+        session.close()
 
 
-def get_app_settings(request: Request) -> Settings:
+async def get_app_settings(request: Request) -> Settings:
     settings: Settings = request.app.state.settings
     return settings
 
 
 SessionDep = Annotated[Session, Depends(get_db)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
-
-
-@dataclass(frozen=True)
-class UserView:
-    """The logged-in user as plain values, for templates and error pages (no ORM session)."""
-
-    id: int
-    username: str
-    full_name: str
-    role: Role
-
-    @classmethod
-    def of(cls, user: User) -> UserView:
-        return cls(id=user.id, username=user.username, full_name=user.full_name, role=user.role)
 
 
 # --- API: bearer tokens ---------------------------------------------------------------
@@ -89,11 +88,11 @@ bearer_scheme = HTTPBearer(
 )
 
 
-def api_user(
+async def api_user(
     request: Request,
     session: SessionDep,
     _credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer_scheme)],
-) -> User:
+) -> Principal:
     header = request.headers.get("authorization")
     if not header:
         raise _unauthorized("missing Authorization: Bearer <token> header")
@@ -104,17 +103,17 @@ def api_user(
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
     end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
-    request.state.user = UserView.of(user)
+    request.state.user = user
     return user
 
 
-ApiUser = Annotated[User, Depends(api_user)]
+ApiUser = Annotated[Principal, Depends(api_user)]
 
 
-def require_api_role(role: Role) -> Callable[[User], User]:
+def require_api_role(role: Role) -> Callable[[Principal], Coroutine[Any, Any, Principal]]:
     """Dependency: the bearer's user, with at least ``role`` (403 otherwise)."""
 
-    def check(user: ApiUser) -> User:
+    async def check(user: ApiUser) -> Principal:
         if not user.role.at_least(role):
             raise HTTPException(
                 status_code=status.HTTP_403_FORBIDDEN,
@@ -146,7 +145,7 @@ class PageAuthInfo:
     web_session: WebSession
 
 
-def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
+async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
     cookie = request.cookies.get(SESSION_COOKIE)
     record = resolve_session(session, cookie) if cookie else None
     if record is None:
@@ -154,7 +153,7 @@ def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
         raise LoginRequired(quote(target, safe="/?=&"))
     info = PageAuthInfo(user=record.user, web_session=record)
     end_read(session)  # see api_user: never hold the database while the page computes
-    request.state.user = UserView.of(record.user)
+    request.state.user = Principal.of(record.user)
     request.state.csrf_token = record.csrf_token
     return info
 
@@ -162,15 +161,15 @@ def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
 PageAuth = Annotated[PageAuthInfo, Depends(page_auth)]
 
 
-def page_user(auth: PageAuth) -> User:
+async def page_user(auth: PageAuth) -> User:
     return auth.user
 
 
 PageUser = Annotated[User, Depends(page_user)]
 
 
-def require_page_role(role: Role) -> Callable[[User], User]:
-    def check(user: PageUser) -> User:
+def require_page_role(role: Role) -> Callable[[User], Coroutine[Any, Any, User]]:
+    async def check(user: PageUser) -> User:
         if not user.role.at_least(role):
             raise PageForbidden(role)
         return user

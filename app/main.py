@@ -160,8 +160,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
         return {"status": "ok"}
 
     @app.get("/openapi.json", include_in_schema=False)
-    def openapi(request: Request, session: SessionDep) -> dict[str, Any]:
-        _require_any_auth(request, session)
+    async def openapi(request: Request, session: SessionDep) -> dict[str, Any]:
+        await _require_any_auth(request, session)
         return app.openapi()
 
     @app.get("/docs", include_in_schema=False, dependencies=[Depends(page_auth)])
@@ -177,7 +177,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     return app
 
 
-def _require_any_auth(request: Request, session: Any) -> None:
+async def _require_any_auth(request: Request, session: Any) -> None:
     """The schema is for logged-in users and token holders alike."""
     from fastapi import HTTPException
 
@@ -188,7 +188,7 @@ def _require_any_auth(request: Request, session: Any) -> None:
     if cookie and resolve_session(session, cookie) is not None:
         return
     if request.headers.get("authorization"):
-        api_user(request, session, None)
+        await api_user(request, session, None)
         return
     raise HTTPException(
         status_code=401,

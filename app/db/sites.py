@@ -6,7 +6,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit
-from app.db.models import ReadoutDevice, Site, User
+from app.db.models import ReadoutDevice, Site
+from app.db.users import Identity
 
 __all__ = ["get_site_by_name", "insert_site", "list_sites"]
 
@@ -28,7 +29,7 @@ def insert_site(
     latitude_uncertainty_arcmin: float = 1.0,
     table_model: str = "Société Genevoise PI-2",
     platform_model: str = "",
-    actor: User | None = None,
+    actor: Identity | None = None,
 ) -> Site:
     """Insert a site row (with its audit entry); the service has validated it."""
     site = Site(

@@ -8,8 +8,9 @@ from __future__ import annotations
 import secrets
 from dataclasses import dataclass
 from datetime import datetime, timedelta
+from typing import Protocol
 
-from sqlalchemy import func, or_, select
+from sqlalchemy import bindparam, func, or_, select
 from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_audit
@@ -19,6 +20,8 @@ from app.security import hash_password, hash_token, new_token, verify_password
 
 __all__ = [
     "USERNAME_PATTERN",
+    "Identity",
+    "Principal",
     "UserExistsError",
     "authenticate",
     "count_users",
@@ -155,7 +158,7 @@ class IssuedToken:
 def create_token(
     session: Session,
     *,
-    user: User,
+    user: Identity,
     label: str = "",
     expires_at: datetime | None = None,
     actor: str | None = None,
@@ -182,23 +185,65 @@ def create_token(
     return IssuedToken(token=token, record=record)
 
 
-def resolve_token(session: Session, token: str) -> User | None:
+class Identity(Protocol):
+    """Anything that names a user: an ORM ``User`` or a :class:`Principal`."""
+
+    @property
+    def id(self) -> int: ...
+
+    @property
+    def username(self) -> str: ...
+
+
+@dataclass(frozen=True)
+class Principal:
+    """Who is making a request, as plain values (no ORM state): what a bearer token or a
+    browser session resolves to, and what templates and error pages show."""
+
+    id: int
+    username: str
+    full_name: str
+    role: Role
+    created_at: datetime
+
+    @classmethod
+    def of(cls, user: User) -> Principal:
+        return cls(
+            id=user.id,
+            username=user.username,
+            full_name=user.full_name,
+            role=user.role,
+            created_at=user.created_at,
+        )
+
+
+_PRINCIPAL_COLUMNS = (User.id, User.username, User.full_name, User.role, User.created_at)
+
+#: The token check of every API request: one statement, compiled once, on the unique index of
+#: ``token_hash``, joined to the user; plain rows, no ORM identity map.
+_TOKEN_LOOKUP = (
+    select(*_PRINCIPAL_COLUMNS)
+    .join(ApiToken, ApiToken.user_id == User.id)
+    .where(
+        ApiToken.token_hash == bindparam("token_hash"),
+        ApiToken.revoked_at.is_(None),
+        or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > bindparam("now")),
+        User.is_active.is_(True),
+    )
+)
+
+
+def resolve_token(session: Session, token: str) -> Principal | None:
     """The active user for a bearer token, or None (unknown, revoked, expired, inactive).
 
-    One query on the unique ``token_hash`` index, joined to the user (no lazy load), checked
-    on every request: a revoked token is refused at once.
+    Checked against the database on every request, so a revoked token is refused at once.
     """
-    now = utcnow()
-    return session.execute(
-        select(User)
-        .join(ApiToken, ApiToken.user_id == User.id)
-        .where(
-            ApiToken.token_hash == hash_token(token),
-            ApiToken.revoked_at.is_(None),
-            or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > now),
-            User.is_active.is_(True),
-        )
-    ).scalar_one_or_none()
+    row = (
+        session.connection()
+        .execute(_TOKEN_LOOKUP, {"token_hash": hash_token(token), "now": utcnow()})
+        .one_or_none()
+    )
+    return Principal(*row) if row is not None else None
 
 
 def revoke_token(session: Session, record: ApiToken, *, actor: str) -> None:

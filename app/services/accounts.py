@@ -18,6 +18,7 @@ from app.db import users as store
 from app.db.base import utcnow
 from app.db.models import ApiToken, Role, User
 from app.db.session import end_read, writing
+from app.db.users import Identity
 from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthenticated
 
 __all__ = [
@@ -168,7 +169,7 @@ def log_out(session: Session, cookie: str | None) -> None:
             store.revoke_session(session, record)
 
 
-def list_tokens(session: Session, user: User) -> list[ApiToken]:
+def list_tokens(session: Session, user: Identity) -> list[ApiToken]:
     rows = list(
         session.execute(
             select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
@@ -180,7 +181,7 @@ def list_tokens(session: Session, user: User) -> list[ApiToken]:
 
 def issue_token(
     session: Session,
-    user: User,
+    user: Identity,
     *,
     label: str = "",
     expires_in_days: int | None = None,
@@ -203,7 +204,7 @@ def issue_token_for(session: Session, username: str, *, label: str, actor: str) 
     return issue_token(session, user, label=label, actor=actor).token
 
 
-def revoke_own_token(session: Session, user: User, token_id: int) -> ApiToken:
+def revoke_own_token(session: Session, user: Identity, token_id: int) -> ApiToken:
     """Revoke one of ``user``'s tokens at once.
 
     Raises

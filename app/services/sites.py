@@ -5,8 +5,8 @@ from __future__ import annotations
 from sqlalchemy.orm import Session
 
 from app.db import sites as store
-from app.db.models import User
 from app.db.session import end_read, writing
+from app.db.users import Identity
 from app.schemas.sites import SiteCreate, SitePublic
 from app.services.errors import Conflict
 
@@ -19,7 +19,7 @@ def list_sites(session: Session) -> list[SitePublic]:
     return data
 
 
-def create_site(session: Session, body: SiteCreate, *, actor: User) -> SitePublic:
+def create_site(session: Session, body: SiteCreate, *, actor: Identity) -> SitePublic:
     """Create a site.
 
     Raises

@@ -7,7 +7,8 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Body, Depends, Query, status
 
 from app.csvout import csv_response
-from app.db.models import Role, User
+from app.db.models import Role
+from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.benches import (
     ActionOut,
@@ -24,7 +25,7 @@ from app.sim import actions_table
 
 router = APIRouter(tags=["benches"])
 
-SupervisorUser = Annotated[User, Depends(require_api_role(Role.supervisor))]
+SupervisorUser = Annotated[Principal, Depends(require_api_role(Role.supervisor))]
 
 ACTION_EXAMPLES = {
     "mount": {"value": {"action": "mount_platform", "model": "LN-12", "serial": "SN-1001"}},

@@ -9,7 +9,8 @@ from fastapi import APIRouter, Depends, status
 from pydantic import Field
 
 from app.api.schemas import ApiModel, RequestModel, UserPublic
-from app.db.models import Role, User
+from app.db.models import Role
+from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.services import accounts
 
@@ -80,7 +81,7 @@ class UsersPublic(ApiModel):
 
 @router.get("/users", response_model=UsersPublic, summary="All users (admin only)")
 def list_users(
-    _admin: Annotated[User, Depends(require_api_role(Role.admin))], session: SessionDep
+    _admin: Annotated[Principal, Depends(require_api_role(Role.admin))], session: SessionDep
 ) -> UsersPublic:
     data = [UserPublic.model_validate(u) for u in accounts.list_users(session)]
     return UsersPublic(data=data, count=len(data))

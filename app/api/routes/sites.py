@@ -7,14 +7,15 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Query, status
 
 from app.csvout import csv_response
-from app.db.models import Role, User
+from app.db.models import Role
+from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.sites import SiteCreate, SitePublic, SitesPublic
 from app.services import sites as svc
 
 router = APIRouter(tags=["sites"])
 
-SupervisorUser = Annotated[User, Depends(require_api_role(Role.supervisor))]
+SupervisorUser = Annotated[Principal, Depends(require_api_role(Role.supervisor))]
 
 
 @router.get(
