@@ -23,7 +23,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal
 
 from app.sim.platform import PLATFORM_MODELS
 
@@ -142,6 +142,10 @@ class ActionSpec:
         Simulated time the action takes, s (None: given by ``duration_s``).
     thesis : str
         Thesis section the action implements.
+    subsystem : {"platform", "table", "instruments"}
+        Where its handler lives: ``HANDLERS`` of :mod:`app.sim.bench.platform`,
+        :mod:`app.sim.bench.table` or :mod:`app.sim.bench.instruments` (bound once in
+        :mod:`app.sim.bench.handlers`).
     """
 
     name: str
@@ -149,6 +153,7 @@ class ActionSpec:
     params: tuple[ParamSpec, ...] = ()
     time_s: float | None = 10.0
     thesis: str = ""
+    subsystem: Literal["platform", "table", "instruments"] = "platform"
 
     def param(self, name: str) -> ParamSpec | None:
         """The parameter called ``name``, or None."""
@@ -182,8 +187,16 @@ _SPECS: tuple[ActionSpec, ...] = (
         ),
         600.0,
         "VI.E",
+        subsystem="platform",
     ),
-    ActionSpec("unmount_platform", "Shut the platform down and remove it.", (), 300.0, "VI.E"),
+    ActionSpec(
+        "unmount_platform",
+        "Shut the platform down and remove it.",
+        (),
+        300.0,
+        "VI.E",
+        subsystem="platform",
+    ),
     ActionSpec(
         "set_table",
         "Set the platen rotation (vernier 5″) and/or tilt (0–90°, read to 15″).",
@@ -195,6 +208,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         ),
         60.0,
         "III.A",
+        subsystem="table",
     ),
     ActionSpec(
         "set_mode",
@@ -202,6 +216,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("mode", "choice", "Platform mode", choices=_MODES),),
         10.0,
         "IV, VI.A",
+        subsystem="platform",
     ),
     ActionSpec(
         "read_accelerometer",
@@ -220,6 +235,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         ),
         10.0,
         "VI.A.1, Figs 14–15",
+        subsystem="instruments",
     ),
     ActionSpec(
         "adjust_bias_pot",
@@ -227,6 +243,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (_AXIS, _TURNS_POT),
         20.0,
         "VI.A.1",
+        subsystem="platform",
     ),
     ActionSpec(
         "align",
@@ -234,8 +251,16 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("duration_s", "number", "Alignment time", "s", 1.0, 172800.0),),
         None,
         "IV, V",
+        subsystem="platform",
     ),
-    ActionSpec("navigate", "Switch an aligned platform to navigate.", (), 10.0, "VI.A.2, VI.B"),
+    ActionSpec(
+        "navigate",
+        "Switch an aligned platform to navigate.",
+        (),
+        10.0,
+        "VI.A.2, VI.B",
+        subsystem="platform",
+    ),
     ActionSpec(
         "drift_run",
         "Record a gyro drift run: S1 to gyro bias, strip chart of the test point.",
@@ -245,6 +270,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         ),
         None,
         "VI.A.2, Figs 16–18",
+        subsystem="platform",
     ),
     ActionSpec(
         "adjust_drift_pot",
@@ -252,6 +278,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (_GYRO, _TURNS_POT),
         20.0,
         "VI.A.2",
+        subsystem="platform",
     ),
     ActionSpec(
         "slew_azimuth",
@@ -260,6 +287,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("degrees", "choice", "Slew", "deg", choices=(90, -90)),),
         60.0,
         "VI.A.2.b, eqs 6.1–6.2",
+        subsystem="platform",
     ),
     ActionSpec(
         "read_synchros",
@@ -267,6 +295,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (),
         10.0,
         "VI.B–VI.C",
+        subsystem="instruments",
     ),
     ActionSpec(
         "read_control_transformer",
@@ -274,6 +303,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (),
         10.0,
         "VI.A.2.c, Fig 18",
+        subsystem="platform",
     ),
     ActionSpec(
         "rotate_barrel",
@@ -281,6 +311,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("degrees", "number", "Rotation, clockwise from above", "deg", -360.0, 360.0),),
         120.0,
         "VI.B",
+        subsystem="table",
     ),
     ActionSpec(
         "tap_barrel",
@@ -288,6 +319,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("direction", "choice", "Direction seen from above", choices=("cw", "ccw")),),
         5.0,
         "VI.B",
+        subsystem="table",
     ),
     ActionSpec(
         "turn_leveling_screw",
@@ -304,6 +336,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         ),
         30.0,
         "VI.B, VII.A",
+        subsystem="table",
     ),
     ActionSpec(
         "read_spirit_level",
@@ -311,6 +344,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (ParamSpec("azimuth_deg", "number", "Platen rotation", "deg", -360.0, 360.0),),
         60.0,
         "VII.A.2",
+        subsystem="instruments",
     ),
     ActionSpec(
         "read_compass",
@@ -318,6 +352,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         (),
         60.0,
         "IV",
+        subsystem="instruments",
     ),
 )
 

@@ -11,7 +11,7 @@ import pytest
 
 import app.sim
 
-MODULES = ["app.sim"] + [f"app.sim.{m.name}" for m in pkgutil.iter_modules(app.sim.__path__)]
+MODULES = ["app.sim"] + [m.name for m in pkgutil.walk_packages(app.sim.__path__, "app.sim.")]
 
 
 @pytest.mark.parametrize("name", MODULES)

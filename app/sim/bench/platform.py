@@ -1,0 +1,372 @@
+"""Platform actions: mount, modes, alignment, navigate, potentiometers, drift runs, slew, CT.
+
+Each handler takes the :class:`~app.sim.bench.rig.Rig`, its
+:class:`~app.sim.actions.ActionSpec`, the validated parameters and the action's random
+generator, changes the rig's state and returns the readings. They are bound to their specs in
+:mod:`app.sim.bench.handlers`.
+
+Runs. A *run* starts when the loops are started from caged or manual gimbals (a turn-on, or
+"shut down and re-aligned", thesis VI.B) and ends when the platform is caged, put in manual
+or unmounted. The short-term random gyro drift of Table II and the turn-on bias change are
+drawn per run and are constant within it.
+
+Examples
+--------
+>>> import numpy as np
+>>> from app.sim.actions import ACTIONS
+>>> from app.sim.bench.rig import Rig
+>>> from app.sim.bench.state import BenchConfig
+>>> rig = Rig(BenchConfig(latitude_deg=40.0, seed=1))
+>>> spec = ACTIONS["mount_platform"]
+>>> params = {"model": "LN-12", "serial": "A"}
+>>> mount_platform(rig, spec, params, np.random.default_rng(0))["mode"]
+'caged'
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from app.physics.units import DEG_PER_H_RAD_S, DEG_RAD
+from app.sim.actions import ActionNotAllowed, ActionSpec
+from app.sim.bench.rig import LOOP_MODES, Rig
+from app.sim.bench.state import zeros3
+from app.sim.dynamics import trajectory, world_inputs
+from app.sim.geometry import rot_z, wrap_pi, zyx_angles
+from app.sim.instruments import DVM, STRIP_CHART
+from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
+
+__all__ = [
+    "HANDLERS",
+    "MAX_ROUGH_AZIMUTH_DEG",
+    "MAX_ROUGH_TILT_DEG",
+    "adjust_bias_pot",
+    "adjust_drift_pot",
+    "align",
+    "drift_run",
+    "mount_platform",
+    "navigate",
+    "read_control_transformer",
+    "set_mode",
+    "slew_azimuth",
+    "unmount_platform",
+]
+
+MAX_ROUGH_AZIMUTH_DEG: float = 10.0
+"""Largest azimuth error a self-alignment may start from (small-angle loops, thesis IV)."""
+MAX_ROUGH_TILT_DEG: float = 1.0
+"""Largest case tilt a self-alignment may start from (rough level slaved to the case, IV)."""
+
+Params = dict[str, Any]
+Readings = dict[str, Any]
+
+
+# -- runs and modes -------------------------------------------------------------------------------
+
+
+def _end_run(rig: Rig) -> None:
+    s = rig.state
+    s.aligned_time_s = 0.0
+    s.slew_deg = 0.0
+    s.ct_null_yaw_rad = None
+    s.x_ns = [0.0, 0.0]
+    s.x_ew = [0.0, 0.0, 0.0]
+
+
+def _start_run(rig: Rig, action: str) -> None:
+    """Close the loops from caged/manual: rough alignment slaved to the case (thesis IV)."""
+    s = rig.state
+    if s.platen_tilt_set_deg > MAX_ROUGH_TILT_DEG:
+        raise ActionNotAllowed(
+            f"{action} needs the platen level for the rough alignment "
+            f"(it is tilted {s.platen_tilt_set_deg:g}°): set_table tilt_deg=0 first"
+        )
+    c = rig.case_dcm()
+    yaw, _, _ = zyx_angles(c)
+    psi0 = wrap_pi(yaw - s.platen_azimuth_set_deg * DEG_RAD)
+    if abs(psi0) > MAX_ROUGH_AZIMUTH_DEG * DEG_RAD:
+        raise ActionNotAllowed(
+            f"{action}: the rough azimuth alignment (table 0° line assumed north) is "
+            f"{abs(psi0) / DEG_RAD:.0f}° off, beyond the ±{MAX_ROUGH_AZIMUTH_DEG:g}° the "
+            "small-angle self-alignment handles: read_compass and rotate_barrel toward "
+            "north first"
+        )
+    _, pitch, roll = zyx_angles(c @ rot_z(-yaw))
+    if max(abs(pitch), abs(roll)) > MAX_ROUGH_TILT_DEG * DEG_RAD:
+        raise ActionNotAllowed(
+            f"{action}: the case is tilted more than {MAX_ROUGH_TILT_DEG:g}°: level the "
+            "table with the leveling screws first"
+        )
+    s.run_index += 1
+    s.aligned_time_s = 0.0
+    s.slew_deg = 0.0
+    s.ct_null_yaw_rad = None
+    s.x_ns = [0.0, float(roll)]
+    s.x_ew = [0.0, float(pitch), float(psi0)]
+    s.mode = "align"
+
+
+def _switch_mode(rig: Rig, mode: str, action: str) -> None:
+    s = rig.state
+    rig.need_mounted(action)
+    if mode in ("manual", "caged"):
+        if s.mode != mode:
+            _end_run(rig)
+        s.mode = mode
+    elif mode == "align":
+        if s.mode in LOOP_MODES:
+            if s.slew_deg != 0.0:
+                raise ActionNotAllowed(
+                    f"{action}: the platform is slewed {s.slew_deg:g}° for the east gyro "
+                    "test: slew_azimuth -90 first"
+                )
+            s.mode = "align"
+        else:
+            _start_run(rig, action)
+    elif mode == "navigate":
+        if s.mode not in LOOP_MODES or s.aligned_time_s <= 0.0:
+            raise ActionNotAllowed(f"{action}: navigate needs an aligned platform: run align first")
+        s.mode = "navigate"
+
+
+# -- handlers -------------------------------------------------------------------------------------
+
+
+def mount_platform(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Bolt a unit to the adapter plate (a new mounting error) and power it, caged (VI.E)."""
+    s = rig.state
+    if s.platform_serial is not None:
+        raise ActionNotAllowed(
+            f"a platform ({s.platform_model} {s.platform_serial}) is already mounted: "
+            "unmount_platform first"
+        )
+    rep = rig.table_spec.mounting_repeatability_rad
+    s.platform_model = p["model"]
+    s.platform_serial = p["serial"]
+    s.mount_error_rad = [float(x) for x in rng.uniform(-rep, rep, 3)]
+    rig.settings()
+    _end_run(rig)
+    s.mode = "caged"
+    rig.advance(spec.time_s or 0.0)
+    return {"model": p["model"], "serial": p["serial"], "mode": "caged"}
+
+
+def unmount_platform(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Shut the platform down and remove it (its pot settings stay with the unit)."""
+    rig.need_mounted(spec.name)
+    s = rig.state
+    model, serial = s.platform_model, s.platform_serial
+    _end_run(rig)
+    s.mode = "unmounted"
+    s.platform_model = None
+    s.platform_serial = None
+    s.mount_error_rad = zeros3()
+    rig.advance(spec.time_s or 0.0)
+    return {"model": model, "serial": serial, "mode": "unmounted"}
+
+
+def set_mode(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Switch the platform mode (thesis IV, VI.A)."""
+    _switch_mode(rig, p["mode"], spec.name)
+    rig.advance(spec.time_s or 0.0)
+    return {"mode": rig.state.mode}
+
+
+def navigate(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Switch an aligned platform to navigate (gyrocompass input removed)."""
+    _switch_mode(rig, "navigate", spec.name)
+    rig.advance(spec.time_s or 0.0)
+    return {"mode": "navigate"}
+
+
+def align(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Level and gyrocompass for ``duration_s``; the CT is nulled at the end (IV, V)."""
+    _switch_mode(rig, "align", spec.name)
+    rig.advance(p["duration_s"])
+    s = rig.state
+    s.ct_null_yaw_rad = rig.gimbal_angles()[0]
+    return {
+        "mode": "align",
+        "duration_s": p["duration_s"],
+        "aligned_time_s": s.aligned_time_s,
+        "control_transformer_nulled": True,
+    }
+
+
+def _turn_pot(
+    rig: Rig, knob: list[float], wiper: list[float], i: int, turns: float, backlash: float
+) -> tuple[float, bool]:
+    rng_turns = rig.spec().pot_range_turns
+    target = knob[i] + turns
+    new = max(-rng_turns, min(rng_turns, target))
+    knob[i] = float(new)
+    wiper[i] = float(backlash_update(wiper[i], new, backlash))
+    return float(new), new != target
+
+
+def adjust_bias_pot(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Turn an accelerometer bias potentiometer (backlash, stops; VI.A.1)."""
+    rig.need_mounted(spec.name)
+    st = rig.settings()
+    i = ACCEL_AXES.index(p["axis"])
+    # Settle the loops with the old setting first, then turn the pot.
+    rig.advance(spec.time_s or 0.0)
+    knob, at_stop = _turn_pot(
+        rig, st.bias_knob, st.bias_wiper, i, p["turns"], rig.spec().bias_pot_backlash_turns
+    )
+    return {"axis": p["axis"], "turns": p["turns"], "knob_turns": knob, "at_stop": at_stop}
+
+
+def adjust_drift_pot(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Turn a gyro drift-trim potentiometer (backlash, stops; VI.A.2)."""
+    rig.need_mounted(spec.name)
+    st = rig.settings()
+    i = GYRO_AXES.index(p["gyro"])
+    rig.advance(spec.time_s or 0.0)
+    knob, at_stop = _turn_pot(
+        rig, st.drift_knob, st.drift_wiper, i, p["turns"], rig.spec().drift_pot_backlash_turns
+    )
+    return {"gyro": p["gyro"], "turns": p["turns"], "knob_turns": knob, "at_stop": at_stop}
+
+
+def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Record a gyro drift run: S1 to gyro bias, strip chart of the test point (VI.A.2).
+
+    The loop under test is opened (Fig 16); the chart samples the test point (an
+    accelerometer for a level gyro, the control transformer for the azimuth gyro, Fig 18).
+    """
+    rig.need_mounted(spec.name)
+    s = rig.state
+    if s.mode != "navigate":
+        raise ActionNotAllowed(
+            "drift_run needs an aligned platform in navigate mode (thesis VI.A.2): "
+            "run align, then navigate first"
+        )
+    gyro = p["gyro"]
+    duration = float(p["duration_s"])
+    if gyro == "north" and s.slew_deg != 0.0:
+        raise ActionNotAllowed(
+            "drift_run north needs the platform at its north heading: slew_azimuth -90 first"
+        )
+    pspec, unit = rig.spec(), rig.unit()
+    m = rig.matrices
+    errors = rig.errors()
+    heading = s.slew_deg * DEG_RAD
+    x_ns0, x_ew0 = np.array(s.x_ns), np.array(s.x_ew)
+    u_ns, u_ew = world_inputs(rig.true_latitude_deg, errors, heading, float(x_ew0[2]), rig.gains)
+    t = STRIP_CHART.sample_times_s(duration)
+    dt = float(t[1] - t[0])
+    n = t.size
+    # The loop under test is opened by S1 (Fig 16); the other keeps navigating.
+    if gyro == "azimuth":
+        open_ns, open_ew = m.navigate_ns, m.navigate_ew
+    elif gyro == "north" or s.slew_deg != 0.0:
+        open_ns, open_ew = m.open_ns, m.navigate_ew
+    else:
+        open_ns, open_ew = m.navigate_ns, m.open_ew
+    xs_ns = trajectory(open_ns, x_ns0, u_ns, dt, n)
+    xs_ew = trajectory(open_ew, x_ew0, u_ew, dt, n)
+    theta_n, theta_e, psi = xs_ns[:, 1], xs_ew[:, 1], xs_ew[:, 2]
+    g = rig.earth.gravity_m_s2
+    v_nom = pspec.accel_volts_per_m_s2
+    bias = errors.accel_bias_m_s2
+    if gyro == "azimuth":
+        # Fig 18: CT nulled before gyro bias; its output follows the azimuth gimbal angle.
+        k = pspec.control_transformer_v_per_rad
+        true_v = k * (psi - psi[0])
+        test_point = "control transformer"
+        sensitivity = k
+    else:
+        if gyro == "north":
+            axis, a_true = 1, -g * np.sin(theta_n) * np.cos(theta_e)
+            sensitivity = -v_nom * g
+            test_point = "east accelerometer (N/S loop)"
+        elif s.slew_deg == 0.0:
+            axis, a_true = 0, g * np.sin(theta_e) * np.cos(theta_n)
+            sensitivity = v_nom * g
+            test_point = "north accelerometer (E/W loop)"
+        else:
+            axis, a_true = 0, -g * np.sin(theta_n)
+            sensitivity = v_nom * g
+            test_point = "north accelerometer, slewed east (world N/S loop)"
+        thr = pspec.accel_threshold_m_s2
+        a_in = np.round(a_true / thr) * thr
+        v_true = v_nom * (1.0 + unit.accel_scale_factor_error[axis])
+        true_v = v_true * (a_in + bias[axis])
+    volts = true_v + STRIP_CHART.noise_sigma_v * rng.standard_normal(n)
+    slope, _ = np.polyfit(t, volts, 1)
+    estimate_rad_s = float(slope) / sensitivity
+    # The run ends: S1 back to normal, loops navigating from where the run left them.
+    s.x_ns = [float(v) for v in xs_ns[-1]]
+    s.x_ew = [float(v) for v in xs_ew[-1]]
+    s.sim_time_s += duration
+    return {
+        "gyro": gyro,
+        "duration_s": duration,
+        "test_point": test_point,
+        "samples": {
+            "time_s": [float(v) for v in t],
+            "volts": [float(v) for v in volts],
+        },
+        "slope_v_per_s": float(slope),
+        "drift_estimate_deg_per_h": estimate_rad_s / DEG_PER_H_RAD_S,
+        "scale_v_per_cm": STRIP_CHART.scale_v_per_cm,
+        "speed_mm_per_s": STRIP_CHART.speed_mm_per_s,
+        "slewed_deg": s.slew_deg,
+    }
+
+
+def slew_azimuth(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Slew the navigating platform ±90° in azimuth (east gyro test, 6.1–6.2)."""
+    rig.need_mounted(spec.name)
+    s = rig.state
+    if s.mode != "navigate":
+        raise ActionNotAllowed(
+            "slew_azimuth needs the platform navigating (gyrocompass input removed): "
+            "run align, then navigate first"
+        )
+    deg = float(p["degrees"])
+    new = s.slew_deg + deg
+    if new not in (0.0, 90.0):
+        raise ActionNotAllowed(
+            f"slew_azimuth {deg:g}: the platform is at {s.slew_deg:g}°; the east gyro test "
+            "slews +90 from north and -90 back"
+        )
+    s.x_ew[2] += deg * DEG_RAD * rig.unit().torquer_scale_factor_error
+    s.slew_deg = new
+    rig.advance(spec.time_s or 0.0)
+    return {"slewed_deg": new}
+
+
+def read_control_transformer(
+    rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
+) -> Readings:
+    """Read the azimuth control transformer output with the DVM (VI.A.2.c, Fig 18)."""
+    rig.need_loops(spec.name)
+    s = rig.state
+    if s.ct_null_yaw_rad is None:
+        raise ActionNotAllowed(
+            "read_control_transformer: the CT is nulled at the end of alignment: run align first"
+        )
+    rig.advance(spec.time_s or 0.0)
+    k = rig.spec().control_transformer_v_per_rad
+    volts = k * wrap_pi(s.ct_null_yaw_rad - rig.gimbal_angles()[0])
+    volts += STRIP_CHART.noise_sigma_v * float(rng.standard_normal())
+    return {"volts": DVM.read(volts, rng), "v_per_deg": k * DEG_RAD}
+
+
+HANDLERS = {
+    "mount_platform": mount_platform,
+    "unmount_platform": unmount_platform,
+    "set_mode": set_mode,
+    "navigate": navigate,
+    "align": align,
+    "adjust_bias_pot": adjust_bias_pot,
+    "adjust_drift_pot": adjust_drift_pot,
+    "drift_run": drift_run,
+    "slew_azimuth": slew_azimuth,
+    "read_control_transformer": read_control_transformer,
+}
+"""This subsystem's handlers by action name (bound to the specs in :mod:`app.sim.bench.handlers`)."""

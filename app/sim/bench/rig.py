@@ -1,0 +1,231 @@
+"""The physical bench the handlers act on: configuration, hidden truth, state and time.
+
+A :class:`Rig` joins a :class:`~app.sim.bench.state.BenchConfig`, the site's hidden truth
+(redrawn from the seed), the mounted unit's true errors (drawn per serial and run, cached) and
+the mutable :class:`~app.sim.bench.state.BenchState`. Its methods answer the questions every
+action handler asks (the case attitude, the errors acting now, preconditions) and advance the
+bench clock, evolving the alignment loops while they run (:mod:`app.sim.dynamics`).
+
+Examples
+--------
+>>> from app.sim.bench.state import BenchConfig
+>>> rig = Rig(BenchConfig(latitude_deg=40.0, seed=1))
+>>> rig.advance(60.0)
+>>> rig.state.sim_time_s, rig.state.mode
+(60.0, 'unmounted')
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.physics.earth import earth_model
+from app.physics.loops import MAX_LATITUDE_DEG, design_loop_gains
+from app.physics.units import DEG_RAD
+from app.sim.actions import ActionNotAllowed
+from app.sim.bench.state import BenchConfig, BenchState, UnitSettings
+from app.sim.dynamics import GyroErrors, LoopMatrices, evolve, world_inputs
+from app.sim.geometry import rot_x, rot_y, rot_z, wrap_pi, zyx_angles
+from app.sim.instruments import READOUT_DEVICES
+from app.sim.platform import PLATFORM_MODELS, PlatformSpec, PlatformUnit, RunErrors
+from app.sim.rng import run_rng, site_rng, unit_rng
+from app.sim.table import TABLE_MODELS, case_dcm, draw_site, level_dcm, screw_tilt_rad
+
+__all__ = ["LOOP_MODES", "SEGMENT_S", "Rig"]
+
+SEGMENT_S: float = 600.0
+"""Longest stretch evolved with constant inputs; the ψ²-dependent input of 5.2 is refreshed
+between stretches."""
+LOOP_MODES: tuple[str, ...] = ("align", "navigate")
+"""Modes in which the alignment loops run (the stable element is not caged to the case)."""
+
+
+class Rig:
+    """A bench's hardware, truth and state (see the module docstring).
+
+    Parameters
+    ----------
+    config : BenchConfig
+        The configuration.
+    state : BenchState, optional
+        A restored state (default: a fresh bench, nothing mounted, clock at 0).
+    """
+
+    def __init__(self, config: BenchConfig, state: BenchState | None = None) -> None:
+        self.config = config
+        self.table_spec = TABLE_MODELS[config.table_model]
+        self.earth = earth_model(config.earth_preset)
+        self.gains = design_loop_gains(self.earth)
+        self.site = draw_site(site_rng(config.seed), self.table_spec)
+        true_lat = config.latitude_deg - self.site.latitude_error_rad / DEG_RAD
+        self.true_latitude_deg = max(-MAX_LATITUDE_DEG, min(MAX_LATITUDE_DEG, true_lat))
+        self.matrices = LoopMatrices.build(self.true_latitude_deg, self.gains)
+        self.device = READOUT_DEVICES[config.readout_device]
+        self.state = state if state is not None else BenchState()
+        self._units: dict[str, PlatformUnit] = {}
+        self._runs: dict[tuple[str, int], RunErrors] = {}
+
+    # -- the mounted unit ------------------------------------------------------------------------
+
+    @property
+    def key(self) -> str:
+        """``"model:serial"`` of the mounted unit (keys its pot settings)."""
+        s = self.state
+        return f"{s.platform_model}:{s.platform_serial}"
+
+    def unit(self) -> PlatformUnit:
+        """The mounted unit's fixed true errors (drawn from the seed and serial)."""
+        key = self.key
+        unit = self._units.get(key)
+        if unit is None:
+            s = self.state
+            assert s.platform_model is not None and s.platform_serial is not None
+            unit = self.spec().draw(
+                unit_rng(self.config.seed, s.platform_model, s.platform_serial),
+                s.platform_model,
+                s.platform_serial,
+            )
+            self._units[key] = unit
+        return unit
+
+    def run(self) -> RunErrors:
+        """The random parts of the mounted unit's current power-on run."""
+        s = self.state
+        k = (self.key, s.run_index)
+        run = self._runs.get(k)
+        if run is None:
+            assert s.platform_model is not None and s.platform_serial is not None
+            run = self.spec().draw_run(
+                run_rng(self.config.seed, s.platform_model, s.platform_serial, s.run_index)
+            )
+            self._runs[k] = run
+        return run
+
+    def settings(self) -> UnitSettings:
+        """The mounted unit's potentiometer settings (created centred on first mount)."""
+        return self.state.units.setdefault(self.key, UnitSettings())
+
+    def spec(self) -> PlatformSpec:
+        """The mounted unit's model spec sheet."""
+        model = self.state.platform_model
+        assert model is not None
+        return PLATFORM_MODELS[model]
+
+    def accel_bias_m_s2(self) -> tuple[float, float, float]:
+        """Accelerometer biases acting now (fixed + run + bias pots), m/s²."""
+        unit, run, st, spec = self.unit(), self.run(), self.settings(), self.spec()
+        b = [
+            unit.accel_bias_m_s2[i]
+            + run.accel_bias_m_s2[i]
+            + unit.bias_pot_gain[i] * spec.bias_pot_m_s2_per_turn * st.bias_wiper[i]
+            for i in range(3)
+        ]
+        return b[0], b[1], b[2]
+
+    def gyro_drift_rad_s(self) -> tuple[float, float, float]:
+        """Gyro drifts acting now (fixed + run short-term + drift-trim pots), rad/s."""
+        unit, run, st, spec = self.unit(), self.run(), self.settings(), self.spec()
+        d = [
+            unit.gyro_fixed_drift_rad_s[i]
+            + run.gyro_drift_rad_s[i]
+            + unit.drift_pot_gain[i] * spec.drift_pot_rad_s_per_turn * st.drift_wiper[i]
+            for i in range(3)
+        ]
+        return d[0], d[1], d[2]
+
+    def errors(self) -> GyroErrors:
+        """The error sources driving the loops now."""
+        return GyroErrors(
+            accel_bias_m_s2=self.accel_bias_m_s2(),
+            gyro_drift_rad_s=self.gyro_drift_rad_s(),
+            gyro_misalignment_rad=self.unit().gyro_misalignment_rad,
+            latitude_error_rad=self.site.latitude_error_rad,
+        )
+
+    # -- geometry ----------------------------------------------------------------------------------
+
+    def tilt_rad(self) -> tuple[float, float]:
+        """True leveling-plate tilt (θ_N, θ_E): installation plus the screws, rad."""
+        sn, se = screw_tilt_rad(self.state.screw_turns, self.table_spec)
+        return (
+            self.site.base_tilt_north_south_rad + sn,
+            self.site.base_tilt_east_west_rad + se,
+        )
+
+    def heading_rad(self) -> float:
+        """True heading of the table's 0° line east of north (the azimuth misalignment), rad."""
+        return wrap_pi(self.site.table_heading_rad + self.state.barrel_turned_rad)
+
+    def case_dcm(self, mounted: bool = True) -> np.ndarray:
+        """Case → world rotation (with the mounting error unless ``mounted`` is False)."""
+        s = self.state
+        mount = (
+            (s.mount_error_rad[0], s.mount_error_rad[1], s.mount_error_rad[2])
+            if mounted
+            else (0.0, 0.0, 0.0)
+        )
+        return case_dcm(
+            level_dcm(*self.tilt_rad()),
+            self.heading_rad(),
+            s.platen_tilt_rad,
+            s.platen_azimuth_rad,
+            mount,
+        )
+
+    def se_dcm(self) -> np.ndarray:
+        """Stable element → world rotation in align/navigate (world-frame small tilts)."""
+        s = self.state
+        return rot_x(s.x_ns[1]) @ rot_y(s.x_ew[1]) @ rot_z(s.slew_deg * DEG_RAD + s.x_ew[2])
+
+    def gimbal_angles(self) -> tuple[float, float, float]:
+        """True gimbal angles (azimuth, level about north, level about east), rad."""
+        if self.state.mode in LOOP_MODES:
+            rel = self.se_dcm().T @ self.case_dcm()
+            yaw, pitch, roll = zyx_angles(rel)
+            return yaw, roll, pitch
+        return 0.0, 0.0, 0.0
+
+    # -- time ----------------------------------------------------------------------------------
+
+    def advance(self, dt_s: float) -> None:
+        """Advance the clock by ``dt_s``; the loops evolve while they run (exact solutions)."""
+        s = self.state
+        if dt_s <= 0:
+            return
+        if s.mode in LOOP_MODES:
+            m = self.matrices
+            ns_model = m.align_ns if s.mode == "align" else m.navigate_ns
+            ew_model = m.align_ew if s.mode == "align" else m.navigate_ew
+            errors = self.errors()
+            remaining = dt_s
+            x_ns = np.array(s.x_ns)
+            x_ew = np.array(s.x_ew)
+            while remaining > 0:
+                step = min(SEGMENT_S, remaining)
+                u_ns, u_ew = world_inputs(
+                    self.true_latitude_deg, errors, s.slew_deg * DEG_RAD, float(x_ew[2]), self.gains
+                )
+                x_ns = evolve(ns_model, x_ns, u_ns, step)
+                x_ew = evolve(ew_model, x_ew, u_ew, step)
+                remaining -= step
+            s.x_ns = [float(v) for v in x_ns]
+            s.x_ew = [float(v) for v in x_ew]
+            if s.mode == "align":
+                s.aligned_time_s += dt_s
+        s.sim_time_s += dt_s
+
+    # -- preconditions -------------------------------------------------------------------------
+
+    def need_mounted(self, action: str) -> None:
+        """Raise :class:`ActionNotAllowed` unless a platform is mounted."""
+        if self.state.platform_serial is None:
+            raise ActionNotAllowed(f"{action} needs a platform: mount_platform first")
+
+    def need_loops(self, action: str) -> None:
+        """Raise :class:`ActionNotAllowed` unless the platform is aligning or navigating."""
+        self.need_mounted(action)
+        if self.state.mode not in LOOP_MODES:
+            raise ActionNotAllowed(
+                f"{action} needs the platform aligning or navigating "
+                f"(it is {self.state.mode}): run align first"
+            )

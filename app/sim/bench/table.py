@@ -1,0 +1,128 @@
+"""Rotary tilt table actions: set the platen, turn or tap the barrel, turn a leveling screw.
+
+Handlers take the :class:`~app.sim.bench.rig.Rig`, the action's
+:class:`~app.sim.actions.ActionSpec`, the validated parameters and the action's random
+generator (thesis III.A, VI.B, VII.A); bound to their specs in :mod:`app.sim.bench.handlers`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from app.sim.actions import ACTIONS
+>>> from app.sim.bench.rig import Rig
+>>> from app.sim.bench.state import BenchConfig
+>>> rig = Rig(BenchConfig(latitude_deg=40.0, seed=1))
+>>> spec = ACTIONS["turn_leveling_screw"]
+>>> turn_leveling_screw(rig, spec, {"screw": 2, "turns": 0.5}, np.random.default_rng(0))
+{'screw': 2, 'turns': 0.5, 'screw_turns': 0.5, 'at_stop': False}
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from app.physics.units import DEG_RAD
+from app.sim.actions import ActionSpec, InvalidAction
+from app.sim.bench.rig import Rig
+from app.sim.geometry import wrap_pi
+from app.sim.instruments import quantize
+
+__all__ = [
+    "HANDLERS",
+    "rotate_barrel",
+    "set_platen_azimuth",
+    "set_table",
+    "tap_barrel",
+    "turn_leveling_screw",
+]
+
+Params = dict[str, Any]
+Readings = dict[str, Any]
+
+
+def set_platen_azimuth(rig: Rig, azimuth_deg: float, rng: np.random.Generator) -> float:
+    """Set the platen rotation (vernier setting error drawn from ``rng``); returns it mod 360."""
+    s = rig.state
+    ts = rig.table_spec
+    az = float(azimuth_deg) % 360.0
+    err = float(rng.uniform(-ts.azimuth_setting_error_rad, ts.azimuth_setting_error_rad))
+    s.platen_azimuth_set_deg = az
+    s.platen_azimuth_rad = az * DEG_RAD + err
+    return az
+
+
+def set_table(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Set the platen rotation (read to 5″) and/or tilt (0–90°, read to 15″)."""
+    if "azimuth_deg" not in p and "tilt_deg" not in p:
+        raise InvalidAction(
+            "set_table: give azimuth_deg (a number in [-360, 360] deg) and/or tilt_deg "
+            "(a number in [0, 90] deg)"
+        )
+    s = rig.state
+    ts = rig.table_spec
+    if "azimuth_deg" in p:
+        set_platen_azimuth(rig, p["azimuth_deg"], rng)
+    if "tilt_deg" in p:
+        tilt = float(p["tilt_deg"])
+        err = float(rng.uniform(-ts.tilt_setting_error_rad, ts.tilt_setting_error_rad))
+        if tilt == 0.0:
+            err = 0.0  # the 0° reference stop
+        if tilt == 90.0:
+            err = min(err, 0.0)
+        s.platen_tilt_set_deg = tilt
+        s.platen_tilt_rad = tilt * DEG_RAD + err
+    rig.advance(spec.time_s or 0.0)
+    return {"azimuth_deg": s.platen_azimuth_set_deg, "tilt_deg": s.platen_tilt_set_deg}
+
+
+def rotate_barrel(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Turn the whole table on its barrel by hand (error 1 % of the turn + 3′, VI.B)."""
+    s = rig.state
+    ts = rig.table_spec
+    d = float(p["degrees"]) * DEG_RAD
+    sigma = math.hypot(ts.barrel_error_fraction * abs(d), ts.barrel_error_floor_rad)
+    s.barrel_turned_rad = wrap_pi(s.barrel_turned_rad + d + sigma * float(rng.standard_normal()))
+    s.barrel_scale_deg = quantize(
+        (s.barrel_scale_deg + float(p["degrees"])) % 360.0, ts.barrel_scale_resolution_deg
+    )
+    rig.advance(spec.time_s or 0.0)
+    return {"barrel_scale_deg": s.barrel_scale_deg}
+
+
+def tap_barrel(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Tap the barrel edge with a lead hammer: a random 0.3′–1.5′ turn (VI.B)."""
+    s = rig.state
+    ts = rig.table_spec
+    step = float(rng.uniform(ts.tap_min_rad, ts.tap_max_rad))
+    s.barrel_turned_rad = wrap_pi(s.barrel_turned_rad + (step if p["direction"] == "cw" else -step))
+    rig.advance(spec.time_s or 0.0)
+    return {"direction": p["direction"]}
+
+
+def turn_leveling_screw(
+    rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
+) -> Readings:
+    """Turn a leveling screw of the leveling plate (positive raises it; stops at the range)."""
+    s = rig.state
+    i = int(p["screw"]) - 1
+    lim = rig.table_spec.screw_range_turns
+    target = s.screw_turns[i] + float(p["turns"])
+    s.screw_turns[i] = float(max(-lim, min(lim, target)))
+    rig.advance(spec.time_s or 0.0)
+    return {
+        "screw": i + 1,
+        "turns": float(p["turns"]),
+        "screw_turns": s.screw_turns[i],
+        "at_stop": s.screw_turns[i] != target,
+    }
+
+
+HANDLERS = {
+    "set_table": set_table,
+    "rotate_barrel": rotate_barrel,
+    "tap_barrel": tap_barrel,
+    "turn_leveling_screw": turn_leveling_screw,
+}
+"""This subsystem's handlers by action name (bound to the specs in :mod:`app.sim.bench.handlers`)."""
