@@ -4,6 +4,8 @@
   guardbands, risks given one table's estimated offset;
 * :mod:`app.stats.averaging` — platforms required (6.5–6.6), confidence intervals (Figs 19–20,
   Student t), the fixed-error floor, running statistics of a logbook epoch;
+* :mod:`app.stats.drift` — gyro drift from a strip-chart drift run: least-squares slope and its
+  standard error (VI.A.2);
 * :mod:`app.stats.control` — CUSUM/EWMA shift detection and the realignment recommendation (VIII);
 * :mod:`app.stats.thesis` — the thesis's printed numbers beside the computed ones.
 """
@@ -42,11 +44,13 @@ from app.stats.control import (
     ewma,
     realignment_recommendation,
 )
+from app.stats.drift import DriftFit, fit_drift
 
 __all__ = [
     "AcceptanceResult",
     "ConfidenceCurves",
     "CusumResult",
+    "DriftFit",
     "EwmaResult",
     "GuardbandSolution",
     "HalfIntervalWithFloor",
@@ -61,6 +65,7 @@ __all__ = [
     "cusum",
     "cusum_average_run_length",
     "ewma",
+    "fit_drift",
     "guardband_for_false_accept",
     "half_interval_with_floor",
     "mean_confidence_interval",

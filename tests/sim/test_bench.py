@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import math
 from typing import Any
 
+import numpy as np
 import pytest
 
 from app.sim import ACTIONS, ActionNotAllowed, Bench, BenchConfig, InvalidAction, actions_table
@@ -137,3 +139,38 @@ def test_bad_configuration_is_rejected() -> None:
         BenchConfig(latitude_deg=10.0, seed=1, readout_device="eyeball")
     with pytest.raises(ValueError, match="seed"):
         BenchConfig(latitude_deg=10.0, seed=True)
+
+
+@pytest.mark.parametrize("gyro", ["north", "azimuth"])
+def test_drift_run_estimate_and_its_standard_error_come_from_the_chart(gyro: str) -> None:
+    """Thesis VI.A.2 step 4: the chart's slope over the system scale factor, with its SE."""
+    from scipy import stats
+
+    from app.physics.earth import earth_model
+    from app.physics.units import DEG_PER_H_RAD_S
+    from app.sim.instruments import STRIP_CHART
+    from app.sim.platform import PLATFORM_MODELS
+
+    b = Bench.new(CONFIG)
+    b.apply("mount_platform", {"model": "LN-12", "serial": "D1"}, 1)
+    b.apply("align", {"duration_s": 3600}, 2)
+    b.apply("navigate", {}, 3)
+    r = b.apply("drift_run", {"gyro": gyro, "duration_s": 600}, 4).readings
+    ref = stats.linregress(r["samples"]["time_s"], r["samples"]["volts"])
+    spec = PLATFORM_MODELS["LN-12"]
+    if gyro == "north":  # east accelerometer: −g per radian of θ_N
+        k = -spec.accel_volts_per_m_s2 * earth_model().gravity_m_s2
+    else:  # the control transformer
+        k = spec.control_transformer_v_per_rad
+    assert r["slope_v_per_s"] == pytest.approx(ref.slope, rel=1e-9)
+    assert r["slope_std_error_v_per_s"] == pytest.approx(ref.stderr, rel=1e-7)
+    assert r["drift_estimate_deg_per_h"] == pytest.approx(ref.slope / k / DEG_PER_H_RAD_S, rel=1e-9)
+    assert r["drift_estimate_std_error_deg_per_h"] == pytest.approx(
+        ref.stderr / abs(k) / DEG_PER_H_RAD_S, rel=1e-7
+    )
+    # the chart's 2 µV preamplifier noise sets the error's size: σ / √S_tt (threshold steps
+    # of the accelerometer add a little)
+    t = np.asarray(r["samples"]["time_s"])
+    chart_only = STRIP_CHART.noise_sigma_v / math.sqrt(float(((t - t.mean()) ** 2).sum()))
+    expected = chart_only / abs(k) / DEG_PER_H_RAD_S
+    assert r["drift_estimate_std_error_deg_per_h"] == pytest.approx(expected, rel=0.25)

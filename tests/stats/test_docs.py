@@ -9,7 +9,13 @@ import re
 
 import pytest
 
-MODULES = ["app.stats.acceptance", "app.stats.averaging", "app.stats.control", "app.stats.thesis"]
+MODULES = [
+    "app.stats.acceptance",
+    "app.stats.averaging",
+    "app.stats.control",
+    "app.stats.drift",
+    "app.stats.thesis",
+]
 
 
 @pytest.mark.parametrize("name", [*MODULES, "app.stats"])

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from app.physics.units import DEG_PER_H_RAD_S, DEG_RAD
+from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed, ActionSpec
 from app.sim.bench.rig import LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
@@ -37,6 +37,7 @@ from app.sim.dynamics import trajectory, world_inputs
 from app.sim.geometry import rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import DVM, STRIP_CHART
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
+from app.stats.drift import fit_drift
 
 __all__ = [
     "HANDLERS",
@@ -236,6 +237,8 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
 
     The loop under test is opened (Fig 16); the chart samples the test point (an
     accelerometer for a level gyro, the control transformer for the azimuth gyro, Fig 18).
+    The drift estimate and its standard error are the least-squares slope of the samples
+    converted with the system scale factor (:func:`app.stats.drift.fit_drift`).
     """
     rig.need_mounted(spec.name)
     s = rig.state
@@ -296,8 +299,8 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
         v_true = v_nom * (1.0 + unit.accel_scale_factor_error[axis])
         true_v = v_true * (a_in + bias[axis])
     volts = true_v + STRIP_CHART.noise_sigma_v * rng.standard_normal(n)
-    slope, _ = np.polyfit(t, volts, 1)
-    estimate_rad_s = float(slope) / sensitivity
+    # The chart gives samples; the drift and its uncertainty come from the stats function.
+    fit = fit_drift(t, volts, scale_v_per_rad=sensitivity)
     # The run ends: S1 back to normal, loops navigating from where the run left them.
     s.x_ns = [float(v) for v in xs_ns[-1]]
     s.x_ew = [float(v) for v in xs_ew[-1]]
@@ -310,8 +313,10 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
             "time_s": [float(v) for v in t],
             "volts": [float(v) for v in volts],
         },
-        "slope_v_per_s": float(slope),
-        "drift_estimate_deg_per_h": estimate_rad_s / DEG_PER_H_RAD_S,
+        "slope_v_per_s": fit.slope_v_per_s,
+        "slope_std_error_v_per_s": fit.slope_std_error_v_per_s,
+        "drift_estimate_deg_per_h": fit.drift_deg_per_h,
+        "drift_estimate_std_error_deg_per_h": fit.drift_std_error_deg_per_h,
         "scale_v_per_cm": STRIP_CHART.scale_v_per_cm,
         "speed_mm_per_s": STRIP_CHART.speed_mm_per_s,
         "slewed_deg": s.slew_deg,
