@@ -26,21 +26,28 @@ Examples
 >>> import numpy as np
 >>> DVM.read(1.234567, np.random.default_rng(0))
 1.23457
+>>> READOUT_LABELS["synchro_bridge"]
+'Synchro bridge (10″)'
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
+from app.physics.readout import READOUT_DEVICE_ERROR_ARCMIN
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD
 
 __all__ = [
     "COMPASS",
+    "DEFAULT_READOUT_DEVICE",
     "DVM",
     "READOUT_DEVICES",
+    "READOUT_LABELS",
     "SPIRIT_LEVEL",
     "STRIP_CHART",
     "CompassSpec",
@@ -129,12 +136,15 @@ class ReadoutDeviceSpec:
         Display resolution, rad.
     noise_sigma_rad : float
         1σ scatter of repeated readings, rad.
+    label : str
+        What the technician's pages call it (with its accuracy).
     """
 
     name: str
     sigma_rad: float
     resolution_rad: float
     noise_sigma_rad: float
+    label: str = ""
 
     def draw_coefficients(self, rng: np.random.Generator) -> tuple[float, ...]:
         """Draw a site instrument's error curve ``(c0, s1, c1, s2, c2)``, rad.
@@ -147,15 +157,34 @@ class ReadoutDeviceSpec:
         return (c0, *(float(x) for x in rest))
 
 
-READOUT_DEVICES: dict[str, ReadoutDeviceSpec] = {
-    "angle_indicator": ReadoutDeviceSpec(
-        "angle_indicator", 6.0 * ARCMIN_RAD, 0.1 * ARCMIN_RAD, 0.05 * ARCMIN_RAD
-    ),
-    "synchro_bridge": ReadoutDeviceSpec(
-        "synchro_bridge", 10.0 * ARCSEC_RAD, 1.0 * ARCSEC_RAD, 0.5 * ARCSEC_RAD
-    ),
-}
-"""The readout devices of thesis VI.C."""
+# The order matters: the site draws each device's error curve in this order (app.sim.table).
+READOUT_DEVICES: Mapping[str, ReadoutDeviceSpec] = MappingProxyType(
+    {
+        "angle_indicator": ReadoutDeviceSpec(
+            "angle_indicator",
+            READOUT_DEVICE_ERROR_ARCMIN["angle_indicator"] * ARCMIN_RAD,
+            0.1 * ARCMIN_RAD,
+            0.05 * ARCMIN_RAD,
+            label="Precision angle indicator (6′)",
+        ),
+        "synchro_bridge": ReadoutDeviceSpec(
+            "synchro_bridge",
+            READOUT_DEVICE_ERROR_ARCMIN["synchro_bridge"] * ARCMIN_RAD,
+            1.0 * ARCSEC_RAD,
+            0.5 * ARCSEC_RAD,
+            label="Synchro bridge (10″)",
+        ),
+    }
+)
+"""The readout devices of thesis VI.C (1σ errors from :mod:`app.physics.readout`)."""
+
+DEFAULT_READOUT_DEVICE: str = "synchro_bridge"
+"""The readout device a bench has unless another is chosen."""
+
+READOUT_LABELS: Mapping[str, str] = MappingProxyType(
+    {name: READOUT_DEVICES[name].label for name in ("synchro_bridge", "angle_indicator")}
+)
+"""Each readout device's label by name, in the order the pages offer them (default first)."""
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,9 @@ from one power-on run to the next (:class:`RunErrors`).
 
 Spec values (thesis tables and text, SI inside)
 -----------------------------------------------
+The Table I and II values come from :data:`app.sim.limits.TABLE_I` and
+:data:`~app.sim.limits.TABLE_II` (the limits the supervisor's grade uses too).
+
 Accelerometers, Kearfott C70 2401 005 (Table I)
     scale factor 4.9475 mA/g, per-unit error σ 2e-4 (Table I "scale factor variation
     0.03 % per year"); threshold 2e-7 g; fixed bias σ 1e-5 g before nulling (Table I "zero
@@ -48,6 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.physics.readout import PICKOFF_SYNCHRO_ERROR_ARCMIN
 from app.physics.units import (
     ARCMIN_RAD,
     ARCSEC_RAD,
@@ -55,6 +59,7 @@ from app.physics.units import (
     DEG_RAD,
     STANDARD_GRAVITY_M_S2,
 )
+from app.sim.limits import TABLE_I, TABLE_II
 
 __all__ = [
     "ACCEL_AXES",
@@ -76,6 +81,8 @@ PICKOFF_CHANNELS: tuple[str, ...] = ("azimuth", "level_north_south", "level_east
 """Gimbal pickoff synchro channels."""
 
 _G = STANDARD_GRAVITY_M_S2
+_SHORT_TERM_LEVEL = TABLE_II["short_term_drift_level_deg_per_h"].value
+_SHORT_TERM_AZIMUTH = TABLE_II["short_term_drift_azimuth_deg_per_h"].value
 
 
 @dataclass(frozen=True)
@@ -136,10 +143,10 @@ class PlatformSpec:
     """
 
     model: str
-    accel_scale_factor_a_per_m_s2: float = 4.9475e-3 / _G
+    accel_scale_factor_a_per_m_s2: float = TABLE_I["scale_factor_ma_per_g"].value / 1000 / _G
     accel_scale_factor_error_sigma: float = 2e-4
-    accel_threshold_m_s2: float = 2e-7 * _G
-    accel_bias_sigma_m_s2: float = 1e-5 * _G
+    accel_threshold_m_s2: float = TABLE_I["threshold_g"].value * _G
+    accel_bias_sigma_m_s2: float = TABLE_I["zero_stability_g"].value * _G
     accel_bias_run_sigma_m_s2: float = 1e-6 * _G
     accel_noise_sigma_m_s2: float = 1e-7 * _G
     load_resistor_ohm: float = 1000.0
@@ -161,14 +168,15 @@ class PlatformSpec:
     # budget uses (5.82-5.91, ε = 0.02 °/h), and with it σ_x ≈ 8.5′ emerges (6.4); taking
     # Table II as the per-run draw instead gives ≈ 10.6′ with the synchro bridge.
     gyro_short_term_sigma_rad_s: tuple[float, float, float] = (
-        0.02 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
-        0.02 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
-        0.03 / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        _SHORT_TERM_LEVEL / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        _SHORT_TERM_LEVEL / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        _SHORT_TERM_AZIMUTH / math.sqrt(2.0) * DEG_PER_H_RAD_S,
     )
     gyro_misalignment_sigma_rad: float = 10.0 * ARCSEC_RAD
     torquer_scale_factor_error_sigma: float = 1e-3
-    pickoff_offset_sigma_rad: float = math.sqrt(18.0) * ARCMIN_RAD
-    pickoff_harmonic_sigma_rad: float = 3.0 * ARCMIN_RAD
+    # 6′ at every angle: offset² + 2 harmonic² = 18 + 2 × 9 arcmin² (module docstring)
+    pickoff_offset_sigma_rad: float = math.sqrt(PICKOFF_SYNCHRO_ERROR_ARCMIN**2 / 2) * ARCMIN_RAD
+    pickoff_harmonic_sigma_rad: float = PICKOFF_SYNCHRO_ERROR_ARCMIN / 2 * ARCMIN_RAD
     control_transformer_v_per_rad: float = 1.0 / DEG_RAD
 
     @property

@@ -20,8 +20,11 @@ Spec values (thesis III.A, VI.B, VI.E)
 * installation: azimuth of the 0° line from rough placement σ 2° ("a few degrees", a
   magnetic compass corrected for variation, thesis IV), leveling-plate tilts σ 1′ per axis
   (roughly leveled with a machinist's level);
-* three leveling screws at 0°, 120°, 240° (world), on a 0.25 m radius, 0.5 mm per turn
-  (one turn ≈ 4.6′ of tilt), ±10 turns;
+* envelope 17 in wide × 12⅝ in deep × 7 in high when level, 7⅞ in platen (III.A); the
+  base's 0° line runs along its depth, the tilt axis along its width (:data:`PI2_GEOMETRY`);
+* three leveling screws at 0°, 120°, 240° (world; the leveling plate is installed with screw 1
+  toward north, under the base's 0° line), on a 5.5 in radius, inside the 12⅝ in depth with
+  0.8 in to spare; 0.5 mm per turn (one turn of screw 1 ≈ 8.2′ of tilt), ±10 turns;
 * barrel turned by hand: error σ = 1 % of the turn + 3′; a lead-hammer tap moves it by a
   random 0.3′–1.5′ in the tapped direction;
 * mounting repeatability ≤ 20″ (VI.E): uniform ±20″ about each axis, drawn at each mount.
@@ -30,7 +33,7 @@ Examples
 --------
 >>> tilt = screw_tilt_rad((1.0, 0.0, 0.0))
 >>> round(tilt[1] / 2.9088820866572158e-04, 2)  # one turn of screw 1 (north): θ_E in arcmin
-4.58
+8.2
 """
 
 from __future__ import annotations
@@ -41,13 +44,17 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from app.physics.readout import MOUNTING_REPEATABILITY_ARCSEC
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_RAD
 from app.sim.geometry import rot_x, rot_y, rot_z
 from app.sim.instruments import COMPASS, READOUT_DEVICES, SPIRIT_LEVEL
 
 __all__ = [
+    "INCH_M",
+    "PI2_GEOMETRY",
     "TABLE_MODELS",
     "SiteTruth",
+    "TableGeometry",
     "TableSpec",
     "case_dcm",
     "draw_site",
@@ -56,6 +63,81 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+
+INCH_M: float = 0.0254
+"""One inch, m (the PI-2 is specified in inches, thesis III.A)."""
+
+
+@dataclass(frozen=True)
+class TableGeometry:
+    """Dimensions of a rotary tilt table and its leveling plate (the one geometry source).
+
+    Parameters
+    ----------
+    width_m : float
+        Envelope width, along the tilt axis (the base's 90°–270° line), m.
+    depth_m : float
+        Envelope depth, along the base's 0° line, m.
+    height_m : float
+        Envelope height when level, m.
+    platen_diameter_m : float
+        Platen diameter, m.
+    screw_radius_m : float
+        Radius of the leveling-screw circle, m; every screw lies inside the base.
+    screw_azimuths_rad : tuple of float
+        Azimuths of screws 1, 2, 3 (world; screw 1 toward north, under the base's 0° line), rad.
+    screw_pitch_m_per_turn : float
+        Leveling-screw lead, m per turn.
+    mount_hole_spacing_m : float
+        Spacing of the platform's three mounting holes on the adapter plate, m (VI.E).
+
+    Raises
+    ------
+    ValueError
+        When a leveling screw would stand outside the base.
+
+    Examples
+    --------
+    >>> [round(x / INCH_M, 3) for x in PI2_GEOMETRY.screw_positions_m()[0]]
+    [5.5, 0.0]
+    """
+
+    width_m: float
+    depth_m: float
+    height_m: float
+    platen_diameter_m: float
+    screw_radius_m: float
+    screw_azimuths_rad: tuple[float, float, float]
+    screw_pitch_m_per_turn: float
+    mount_hole_spacing_m: float
+
+    def __post_init__(self) -> None:
+        for i, (north, east) in enumerate(self.screw_positions_m()):
+            if abs(north) > self.depth_m / 2 or abs(east) > self.width_m / 2:
+                raise ValueError(
+                    f"leveling screw {i + 1} at ({north:.3f}, {east:.3f}) m stands outside the "
+                    f"{self.width_m:.3f} m × {self.depth_m:.3f} m base"
+                )
+
+    def screw_positions_m(self) -> tuple[tuple[float, float], ...]:
+        """(north, east) of screws 1, 2, 3 from the base's centre, m."""
+        r = self.screw_radius_m
+        return tuple((r * math.cos(a), r * math.sin(a)) for a in self.screw_azimuths_rad)
+
+
+PI2_GEOMETRY = TableGeometry(
+    width_m=17.0 * INCH_M,
+    depth_m=12.625 * INCH_M,
+    height_m=7.0 * INCH_M,
+    platen_diameter_m=7.875 * INCH_M,
+    screw_radius_m=5.5 * INCH_M,
+    screw_azimuths_rad=(0.0, 120.0 * DEG_RAD, 240.0 * DEG_RAD),
+    screw_pitch_m_per_turn=0.5e-3,
+    mount_hole_spacing_m=10.0 * INCH_M,
+)
+"""Société Genevoise PI-2 (thesis III.A: 17 in × 12⅝ in × 7 in, 7⅞ in platen; VI.E: 10 in
+mounting-hole spacing). The leveling plate's screw circle (5.5 in) is this simulation's
+choice: the thesis gives no dimension, only that the screws sit on the leveling plate."""
 
 
 @dataclass(frozen=True)
@@ -76,12 +158,8 @@ class TableSpec:
         1σ heading of the 0° line after rough placement, rad.
     installation_tilt_sigma_rad : float
         1σ leveling-plate tilt per axis after installation, rad.
-    screw_radius_m : float
-        Radius of the leveling-screw circle, m.
-    screw_pitch_m_per_turn : float
-        Leveling-screw lead, m per turn.
-    screw_azimuths_rad : tuple of float
-        World azimuths of screws 1, 2, 3, rad.
+    geometry : TableGeometry
+        Dimensions and the leveling screws' positions and lead.
     screw_range_turns : float
         Each screw moves ± this many turns.
     barrel_error_fraction : float
@@ -104,16 +182,14 @@ class TableSpec:
     max_tilt_rad: float = 90.0 * DEG_RAD
     installation_azimuth_sigma_rad: float = 2.0 * DEG_RAD
     installation_tilt_sigma_rad: float = 1.0 * ARCMIN_RAD
-    screw_radius_m: float = 0.25
-    screw_pitch_m_per_turn: float = 0.5e-3
-    screw_azimuths_rad: tuple[float, float, float] = (0.0, 120.0 * DEG_RAD, 240.0 * DEG_RAD)
+    geometry: TableGeometry = PI2_GEOMETRY
     screw_range_turns: float = 10.0
     barrel_error_fraction: float = 0.01
     barrel_error_floor_rad: float = 3.0 * ARCMIN_RAD
     tap_min_rad: float = 0.3 * ARCMIN_RAD
     tap_max_rad: float = 1.5 * ARCMIN_RAD
     barrel_scale_resolution_deg: float = 0.1
-    mounting_repeatability_rad: float = 20.0 * ARCSEC_RAD
+    mounting_repeatability_rad: float = MOUNTING_REPEATABILITY_ARCSEC * ARCSEC_RAD
 
 
 TABLE_MODELS: dict[str, TableSpec] = {"PI-2": TableSpec(model="PI-2")}
@@ -177,10 +253,7 @@ def draw_site(rng: np.random.Generator, table: TableSpec) -> SiteTruth:
 
 
 def _screw_matrix(table: TableSpec) -> FloatArray:
-    rows = [
-        [1.0, table.screw_radius_m * math.cos(a), table.screw_radius_m * math.sin(a)]
-        for a in table.screw_azimuths_rad
-    ]
+    rows = [[1.0, north, east] for north, east in table.geometry.screw_positions_m()]
     return np.asarray(np.linalg.inv(np.array(rows)), dtype=np.float64)
 
 
@@ -209,7 +282,7 @@ def screw_tilt_rad(
         (θ_N, θ_E), rad.
     """
     inv = _SCREW_INV if table is TABLE_MODELS["PI-2"] else _screw_matrix(table)
-    h = np.asarray(turns, dtype=np.float64) * table.screw_pitch_m_per_turn
+    h = np.asarray(turns, dtype=np.float64) * table.geometry.screw_pitch_m_per_turn
     _, gx, gy = inv @ h
     return float(-gy), float(gx)
 

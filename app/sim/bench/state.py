@@ -20,7 +20,7 @@ from typing import Any
 
 from app.physics.earth import PRESETS
 from app.physics.loops import MAX_LATITUDE_DEG
-from app.sim.instruments import READOUT_DEVICES
+from app.sim.instruments import DEFAULT_READOUT_DEVICE, READOUT_DEVICES
 from app.sim.table import TABLE_MODELS
 
 __all__ = [
@@ -71,7 +71,7 @@ class BenchConfig:
 
     latitude_deg: float
     seed: int
-    readout_device: str = "synchro_bridge"
+    readout_device: str = DEFAULT_READOUT_DEVICE
     earth_preset: str = "wgs84"
     table_model: str = "PI-2"
 
