@@ -4,6 +4,8 @@ Pure Python/numpy/scipy (DESIGN.md §2). The bench is event-sourced: its state i
 function of a :class:`BenchConfig` and the ordered actions applied to it; every random draw
 comes from a seeded stream (:mod:`app.sim.rng`). The alignment loops are the physics models
 of :mod:`app.physics` (:mod:`app.sim.dynamics` adapts them to the bench's modes).
+:data:`SIMULATION_VERSION` numbers the rules a stored bench's events were applied under
+(:mod:`app.sim.version`); the spec limits are in :mod:`app.sim.limits`.
 
 Examples
 --------
@@ -23,12 +25,28 @@ from app.sim.actions import (
     validate_params,
 )
 from app.sim.bench import ActionResult, Bench, BenchConfig
+from app.sim.instruments import DEFAULT_READOUT_DEVICE, READOUT_DEVICES, READOUT_LABELS
+from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS, TABLE_I, TABLE_II, SpecLimit
 from app.sim.platform import PLATFORM_MODELS, PlatformSpec, PlatformUnit, RunErrors
-from app.sim.table import TABLE_MODELS, SiteTruth, TableSpec
+from app.sim.table import PI2_GEOMETRY, TABLE_MODELS, SiteTruth, TableGeometry, TableSpec
+from app.sim.version import (
+    SIMULATION_VERSION,
+    UnsupportedSimulationVersion,
+    check_simulation_version,
+)
 
 __all__ = [
     "ACTIONS",
+    "DEFAULT_READOUT_DEVICE",
+    "FACILITY_SPEC",
+    "PI2_GEOMETRY",
     "PLATFORM_MODELS",
+    "READOUT_DEVICES",
+    "READOUT_LABELS",
+    "SIMULATION_VERSION",
+    "SPEC_LIMITS",
+    "TABLE_I",
+    "TABLE_II",
     "TABLE_MODELS",
     "ActionNotAllowed",
     "ActionResult",
@@ -42,7 +60,11 @@ __all__ = [
     "PlatformUnit",
     "RunErrors",
     "SiteTruth",
+    "SpecLimit",
+    "TableGeometry",
     "TableSpec",
+    "UnsupportedSimulationVersion",
     "actions_table",
+    "check_simulation_version",
     "validate_params",
 ]
