@@ -1,0 +1,143 @@
+"""Regenerate the stored fixture bench: ``python -m tests.sim.make_fixture``.
+
+The fixture (``tests/sim/fixtures/replay_bench.json``) is a stored bench: its configuration
+and seed, a realistic session of actions touching every subsystem (spirit-level reversal and
+leveling, compass and barrel, bias nulling, tilted reading, alignment, drift runs with the
+east-gyro slew, control transformer, synchros, unmount), the simulation version it was made
+with and the SHA-256 of the canonical JSON of every reading. ``tests/sim/test_fixture.py``
+replays the stored actions and fails when the readings change while
+:data:`app.sim.SIMULATION_VERSION` has not: bump the version, then run this script.
+
+The session is built adaptively (the technician's turns follow the readings), then stored as
+plain events: the test replays the stored events, never this script's logic.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+from app.sim import SIMULATION_VERSION, Bench, BenchConfig
+
+__all__ = ["FIXTURE", "build_fixture", "canonical_json", "replay", "sha256"]
+
+FIXTURE = Path(__file__).with_name("fixtures") / "replay_bench.json"
+CONFIG = BenchConfig(latitude_deg=38.9, seed=1971, readout_device="synchro_bridge")
+SERIAL = "12-3714"
+
+
+def canonical_json(value: Any) -> str:
+    """The one JSON text of a value: sorted keys, no spaces, UTF-8, no NaN."""
+    return json.dumps(
+        value, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )
+
+
+def sha256(value: Any) -> str:
+    """SHA-256 (hex) of the canonical JSON of ``value``."""
+    return hashlib.sha256(canonical_json(value).encode("utf-8")).hexdigest()
+
+
+def replay(config: dict[str, Any], events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Replay stored events on a new bench; one record per event with its readings."""
+    bench = Bench.new(BenchConfig(**config))
+    out = []
+    for e in events:
+        r = bench.apply(e["action"], e["params"], e["sequence"])
+        out.append(
+            {
+                "sequence": e["sequence"],
+                "action": e["action"],
+                "sim_time_s": r.sim_time_s,
+                "readings": r.readings,
+            }
+        )
+    return out
+
+
+class _Session:
+    def __init__(self) -> None:
+        self.bench = Bench.new(CONFIG)
+        self.events: list[dict[str, Any]] = []
+
+    def __call__(self, action: str, **params: Any) -> dict[str, Any]:
+        sequence = len(self.events) + 1
+        # what storage keeps: the params as sent, after a JSON round trip
+        params = json.loads(json.dumps(params))
+        self.events.append({"sequence": sequence, "action": action, "params": params})
+        return self.bench.apply(action, params, sequence).readings
+
+
+def _session() -> list[dict[str, Any]]:
+    d = _Session()
+    # Level the plate by spirit-level reversal (VII.A.2), platen clear.
+    r = {az: d("read_spirit_level", azimuth_deg=az)["divisions"] for az in (0, 180, 90, 270)}
+    arcsec_per_div = 5.0
+    rise_0 = (r[0] - r[180]) / 2 * arcsec_per_div  # toward the 0° line, arcsec
+    rise_90 = (r[90] - r[270]) / 2 * arcsec_per_div
+    arcsec_per_turn = 8.2 * 60
+    d("turn_leveling_screw", screw=1, turns=round(-rise_0 / arcsec_per_turn, 3))
+    d("turn_leveling_screw", screw="b", turns=round(-rise_90 / arcsec_per_turn / 1.15, 3))
+    d("read_spirit_level", azimuth_deg=0)
+    # Rough azimuth by compass (IV), then a tap.
+    heading = d("read_compass")["heading_deg"]
+    d("rotate_barrel", degrees=round(-((heading + 180.0) % 360.0 - 180.0), 1))
+    d("tap_barrel", direction="cw")
+    # Mount, null the north accelerometer's bias by reversal (VI.A.1).
+    d("mount_platform", model="LN-12", serial=SERIAL)
+    d("set_mode", mode="manual")
+    up = d("read_accelerometer", axis="north", orientation="up")["accel_g"]
+    down = d("read_accelerometer", axis="north", orientation="down")["accel_g"]
+    d("adjust_bias_pot", axis="north", turns=round(-((up + down) / 2) / 1e-5, 3))
+    d("read_accelerometer", axis="vertical")
+    # Caged: the tilted-table accelerometer check (VII.A.2), back to level.
+    d("set_mode", mode="caged")
+    d("set_table", tilt_deg=30, azimuth_deg=90)
+    d("read_accelerometer", axis="north")
+    d("set_table", tilt_deg=0, azimuth_deg=0)
+    # Align, navigate, drift runs and trims (VI.A.2), the east gyro slewed (6.1-6.2).
+    d("align", duration_s=3 * 3600)
+    d("read_synchros")
+    d("navigate")
+    est = d("drift_run", gyro="north", duration_s=600)["drift_estimate_deg_per_h"]
+    d("adjust_drift_pot", gyro="north", turns=round(-est / 0.1, 3))
+    d("slew_azimuth", degrees=90)
+    d("drift_run", gyro="east", duration_s=300)
+    d("slew_azimuth", degrees=-90)
+    d("drift_run", gyro="azimuth", duration_s=300)
+    d("read_control_transformer")
+    d("read_synchros")
+    d("unmount_platform")
+    return d.events
+
+
+def build_fixture() -> dict[str, Any]:
+    """The fixture: configuration, events, simulation version and the readings' digests."""
+    config = dataclasses.asdict(CONFIG)
+    events = _session()
+    records = replay(config, events)
+    return {
+        "about": "Stored fixture bench; regenerate with: python -m tests.sim.make_fixture",
+        "simulation_version": SIMULATION_VERSION,
+        "config": config,
+        "events": events,
+        "readings_sha256": sha256(records),
+        "event_readings_sha256": [sha256(rec) for rec in records],
+    }
+
+
+def main() -> None:
+    """Write the fixture file."""
+    fixture = build_fixture()
+    FIXTURE.parent.mkdir(parents=True, exist_ok=True)
+    FIXTURE.write_text(json.dumps(fixture, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    print(
+        f"wrote {FIXTURE} (simulation version {SIMULATION_VERSION}, {len(fixture['events'])} events)"
+    )
+
+
+if __name__ == "__main__":
+    main()
