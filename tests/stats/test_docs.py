@@ -57,3 +57,20 @@ def test_doctests(name: str) -> None:
     assert result.failed == 0
     if name != "app.stats.thesis":
         assert result.attempted > 0
+
+
+def test_stats_imports_no_sim_web_or_db() -> None:
+    """DESIGN.md §2: stats stands above sim, storage and the interfaces (it imports physics)."""
+    import ast
+    from pathlib import Path
+
+    import app.stats
+
+    banned = ("app.sim", "app.web", "app.db", "app.api", "app.services", "fastapi", "sqlalchemy")
+    for path in Path(app.stats.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                assert not name.startswith(banned), f"{path.name} imports {name}"
