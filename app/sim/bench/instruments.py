@@ -19,7 +19,8 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from app.sim.bench.table import set_platen_azimuth
 from app.sim.geometry import wrap_pi
 from app.sim.instruments import COMPASS, DVM, SPIRIT_LEVEL, quantize
 from app.sim.platform import ACCEL_AXES, PICKOFF_CHANNELS, pickoff_error_rad
+
+if TYPE_CHECKING:
+    from app.sim.bench.handlers import Handler
 
 __all__ = [
     "HANDLERS",
@@ -168,7 +172,7 @@ def read_compass(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
     return {"heading_deg": shown}
 
 
-HANDLERS = {
+HANDLERS: Mapping[str, Handler] = {
     "read_accelerometer": read_accelerometer,
     "read_synchros": read_synchros,
     "read_spirit_level": read_spirit_level,

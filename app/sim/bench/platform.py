@@ -25,7 +25,8 @@ Examples
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,6 +39,9 @@ from app.sim.geometry import rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import DVM, STRIP_CHART
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
 from app.stats.drift import fit_drift
+
+if TYPE_CHECKING:
+    from app.sim.bench.handlers import Handler
 
 __all__ = [
     "HANDLERS",
@@ -362,7 +366,7 @@ def read_control_transformer(
     return {"volts": DVM.read(volts, rng), "v_per_deg": k * DEG_RAD}
 
 
-HANDLERS = {
+HANDLERS: Mapping[str, Handler] = {
     "mount_platform": mount_platform,
     "unmount_platform": unmount_platform,
     "set_mode": set_mode,

@@ -19,7 +19,8 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from app.sim.actions import ActionSpec, InvalidAction
 from app.sim.bench.rig import Rig
 from app.sim.geometry import wrap_pi
 from app.sim.instruments import quantize
+
+if TYPE_CHECKING:
+    from app.sim.bench.handlers import Handler
 
 __all__ = [
     "HANDLERS",
@@ -119,7 +123,7 @@ def turn_leveling_screw(
     }
 
 
-HANDLERS = {
+HANDLERS: Mapping[str, Handler] = {
     "set_table": set_table,
     "rotate_barrel": rotate_barrel,
     "tap_barrel": tap_barrel,
