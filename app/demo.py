@@ -18,6 +18,7 @@ from app.db.models import ReadoutDevice, Role, Site
 from app.db.session import writing
 from app.db.sites import insert_site
 from app.db.users import create_user, get_user_by_username
+from app.sim import SIMULATION_VERSION
 
 __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
 
@@ -93,6 +94,7 @@ def _seed(session: Session) -> None:
             earth_preset="wgs84",
             site_id=site.id,
             actor="demo",
+            simulation_version=SIMULATION_VERSION,
         )
     for serial in DEMO_PLATFORM_SERIALS:
         register_platform(session, bench.id, DEMO_PLATFORM_MODEL, serial, actor="demo")

@@ -32,9 +32,10 @@ class BenchRecord(Base):
     earth_preset: Mapped[str] = mapped_column(String(32), default="wgs84")
     #: Sequence number of the newest event (0 before any); the optimistic-concurrency version.
     last_sequence: Mapped[int] = mapped_column(Integer, default=0)
-    #: The simulation version whose rules created this bench's history (``app.sim``); a bench
-    #: is replayed only by a server that runs the same rules.
-    simulation_version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    #: The simulation version whose rules created this bench's history
+    #: (``app.sim.SIMULATION_VERSION``); a bench is replayed only by a server that runs the same
+    #: rules. Benches stored before versions were recorded are version 0.
+    simulation_version: Mapped[int] = mapped_column(Integer, server_default="0")
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(64), nullable=True)
 

@@ -90,9 +90,11 @@ def insert_bench(
     earth_preset: str,
     site_id: int | None,
     actor: str | None,
+    simulation_version: int,
 ) -> BenchRecord:
     """Insert a bench row (with its audit entry). The caller has validated the configuration."""
     record = BenchRecord(
+        simulation_version=simulation_version,
         name=name,
         latitude_deg=latitude_deg,
         seed=seed,
@@ -117,6 +119,7 @@ def insert_bench(
             "readout_device": readout_device,
             "earth_preset": earth_preset,
             "site_id": site_id,
+            "simulation_version": simulation_version,
         },
     )
     return record

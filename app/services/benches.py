@@ -39,8 +39,16 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
-from app.services.errors import Invalid, NotAllowedNow, NotFound, Stale
-from app.sim import ActionNotAllowed, Bench, InvalidAction, validate_params
+from app.services.errors import Conflict, Invalid, NotAllowedNow, NotFound, Stale
+from app.sim import (
+    SIMULATION_VERSION,
+    ActionNotAllowed,
+    Bench,
+    InvalidAction,
+    UnsupportedSimulationVersion,
+    check_simulation_version,
+    validate_params,
+)
 
 __all__ = [
     "AppliedAction",
@@ -175,6 +183,10 @@ def _read_rows(session: Session, record: BenchRecord, *, use_snapshots: bool) ->
 
 
 def _rebuild(record: BenchRecord, rows: _Rows, *, use_snapshots: bool) -> LoadedBench:
+    try:
+        check_simulation_version(record.simulation_version)
+    except UnsupportedSimulationVersion as exc:
+        raise Conflict(exc.message) from None
     config = store.bench_config(record)
     bench = Bench.from_snapshot(config, json.loads(rows.state)) if rows.state else Bench.new(config)
     for event in rows.events:
@@ -303,6 +315,7 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
             earth_preset=body.earth_preset,
             site_id=body.site_id,
             actor=actor,
+            simulation_version=SIMULATION_VERSION,
         )
     return created
 

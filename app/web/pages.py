@@ -16,16 +16,12 @@ from app.schemas.sites import SiteCreate
 from app.services import accounts, sites
 from app.services import benches as bench_service
 from app.services.errors import Conflict, Invalid
+from app.sim import READOUT_LABELS
 from app.web.templating import render
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
 SupervisorPage = Annotated[User, Depends(require_page_role(Role.supervisor))]
-
-READOUT_LABELS = {
-    ReadoutDevice.synchro_bridge: "Synchro bridge (10″)",
-    ReadoutDevice.angle_indicator: "Precision angle indicator (6′)",
-}
 
 
 @router.get("/")

@@ -19,9 +19,11 @@ depends_on: str | Sequence[str] | None = None
 
 
 def upgrade() -> None:
+    # Benches stored before this revision ran under earlier rules (version 0): the server says
+    # it cannot replay them rather than replaying them into different readings.
     with op.batch_alter_table("benches", schema=None) as batch_op:
         batch_op.add_column(
-            sa.Column("simulation_version", sa.Integer(), server_default="1", nullable=False)
+            sa.Column("simulation_version", sa.Integer(), server_default="0", nullable=False)
         )
     op.create_index(
         "ix_bench_events_bench_action_sequence",

@@ -65,11 +65,11 @@ def test_actions_and_errors(client: TestClient, tech: dict[str, str], bench_id: 
     assert "mount_platform first" in early.json()["detail"]
     unknown = _act(client, tech, bench_id, action="teleport")
     assert unknown.status_code == 422
-    assert "mount_platform" in unknown.json()["detail"]  # lists what is allowed
+    assert "mount_platform" in unknown.json()["message"]  # lists what is allowed
     bad = _act(client, tech, bench_id, action="mount_platform", model="XX-9", serial="1")
-    assert bad.status_code == 422 and "LN-12" in bad.json()["detail"]
+    assert bad.status_code == 422 and "LN-12" in bad.json()["message"]
     missing = client.post(f"/api/v1/benches/{bench_id}/actions", json={}, headers=tech)
-    assert missing.status_code == 422 and "action" in missing.json()["detail"]
+    assert missing.status_code == 422 and "action" in missing.json()["message"]
     mounted = _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-1")
     assert mounted.status_code == 200, mounted.text
     body = mounted.json()

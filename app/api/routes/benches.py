@@ -10,6 +10,7 @@ from app.csvout import csv_response
 from app.db.models import Role
 from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, require_api_role
+from app.schemas.bench_actions import BenchActionRequest, to_call
 from app.schemas.benches import (
     ActionOut,
     BenchCreate,
@@ -20,7 +21,6 @@ from app.schemas.benches import (
     BenchSummary,
 )
 from app.services import benches as svc
-from app.services.errors import Invalid
 from app.sim import actions_table
 
 router = APIRouter(tags=["benches"])
@@ -103,15 +103,9 @@ def post_action(
     bench_id: int,
     user: ApiUser,
     session: SessionDep,
-    body: Annotated[dict[str, Any], Body(openapi_examples=ACTION_EXAMPLES)],
+    body: Annotated[BenchActionRequest, Body(openapi_examples=ACTION_EXAMPLES)],
 ) -> ActionOut:
-    params = dict(body)
-    action = params.pop("action", None)
-    expected = params.pop("expected_sequence", None)
-    if expected is not None and (
-        isinstance(expected, bool) or not isinstance(expected, int) or expected < 0
-    ):
-        raise Invalid("expected_sequence: must be a whole number ≥ 0")
+    action, params, expected = to_call(body)
     applied = svc.act(
         session,
         bench_id,
