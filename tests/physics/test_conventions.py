@@ -14,7 +14,19 @@ import pytest
 
 import app.physics
 
-MODULES = ["units", "earth", "loops", "budget", "response", "readout", "thesis"]
+MODULES = [
+    "units",
+    "earth",
+    "defaults",
+    "loops",
+    "loops.gains",
+    "loops.sources",
+    "loops.models",
+    "budget",
+    "response",
+    "readout",
+    "thesis",
+]
 PHYSICS_DIR = pathlib.Path(app.physics.__file__).parent
 
 
@@ -65,7 +77,7 @@ def test_doctests(name: str) -> None:
 FORBIDDEN = ("app.web", "app.db", "app.sim", "app.api", "app.procedures", "control", "fastapi")
 
 
-@pytest.mark.parametrize("path", sorted(PHYSICS_DIR.glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(PHYSICS_DIR.rglob("*.py")), ids=lambda p: str(p.relative_to(PHYSICS_DIR)))
 def test_layering(path: pathlib.Path) -> None:
     """physics imports only the standard library, numpy, scipy and itself."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
@@ -81,6 +93,6 @@ def test_layering(path: pathlib.Path) -> None:
 
 
 def test_no_global_rng() -> None:
-    for path in PHYSICS_DIR.glob("*.py"):
+    for path in PHYSICS_DIR.rglob("*.py"):
         text = path.read_text(encoding="utf-8")
         assert "np.random.seed" not in text and "np.random.rand" not in text, path.name
