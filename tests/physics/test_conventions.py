@@ -77,7 +77,9 @@ def test_doctests(name: str) -> None:
 FORBIDDEN = ("app.web", "app.db", "app.sim", "app.api", "app.procedures", "control", "fastapi")
 
 
-@pytest.mark.parametrize("path", sorted(PHYSICS_DIR.rglob("*.py")), ids=lambda p: str(p.relative_to(PHYSICS_DIR)))
+@pytest.mark.parametrize(
+    "path", sorted(PHYSICS_DIR.rglob("*.py")), ids=lambda p: str(p.relative_to(PHYSICS_DIR))
+)
 def test_layering(path: pathlib.Path) -> None:
     """physics imports only the standard library, numpy, scipy and itself."""
     tree = ast.parse(path.read_text(encoding="utf-8"))

@@ -1,7 +1,7 @@
 """Tests of app.physics.loops: gain design, Earth-rate errors, state-space models, transfer functions.
 
 The transfer functions are checked against the thesis's closed forms (5.11–5.17, 5.25–5.34,
-5.45–5.54), against scipy.signal.ss2tf and against a direct solve of (sI − A) x = B at complex
+5.45–5.54), against a direct solve of (sI − A) x = B at complex
 frequencies; the Earth-rate errors 5.1–5.10 against exact rotation-matrix geometry.
 """
 
@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy import signal
 from scipy.spatial.transform import Rotation
 
 from app.physics.earth import earth_model
@@ -30,6 +29,7 @@ from app.physics.loops import (
     initial_condition_transfer_function,
     initial_states,
     loop_inputs,
+    loop_roots,
     north_south_level_model,
     steady_state,
     transfer_function,
@@ -55,6 +55,36 @@ def test_design_places_the_roots(gains: LoopGains) -> None:
     # Eigenvalues of a defective matrix are only ~eps^(1/3) accurate, but cluster at −α.
     ev = np.linalg.eigvals(east_west_gyrocompass_model(-30.0, gains).a)
     np.testing.assert_allclose(ev.real, -alpha, rtol=1e-4)
+
+
+@given(designed_gains())
+def test_loop_roots_are_the_designed_roots(gains: LoopGains) -> None:
+    roots = loop_roots(gains)
+    alpha = 1.0 / gains.gyrocompass_time_constant_s
+    a_lvl = 1.0 / gains.level_time_constant_s
+    assert roots.gyrocompass_design_root_per_s == -alpha
+    assert roots.level_design_root_per_s == -a_lvl
+    assert len(roots.gyrocompass) == 3 and len(roots.level) == 2
+    # A triple root is found to ~eps^(1/3); a double one to ~eps^(1/2).
+    for z in roots.gyrocompass:
+        assert abs(z + alpha) <= 1e-4 * alpha
+    for z in roots.level:
+        assert abs(z + a_lvl) <= 1e-6 * a_lvl
+
+
+@given(general_gains())
+def test_loop_roots_solve_the_thesis_polynomials(gains: LoopGains) -> None:
+    """Each root makes 4.4 / 4.5, written out from the gains, vanish (relative to its terms)."""
+    roots = loop_roots(gains)
+    w0sq = gains.schuler_frequency_rad_s**2
+    om = gains.earth.earth_rate_rad_s
+    kre, kbe, kn = gains.k_re, gains.k_be, gains.k_n
+    for z in roots.gyrocompass:
+        terms = [z**3, kbe * z**2, w0sq * kre * z, w0sq * kre * kn * om]
+        assert abs(sum(terms)) <= 1e-8 * max(abs(t) for t in terms)
+    for z in roots.level:
+        terms = [z**2, gains.k_bn * z, w0sq * gains.k_rn]
+        assert abs(sum(terms)) <= 1e-8 * max(abs(t) for t in terms)
 
 
 @given(earth_models(), st.floats(1.0, 100.0), st.floats(100.0, 5000.0))
@@ -340,22 +370,22 @@ def test_east_west_transfer_functions_match_thesis(gains: LoopGains, lat: float)
 
 @settings(max_examples=40)
 @given(general_gains(), latitudes)
-def test_transfer_functions_match_scipy_and_direct_solve(gains: LoopGains, lat: float) -> None:
+def test_transfer_functions_match_direct_solve(gains: LoopGains, lat: float) -> None:
+    """Every channel's transfer function equals e_iᵀ (sI − A)⁻¹ b_j solved at points."""
     for m in (north_south_level_model(gains), east_west_gyrocompass_model(lat, gains)):
         n = m.a.shape[0]
         for j, inp in enumerate(m.input_names):
-            num_ref, den_ref = signal.ss2tf(m.a, m.b, np.eye(n), np.zeros((n, n)), input=j)
             for i, out in enumerate(m.state_names):
                 tf = transfer_function(m, inp, out)
-                np.testing.assert_allclose(tf.den, den_ref, rtol=1e-9)
-                ref = num_ref[i]
-                ours = np.concatenate([np.zeros(ref.size - tf.num.size), tf.num])
-                scale = max(np.max(np.abs(ref)), 1e-300)
-                # scipy leaves rounding residue (~1e-16) where the coefficient is exactly 0.
-                np.testing.assert_allclose(ours, ref, rtol=1e-7, atol=1e-9 * scale)
+                assert tf.num.size <= n and tf.den.size == n + 1
                 for s in _points(0.01):
                     direct = np.linalg.solve(s * np.eye(n) - m.a, m.b[:, j])[i]
                     assert abs(tf(s) - direct) <= 1e-9 * max(abs(direct), 1e-300)
+            for i, out in enumerate(m.state_names):
+                ic = initial_condition_transfer_function(m, m.state_names[j], out)
+                for s in _points(0.01):
+                    direct = s * np.linalg.solve(s * np.eye(n) - m.a, np.eye(n)[:, j])[i]
+                    assert abs(ic(s) - direct) <= 1e-9 * max(abs(direct), 1e-300)
 
 
 @given(general_gains(), latitudes)

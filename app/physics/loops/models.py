@@ -4,6 +4,11 @@ Steady states (final-value theorem by a direct solve, 5.18–5.64), characterist
 and their roots (4.4, 4.5), and transfer functions (5.11–5.17, 5.25–5.34, 5.45–5.54). The
 realisation and its sign conventions are documented in :mod:`app.physics.loops`.
 
+Transfer functions come from ``scipy.signal.ss2tf`` (exact zeros restored from its rounding
+residue). An earlier hand-written Faddeev–LeVerrier recursion was dropped: no test needs it as
+an independent check, since ``tests/physics/test_loops.py`` compares every transfer function
+with the thesis's closed forms and with a direct solve of (sI − A) x = b at complex points.
+
 Examples
 --------
 >>> from app.physics.earth import earth_model
@@ -21,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
+from scipy import signal
 
 from app.physics.earth import EarthModel
 from app.physics.loops.gains import LoopGains
@@ -33,12 +39,14 @@ __all__ = [
     "NORTH_SOUTH_STATES",
     "LoopInputs",
     "LoopModel",
+    "LoopRoots",
     "TransferFunction",
     "characteristic_polynomial",
     "east_west_gyrocompass_model",
     "initial_condition_transfer_function",
     "initial_states",
     "loop_inputs",
+    "loop_roots",
     "north_south_level_model",
     "steady_state",
     "transfer_function",
@@ -327,38 +335,20 @@ class TransferFunction:
         return float(self.num[-1] / self.den[-1])
 
 
-def _faddeev_leverrier(a: FloatArray) -> tuple[FloatArray, list[FloatArray], list[FloatArray]]:
-    """Characteristic polynomial and adjugate coefficients of (sI − A).
+def _ss2tf_row(a: FloatArray, b: FloatArray, i: int, j: int) -> FloatArray:
+    """Numerator of e_iᵀ (sI − A)⁻¹ b_j by ``scipy.signal.ss2tf``, rounding residue set to 0.
 
-    Returns c (monic, highest first), M_0..M_{n−1} with adj(sI − A) = Σ_k M_k s^(n−1−k),
-    and element-wise bounds of the terms summed into each M_k (for telling an exact zero
-    from rounding residue). Needs no eigenvalues, so it is well behaved for the repeated
-    roots of the thesis design.
+    ss2tf forms each numerator as det(sI − A + b_j e_iᵀ) − det(sI − A), so a coefficient that
+    is exactly 0 comes back as a residue of the order of eps times the characteristic
+    polynomial's coefficient of the same power; those are set to exact zeros.
     """
     n = a.shape[0]
-    coeffs = [1.0]
-    mats: list[FloatArray] = []
-    bounds: list[FloatArray] = []
-    m = np.eye(n)
-    m_abs = np.eye(n)
-    a_abs = np.abs(a)
-    for k in range(1, n + 1):
-        mats.append(m)
-        bounds.append(m_abs)
-        am = a @ m
-        ck = -float(np.trace(am)) / k
-        coeffs.append(ck)
-        m = am + ck * np.eye(n)
-        m_abs = a_abs @ m_abs + abs(ck) * np.eye(n)
-    return np.array(coeffs), mats, bounds
-
-
-def _numerator(mats: list[FloatArray], bounds: list[FloatArray], i: int, j: int) -> FloatArray:
-    """Coefficients (row i, column j) of the adjugate, rounding residue set to exact 0."""
-    num = np.array([mk[i, j] for mk in mats])
-    bound = np.array([bk[i, j] for bk in bounds])
-    num[np.abs(num) <= 1e-12 * bound] = 0.0
-    return num
+    num, den = signal.ss2tf(a, b, np.eye(n), np.zeros((n, b.shape[1])), input=j)
+    row = np.array(num[i], dtype=np.float64)
+    scale = np.abs(np.asarray(den, dtype=np.float64))
+    scale = np.maximum(scale, np.max(scale) * 1e-300)
+    row[np.abs(row) <= 1e-12 * scale] = 0.0
+    return row
 
 
 def characteristic_polynomial(model: LoopModel) -> FloatArray:
@@ -383,7 +373,79 @@ def characteristic_polynomial(model: LoopModel) -> FloatArray:
     >>> np.round(characteristic_polynomial(m), 6).tolist()
     [1.0, 0.2, 0.01]
     """
-    return _faddeev_leverrier(model.a)[0]
+    return np.asarray(np.real(np.poly(model.a)), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class LoopRoots:
+    """Closed-loop roots (poles) of the level and gyrocompass loops, 1/s.
+
+    Parameters
+    ----------
+    level : tuple of complex
+        Roots of s² + K_bN s + ω₀²K_RN (thesis 4.4), in ascending order of (real, imag).
+    gyrocompass : tuple of complex
+        Roots of ρ = s³ + K_bE s² + ω₀²K_RE s + ω₀²K_RE K_N Ω (thesis 4.5, 5.68–5.70).
+    level_design_root_per_s : float
+        The designed double root −1/τ of the level loops (NaN when the gains do not record
+        their time constant).
+    gyrocompass_design_root_per_s : float
+        The designed triple root −α = −1/τ of the gyrocompass loop (NaN likewise).
+
+    Examples
+    --------
+    >>> LoopRoots((-0.1, -0.1), (-1e-3,) * 3, -0.1, -1e-3).gyrocompass_design_root_per_s
+    -0.001
+    """
+
+    level: tuple[complex, ...]
+    gyrocompass: tuple[complex, ...]
+    level_design_root_per_s: float
+    gyrocompass_design_root_per_s: float
+
+
+def _sorted_roots(coefficients: FloatArray) -> tuple[complex, ...]:
+    roots = [complex(r) for r in np.roots(coefficients)]
+    return tuple(sorted(roots, key=lambda r: (r.real, r.imag)))
+
+
+def loop_roots(gains: LoopGains) -> LoopRoots:
+    """Roots of the loops' characteristic polynomials (thesis 4.4, 4.5; design 5.65–5.70).
+
+    The polynomials come from the state matrices (:func:`characteristic_polynomial`); ρ does
+    not depend on the latitude (the cos φ of Ω cos φ·ψ cancels the sec φ of the azimuth
+    gain), so the E/W model is built at the equator. A repeated root is found only to about
+    eps^(1/k) relative accuracy (k its multiplicity): the designed triple root −α comes back
+    as three roots within ~1e-5 α of it, two of them a complex pair.
+
+    Parameters
+    ----------
+    gains : LoopGains
+        Loop gains and Earth model.
+
+    Returns
+    -------
+    LoopRoots
+        The roots, 1/s, and the designed roots −1/τ they should equal.
+
+    Examples
+    --------
+    >>> from app.physics.earth import earth_model
+    >>> from app.physics.loops.gains import design_loop_gains
+    >>> r = loop_roots(design_loop_gains(earth_model()))
+    >>> [round(z.real * 900, 4) for z in r.gyrocompass]
+    [-1.0, -1.0, -1.0]
+    >>> [round(z.real, 6) for z in r.level]
+    [-0.1, -0.1]
+    """
+    ns = characteristic_polynomial(north_south_level_model(gains))
+    ew = characteristic_polynomial(east_west_gyrocompass_model(0.0, gains))
+    return LoopRoots(
+        level=_sorted_roots(ns),
+        gyrocompass=_sorted_roots(ew),
+        level_design_root_per_s=-1.0 / gains.level_time_constant_s,
+        gyrocompass_design_root_per_s=-1.0 / gains.gyrocompass_time_constant_s,
+    )
 
 
 def _strip_leading_zeros(p: FloatArray) -> FloatArray:
@@ -419,10 +481,8 @@ def transfer_function(model: LoopModel, input_name: str, output_name: str) -> Tr
     """
     j = model.input_index(input_name)
     i = model.state_index(output_name)
-    den, mats, bounds = _faddeev_leverrier(model.a)
-    b_abs = np.abs(model.b)
-    num = _numerator([mk @ model.b for mk in mats], [bk @ b_abs for bk in bounds], i, j)
-    return TransferFunction(_strip_leading_zeros(num), den)
+    num = _ss2tf_row(model.a, model.b, i, j)
+    return TransferFunction(_strip_leading_zeros(num), characteristic_polynomial(model))
 
 
 def initial_condition_transfer_function(
@@ -459,6 +519,6 @@ def initial_condition_transfer_function(
     """
     j = model.state_index(state_name)
     i = model.state_index(output_name)
-    den, mats, bounds = _faddeev_leverrier(model.a)
-    num = np.append(_numerator(mats, bounds, i, j), 0.0)
-    return TransferFunction(_strip_leading_zeros(num), den)
+    n = model.a.shape[0]
+    num = np.append(_ss2tf_row(model.a, np.eye(n), i, j), 0.0)
+    return TransferFunction(_strip_leading_zeros(num), characteristic_polynomial(model))
