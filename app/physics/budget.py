@@ -95,6 +95,11 @@ BIAS_AND_DRIFT_TERMS: dict[str, tuple[str, ...]] = {
 major sources of error"; latitude, initial azimuth and interaxis coupling neglected)."""
 
 
+def _variance_percent(terms: dict[str, float]) -> dict[str, float]:
+    total = math.fsum(v * v for v in terms.values())
+    return {k: (100.0 * v * v / total if total > 0 else 0.0) for k, v in terms.items()}
+
+
 @dataclass(frozen=True)
 class LevelBudget:
     """Steady-state level error of one axis.
@@ -119,13 +124,15 @@ class LevelBudget:
     rss_arcsec: float
     rss_bias_and_drift_arcsec: float
 
-    def to_dict(self) -> dict[str, object]:
-        """API form ``{"terms_arcsec": {...}, "rss_arcsec": x, ...}`` with plain types."""
-        return {
-            "terms_arcsec": dict(self.terms_arcsec),
-            "rss_arcsec": self.rss_arcsec,
-            "rss_bias_and_drift_arcsec": self.rss_bias_and_drift_arcsec,
-        }
+    @property
+    def steady_state_arcsec(self) -> float:
+        """The steady-state error itself: the signed sum of the terms (superposition), ″."""
+        return math.fsum(self.terms_arcsec.values())
+
+    @property
+    def variance_percent(self) -> dict[str, float]:
+        """Each term's share of the variance Σ term², percent (0 for an error-free budget)."""
+        return _variance_percent(self.terms_arcsec)
 
 
 @dataclass(frozen=True)
@@ -151,13 +158,15 @@ class AzimuthBudget:
     rss_arcmin: float
     rss_bias_and_drift_arcmin: float
 
-    def to_dict(self) -> dict[str, object]:
-        """API form ``{"terms_arcmin": {...}, "rss_arcmin": x, ...}`` with plain types."""
-        return {
-            "terms_arcmin": dict(self.terms_arcmin),
-            "rss_arcmin": self.rss_arcmin,
-            "rss_bias_and_drift_arcmin": self.rss_bias_and_drift_arcmin,
-        }
+    @property
+    def steady_state_arcmin(self) -> float:
+        """The steady-state error itself: the signed sum of the terms (superposition), ′."""
+        return math.fsum(self.terms_arcmin.values())
+
+    @property
+    def variance_percent(self) -> dict[str, float]:
+        """Each term's share of the variance Σ term², percent (0 for an error-free budget)."""
+        return _variance_percent(self.terms_arcmin)
 
 
 @dataclass(frozen=True)
@@ -188,14 +197,6 @@ class ErrorBudget:
     level_north_south: LevelBudget
     level_east_west: LevelBudget
     azimuth: AzimuthBudget
-
-    def to_dict(self) -> dict[str, object]:
-        """The API's ``steady_state`` object (API.md, error-budget), plain types."""
-        return {
-            "level_north_south": self.level_north_south.to_dict(),
-            "level_east_west": self.level_east_west.to_dict(),
-            "azimuth": self.azimuth.to_dict(),
-        }
 
 
 def _rss(values: dict[str, float], keys: tuple[str, ...] | None = None) -> float:

@@ -5,7 +5,8 @@ Linear model (``model="linear"``)
     exactly on the sample grid, with no step-by-step integration: with the constant input
     appended as a state, z = (x, 1), ż = M z, the samples are z_k = Φ^k z_0 with
     Φ = expm(M·Δt). All Φ^k z_0 are built by log₂N vectorised doublings
-    (Z[m:2m] = Φ^m Z[:m], Φ^(2m) = Φ^m Φ^m). This needs no eigendecomposition, which matters:
+    (Z[m:2m] = Φ^m Z[:m], Φ^(2m) = Φ^m Φ^m; :func:`power_orbit`, which the simulated bench
+    uses too). This needs no eigendecomposition, which matters:
     the thesis design puts a double root in the level loops and a triple root in the
     gyrocompass loop (5.65–5.70), so A is defective. For the design gains the azimuth
     response to ψ₀ is ψ₀ e^(−αt)(1 + αt + α²t²/2), the inverse transform of thesis 4.6.
@@ -66,6 +67,7 @@ __all__ = [
     "constant_input_response",
     "gyro_input_axes",
     "nonlinear_derivative",
+    "power_orbit",
     "sample_count",
     "time_grid",
 ]
@@ -196,23 +198,47 @@ def time_grid(duration_s: float, sample_interval_s: float) -> FloatArray:
     return t
 
 
-def _power_orbit(phi: FloatArray, z0: FloatArray, n_samples: int) -> FloatArray:
-    """Columns z_k = Φ^k z_0, k = 0..n−1, by vectorised doubling (log₂ n matrix products).
+def power_orbit(phi: FloatArray, z0: FloatArray, n_samples: int) -> FloatArray:
+    """The orbit z_k = Φ^k z_0, k = 0 … n − 1, by vectorised doubling (log₂ n products).
 
-    Returns an array of shape (d, n_samples): state-major, so each product is one
-    (d × d)·(d × k) call writing straight into the output.
+    Z[m:2m] = Φ^m Z[:m], then Φ^(2m) = Φ^m Φ^m: the exact samples of a linear system whose
+    one-step transition is Φ (with a constant input appended as a state, z = (x, 1), the
+    samples of ẋ = A x + b, thesis IV–V). This is the one propagation behind the physics time
+    responses and the simulated bench's strip charts (:func:`app.sim.dynamics.trajectory`).
+
+    Parameters
+    ----------
+    phi : numpy.ndarray
+        One-step transition matrix Φ, shape (d, d).
+    z0 : numpy.ndarray
+        Initial vector, shape (d,).
+    n_samples : int
+        Number of samples (≥ 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_samples, d); row k is Φ^k z_0 (a transposed view of a state-major array, so
+        each doubling is one (d × d)·(d × k) product written straight into the output).
+
+    Examples
+    --------
+    >>> power_orbit(np.array([[2.0]]), np.array([1.0]), 4)[:, 0].tolist()
+    [1.0, 2.0, 4.0, 8.0]
     """
+    if n_samples < 1:
+        raise ValueError(f"n_samples must be at least 1, got {n_samples!r}")
     out = np.empty((z0.shape[0], n_samples), dtype=np.float64)
     out[:, 0] = z0
     m = 1
-    p = np.ascontiguousarray(phi)
+    p = np.ascontiguousarray(phi, dtype=np.float64)
     while m < n_samples:
         k = min(m, n_samples - m)
         np.matmul(p, out[:, :k], out=out[:, m : m + k])
         m += k
         if m < n_samples:
             p = p @ p
-    return out
+    return out.T
 
 
 def constant_input_response(
@@ -254,7 +280,7 @@ def constant_input_response(
     m[:n, n] = bu
     phi = np.asarray(expm(m * sample_interval_s), dtype=np.float64)
     z0 = np.append(np.asarray(x0, dtype=np.float64), 1.0)
-    return _power_orbit(phi, z0, n_samples)[:n].T
+    return power_orbit(phi, z0, n_samples)[:, :n]
 
 
 def _linear_states(

@@ -1,7 +1,7 @@
 """Angle, rate and acceleration units used by the physics layer.
 
-Everything inside :mod:`app.physics` is SI with angles in radians; these constants and
-converters translate at the edges (thesis and API units: degrees, arc minutes, arc seconds,
+Everything inside :mod:`app.physics` is SI with angles in radians; these constants
+translate at the edges (thesis and API units: degrees, arc minutes, arc seconds,
 degrees per hour, g).
 
 The ``g`` used as a *unit* of accelerometer bias (thesis Table I, "0.00001 g") is the
@@ -10,8 +10,8 @@ model's local gravity.
 
 Examples
 --------
->>> from app.physics.units import rad_to_arcsec, format_dms
->>> round(rad_to_arcsec(1e-5), 3)
+>>> from app.physics.units import ARCSEC_RAD, format_dms
+>>> round(1e-5 / ARCSEC_RAD, 3)
 2.063
 >>> format_dms(30.02)
 '30°01.2′'
@@ -20,10 +20,6 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import TypeVar
-
-import numpy as np
-import numpy.typing as npt
 
 __all__ = [
     "ARCMIN_RAD",
@@ -31,20 +27,10 @@ __all__ = [
     "DEG_PER_H_RAD_S",
     "DEG_RAD",
     "STANDARD_GRAVITY_M_S2",
-    "arcmin_to_rad",
-    "arcsec_to_rad",
-    "deg_per_h_to_rad_s",
-    "deg_to_rad",
     "format_arcmin",
     "format_arcsec",
     "format_dms",
     "format_dms_seconds",
-    "g_to_m_s2",
-    "m_s2_to_g",
-    "rad_s_to_deg_per_h",
-    "rad_to_arcmin",
-    "rad_to_arcsec",
-    "rad_to_deg",
 ]
 
 DEG_RAD: float = math.pi / 180.0
@@ -57,218 +43,6 @@ DEG_PER_H_RAD_S: float = DEG_RAD / 3600.0
 """One degree per hour in radians per second (numerically equal to one arcsec per second)."""
 STANDARD_GRAVITY_M_S2: float = 9.80665
 """Standard gravity g_n (the unit "g" of accelerometer bias), m/s²."""
-
-_T = TypeVar("_T", float, npt.NDArray[np.float64])
-
-
-def deg_to_rad(angle_deg: _T) -> _T:
-    """Convert degrees to radians.
-
-    Parameters
-    ----------
-    angle_deg : float or numpy.ndarray
-        Angle in degrees.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in radians.
-
-    Examples
-    --------
-    >>> round(deg_to_rad(180.0), 6)
-    3.141593
-    """
-    return angle_deg * DEG_RAD
-
-
-def rad_to_deg(angle_rad: _T) -> _T:
-    """Convert radians to degrees.
-
-    Parameters
-    ----------
-    angle_rad : float or numpy.ndarray
-        Angle in radians.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in degrees.
-
-    Examples
-    --------
-    >>> rad_to_deg(math.pi)
-    180.0
-    """
-    return angle_rad / DEG_RAD
-
-
-def arcmin_to_rad(angle_arcmin: _T) -> _T:
-    """Convert arc minutes to radians.
-
-    Parameters
-    ----------
-    angle_arcmin : float or numpy.ndarray
-        Angle in arc minutes.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in radians.
-
-    Examples
-    --------
-    >>> round(arcmin_to_rad(1.0), 10)
-    0.0002908882
-    """
-    return angle_arcmin * ARCMIN_RAD
-
-
-def rad_to_arcmin(angle_rad: _T) -> _T:
-    """Convert radians to arc minutes.
-
-    Parameters
-    ----------
-    angle_rad : float or numpy.ndarray
-        Angle in radians.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in arc minutes.
-
-    Examples
-    --------
-    >>> round(rad_to_arcmin(DEG_RAD), 9)
-    60.0
-    """
-    return angle_rad / ARCMIN_RAD
-
-
-def arcsec_to_rad(angle_arcsec: _T) -> _T:
-    """Convert arc seconds to radians.
-
-    Parameters
-    ----------
-    angle_arcsec : float or numpy.ndarray
-        Angle in arc seconds.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in radians.
-
-    Examples
-    --------
-    >>> round(arcsec_to_rad(10.0), 10)
-    4.84814e-05
-    """
-    return angle_arcsec * ARCSEC_RAD
-
-
-def rad_to_arcsec(angle_rad: _T) -> _T:
-    """Convert radians to arc seconds.
-
-    Parameters
-    ----------
-    angle_rad : float or numpy.ndarray
-        Angle in radians.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Angle in arc seconds.
-
-    Examples
-    --------
-    >>> round(rad_to_arcsec(1e-5), 4)
-    2.0626
-    """
-    return angle_rad / ARCSEC_RAD
-
-
-def deg_per_h_to_rad_s(rate_deg_per_h: _T) -> _T:
-    """Convert an angular rate from degrees per hour to radians per second.
-
-    Parameters
-    ----------
-    rate_deg_per_h : float or numpy.ndarray
-        Rate in °/h (gyro drift unit of thesis Table II).
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Rate in rad/s.
-
-    Examples
-    --------
-    >>> f"{deg_per_h_to_rad_s(15.04):.5e}"
-    '7.29160e-05'
-    """
-    return rate_deg_per_h * DEG_PER_H_RAD_S
-
-
-def rad_s_to_deg_per_h(rate_rad_s: _T) -> _T:
-    """Convert an angular rate from radians per second to degrees per hour.
-
-    Parameters
-    ----------
-    rate_rad_s : float or numpy.ndarray
-        Rate in rad/s.
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Rate in °/h.
-
-    Examples
-    --------
-    >>> round(rad_s_to_deg_per_h(7.292115e-5), 4)
-    15.0411
-    """
-    return rate_rad_s / DEG_PER_H_RAD_S
-
-
-def g_to_m_s2(accel_g: _T) -> _T:
-    """Convert an acceleration in units of standard gravity to m/s².
-
-    Parameters
-    ----------
-    accel_g : float or numpy.ndarray
-        Acceleration in g (g_n = 9.80665 m/s²).
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Acceleration in m/s².
-
-    Examples
-    --------
-    >>> round(g_to_m_s2(1e-5), 10)
-    9.80665e-05
-    """
-    return accel_g * STANDARD_GRAVITY_M_S2
-
-
-def m_s2_to_g(accel_m_s2: _T) -> _T:
-    """Convert an acceleration in m/s² to units of standard gravity.
-
-    Parameters
-    ----------
-    accel_m_s2 : float or numpy.ndarray
-        Acceleration in m/s².
-
-    Returns
-    -------
-    float or numpy.ndarray
-        Acceleration in g (g_n = 9.80665 m/s²).
-
-    Examples
-    --------
-    >>> m_s2_to_g(9.80665)
-    1.0
-    """
-    return accel_m_s2 / STANDARD_GRAVITY_M_S2
 
 
 def _check_finite(value: float, name: str) -> None:

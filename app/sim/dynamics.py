@@ -59,7 +59,7 @@ from app.physics.loops import (
     east_west_gyrocompass_model,
     north_south_level_model,
 )
-from app.physics.response import gyro_input_axes
+from app.physics.response import gyro_input_axes, power_orbit
 from app.sim.geometry import rot_z
 
 __all__ = [
@@ -380,6 +380,10 @@ def trajectory(
 ) -> FloatArray:
     """States at t = 0, Δt, …, (n − 1)Δt under constant inputs (exact).
 
+    The cached one-step pair (Φ, Γ) of :func:`discretize`, with Γu appended as a column,
+    propagated by the physics library's :func:`app.physics.response.power_orbit` (the one
+    repeated-doubling propagation).
+
     Parameters
     ----------
     model : LoopModel
@@ -403,15 +407,5 @@ def trajectory(
     step = np.eye(n + 1)
     step[:n, :n] = phi
     step[:n, n] = gamma @ np.asarray(u, dtype=np.float64)
-    out = np.empty((n_samples, n + 1))
-    out[0, :n] = x0
-    out[0, n] = 1.0
-    filled = 1
-    power = step
-    while filled < n_samples:
-        k = min(filled, n_samples - filled)
-        out[filled : filled + k] = out[:k] @ power.T
-        filled += k
-        if filled < n_samples:
-            power = power @ power
-    return np.asarray(out[:, :n], dtype=np.float64)
+    z0 = np.append(np.asarray(x0, dtype=np.float64), 1.0)
+    return power_orbit(step, z0, n_samples)[:, :n]

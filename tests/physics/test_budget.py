@@ -209,16 +209,26 @@ def test_rss_and_structure(lat, s, gains) -> None:
     assert b.azimuth.rss_bias_and_drift_arcmin == pytest.approx(sel, rel=1e-12)
 
 
-def test_api_shape_and_required_keys() -> None:
+def test_required_keys_and_derived_values() -> None:
     b = error_budget(40.0, ErrorSources.from_api_units(), design_loop_gains(earth_model()))
-    d = b.to_dict()
-    assert set(d) == {"level_north_south", "level_east_west", "azimuth"}
-    ns, ew, az = d["level_north_south"], d["level_east_west"], d["azimuth"]
-    assert isinstance(ns, dict) and isinstance(ew, dict) and isinstance(az, dict)
-    assert {"accel_bias", "gyro_drift", "latitude_error"} <= set(ns["terms_arcsec"])
-    assert {"accel_bias", "azimuth_gyro_drift", "latitude_error"} <= set(ew["terms_arcsec"])
-    assert {"east_gyro_drift", "azimuth_gyro_drift", "latitude_error"} <= set(az["terms_arcmin"])
-    assert isinstance(ns["rss_arcsec"], float) and isinstance(az["rss_arcmin"], float)
+    ns, ew, az = b.level_north_south, b.level_east_west, b.azimuth
+    assert {"accel_bias", "gyro_drift", "latitude_error"} <= set(ns.terms_arcsec)
+    assert {"accel_bias", "azimuth_gyro_drift", "latitude_error"} <= set(ew.terms_arcsec)
+    assert {"east_gyro_drift", "azimuth_gyro_drift", "latitude_error"} <= set(az.terms_arcmin)
+    for lvl in (ns, ew):
+        terms = list(lvl.terms_arcsec.values())
+        assert lvl.steady_state_arcsec == pytest.approx(sum(terms), rel=1e-12, abs=1e-15)
+        shares = lvl.variance_percent
+        assert sum(shares.values()) == pytest.approx(100.0, rel=1e-12)
+        for key, value in lvl.terms_arcsec.items():
+            assert shares[key] == pytest.approx(100 * value**2 / lvl.rss_arcsec**2, rel=1e-9)
+    assert az.steady_state_arcmin == pytest.approx(sum(az.terms_arcmin.values()), rel=1e-12)
+    east = az.terms_arcmin["east_gyro_drift"]
+    assert az.variance_percent["east_gyro_drift"] == pytest.approx(
+        100 * east**2 / az.rss_arcmin**2, rel=1e-9
+    )
+    empty = error_budget(40.0, ErrorSources(), design_loop_gains(earth_model()))
+    assert set(empty.azimuth.variance_percent.values()) == {0.0}
 
 
 @settings(max_examples=40)

@@ -28,6 +28,7 @@ from app.physics.response import (
     alignment_response,
     compare_rough_alignment,
     constant_input_response,
+    power_orbit,
     time_grid,
 )
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_PER_H_RAD_S, DEG_RAD
@@ -83,6 +84,21 @@ def test_sample_limit_is_inclusive() -> None:
 # ---------------------------------------------------------------------------------------------
 # Exact linear propagation
 # ---------------------------------------------------------------------------------------------
+
+
+@given(st.integers(1, 70), st.integers(1, 4))
+def test_power_orbit_equals_repeated_products(n: int, d: int) -> None:
+    """Doubling gives the same orbit as multiplying by Φ one step at a time."""
+    rng = np.random.default_rng(n * 10 + d)
+    phi = np.eye(d) + 0.05 * rng.normal(size=(d, d))
+    z = rng.normal(size=d)
+    orbit = power_orbit(phi, z, n)
+    assert orbit.shape == (n, d)
+    for k in range(n):
+        np.testing.assert_allclose(orbit[k], z, rtol=1e-11, atol=1e-13)
+        z = phi @ z
+    with pytest.raises(ValueError, match="n_samples"):
+        power_orbit(phi, z, 0)
 
 
 @given(st.integers(1, 3000), st.floats(0.01, 2.0), st.floats(-0.5, -0.01))

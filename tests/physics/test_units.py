@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import re
 
-import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -22,27 +21,6 @@ def test_constants_are_consistent() -> None:
     # 1 °/h is one arc second per second.
     assert math.isclose(u.DEG_PER_H_RAD_S, u.ARCSEC_RAD, rel_tol=1e-15)
     assert u.STANDARD_GRAVITY_M_S2 == 9.80665
-
-
-@given(finite)
-def test_round_trips(x: float) -> None:
-    assert u.rad_to_deg(u.deg_to_rad(x)) == pytest.approx(x, rel=1e-12, abs=1e-12)
-    assert u.rad_to_arcmin(u.arcmin_to_rad(x)) == pytest.approx(x, rel=1e-12, abs=1e-12)
-    assert u.rad_to_arcsec(u.arcsec_to_rad(x)) == pytest.approx(x, rel=1e-12, abs=1e-12)
-    assert u.rad_s_to_deg_per_h(u.deg_per_h_to_rad_s(x)) == pytest.approx(x, rel=1e-12, abs=1e-12)
-    assert u.m_s2_to_g(u.g_to_m_s2(x)) == pytest.approx(x, rel=1e-12, abs=1e-12)
-
-
-def test_converters_accept_arrays() -> None:
-    x = np.array([0.0, 1.0, -2.0])
-    np.testing.assert_allclose(u.deg_to_rad(x), np.radians(x), rtol=1e-15)
-    np.testing.assert_allclose(u.rad_to_arcsec(u.arcsec_to_rad(x)), x, rtol=1e-14)
-
-
-def test_known_values() -> None:
-    assert u.rad_to_arcsec(1e-5) == pytest.approx(2.0626480624709636, rel=1e-14)
-    assert u.rad_s_to_deg_per_h(7.292115e-5) == pytest.approx(15.041068, rel=1e-7)
-    assert u.g_to_m_s2(1e-5) == pytest.approx(9.80665e-5, rel=1e-15)
 
 
 @pytest.mark.parametrize(
