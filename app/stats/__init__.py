@@ -9,8 +9,10 @@
 """
 
 from app.stats.acceptance import (
+    AcceptanceCurve,
     AcceptanceResult,
     GuardbandSolution,
+    acceptance_curve,
     acceptance_given_table_offset,
     acceptance_probabilities,
     guardband_for_false_accept,
@@ -44,6 +46,7 @@ from app.stats.control import (
 )
 
 __all__ = [
+    "AcceptanceCurve",
     "AcceptanceResult",
     "ConfidenceCurves",
     "CusumResult",
@@ -54,6 +57,7 @@ __all__ = [
     "PlatformsRequired",
     "Recommendation",
     "RunningStatistics",
+    "acceptance_curve",
     "acceptance_given_table_offset",
     "acceptance_probabilities",
     "confidence_curves",

@@ -45,8 +45,10 @@ from app.stats._validation import (
 )
 
 __all__ = [
+    "AcceptanceCurve",
     "AcceptanceResult",
     "GuardbandSolution",
+    "acceptance_curve",
     "acceptance_given_table_offset",
     "acceptance_probabilities",
     "guardband_for_false_accept",
@@ -706,3 +708,79 @@ def guardband_for_false_accept(
         ),
         acceptance=result,
     )
+
+
+@dataclass(frozen=True)
+class AcceptanceCurve:
+    """Decision risks against the number of platforms averaged (thesis Tables III–V as a curve).
+
+    Parameters
+    ----------
+    platforms_averaged : tuple of int
+        The n values, in the order given.
+    results : tuple of AcceptanceResult
+        The exact risks at σy = σx/√n for each n.
+
+    Examples
+    --------
+    >>> c = acceptance_curve(8.5, 17.0, (1, 4))
+    >>> [round(r.p_accept_given_good, 4) for r in c.results]
+    [0.8655, 0.9575]
+    """
+
+    platforms_averaged: tuple[int, ...]
+    results: tuple[AcceptanceResult, ...]
+
+
+def acceptance_curve(
+    platform_sigma_arcmin: float,
+    acceptance_limit_arcmin: float,
+    platforms_averaged: tuple[int, ...] | list[int],
+    guardband_arcmin: float = 0.0,
+) -> AcceptanceCurve:
+    """Exact acceptance risks for a table aligned by averaging each n of a list of platforms.
+
+    Each point is :func:`acceptance_probabilities` with σy = σx/√n
+    (:func:`table_sigma_from_platforms`, eqs 7.13–7.16): how P(A|G) rises and P(A|Ḡ) falls
+    as the table is aligned more carefully (thesis VII.B, Tables III–V).
+
+    Parameters
+    ----------
+    platform_sigma_arcmin : float
+        σx > 0, arc minutes.
+    acceptance_limit_arcmin : float
+        a > 0, arc minutes.
+    platforms_averaged : sequence of int
+        The n values (each ≥ 1), at least one.
+    guardband_arcmin : float, optional
+        Guardband g, 0 ≤ g < a (accept when |z| ≤ a − g).
+
+    Returns
+    -------
+    AcceptanceCurve
+        One :class:`AcceptanceResult` per n.
+
+    Raises
+    ------
+    ValueError
+        For an empty list or an invalid value.
+
+    Examples
+    --------
+    >>> c = acceptance_curve(8.5, 17.0, (64,))
+    >>> round(c.results[0].table_sigma_arcmin, 4)
+    1.0625
+    """
+    counts = tuple(check_int_at_least("platforms_averaged", n, 1) for n in platforms_averaged)
+    if not counts:
+        raise ValueError("platforms_averaged must not be empty")
+    results = tuple(
+        acceptance_probabilities(
+            platform_sigma_arcmin,
+            acceptance_limit_arcmin,
+            table_sigma_from_platforms(platform_sigma_arcmin, n),
+            guardband_arcmin,
+        )
+        for n in counts
+    )
+    return AcceptanceCurve(platforms_averaged=counts, results=results)

@@ -16,6 +16,7 @@ from typing import Any
 
 from scipy import special
 
+from app.physics.defaults import LEVEL_SIGMA_ARCMIN, PLATFORM_SIGMA_ARCMIN
 from app.stats.acceptance import (
     AcceptanceResult,
     acceptance_probabilities,
@@ -34,11 +35,8 @@ __all__ = [
     "chapter_vii_values",
 ]
 
-PLATFORM_SIGMA_ARCMIN = 8.5
-"""σx used throughout chapter VII (eq 6.4, rounded from √72 = 8.485)."""
-
-LEVEL_SIGMA_ARCMIN = 6.0
-"""Level σ of one platform (eq 6.3), used for Figure 20."""
+# σx used throughout chapter VII (eq 6.4) and the level σ of Figure 20 (eq 6.3): the thesis
+# defaults of app.physics.defaults, re-exported here under their chapter VII names.
 
 PLATFORM_COUNTS = (1, 4, 16, 64)
 

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from scipy import integrate, special, stats
 
 from app.stats.acceptance import (
+    acceptance_curve,
     acceptance_given_table_offset,
     acceptance_probabilities,
     guardband_for_false_accept,
@@ -456,3 +457,20 @@ def test_guardband_invalid(kwargs: dict[str, object], name: str) -> None:
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         guardband_for_false_accept(**args)  # type: ignore[arg-type]
+
+
+def test_acceptance_curve_points_match_quadrature() -> None:
+    sx, a, g = 8.5, 17.0, 1.5
+    counts = (1, 3, 16, 64)
+    curve = acceptance_curve(sx, a, counts, g)
+    assert curve.platforms_averaged == counts
+    p_good = math.erf(a / sx / math.sqrt(2.0))
+    for n, r in zip(counts, curve.results, strict=True):
+        sy = sx / math.sqrt(n)
+        assert r.table_sigma_arcmin == pytest.approx(sy, rel=1e-15)
+        joint = quad_joint(sx, a, sy, a - g)
+        assert r.p_accept_given_good == pytest.approx(joint / p_good, abs=1e-10)
+    with pytest.raises(ValueError, match="platforms_averaged"):
+        acceptance_curve(sx, a, ())
+    with pytest.raises(ValueError, match="platforms_averaged"):
+        acceptance_curve(sx, a, (0,))
