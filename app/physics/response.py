@@ -602,6 +602,9 @@ class RoughAlignmentComparison:
         (None: not settled before the last sample).
     settling_time_nonlinear_s : float or None
         The same for the nonlinear ψ.
+    settle_tolerance_arcmin : float, optional
+        The tolerance of the settling times, arc minutes; also the largest ψ difference for
+        which the small-angle model is said to hold (default 1′).
 
     Examples
     --------
@@ -619,6 +622,12 @@ class RoughAlignmentComparison:
     max_level_east_west_difference_arcsec: float
     settling_time_linear_s: float | None
     settling_time_nonlinear_s: float | None
+    settle_tolerance_arcmin: float = 1.0
+
+    @property
+    def small_angle_holds(self) -> bool:
+        """Whether the linear model stays within the tolerance of the nonlinear one in ψ."""
+        return self.max_azimuth_difference_arcmin <= self.settle_tolerance_arcmin
 
 
 def _settling_time(time_s: FloatArray, y: FloatArray, tolerance: float) -> float | None:
@@ -715,6 +724,7 @@ def compare_rough_alignment(
                 settling_time_nonlinear_s=_settling_time(
                     non.time_s, non.azimuth_arcmin, settle_tolerance_arcmin
                 ),
+                settle_tolerance_arcmin=float(settle_tolerance_arcmin),
             )
         )
     return tuple(results)

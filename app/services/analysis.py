@@ -5,17 +5,23 @@ Thin: converts the interface schemas to the physics/stats core's SI inputs and b
 
 from __future__ import annotations
 
-from app.physics.budget import ErrorBudget, error_budget
+from app.physics import defaults
+from app.physics.budget import AzimuthBudget, ErrorBudget, LevelBudget, error_budget
 from app.physics.earth import EarthModel, earth_model
-from app.physics.loops import ErrorSources, LoopGains, design_loop_gains
-from app.physics.response import alignment_response
+from app.physics.loops import ErrorSources, LoopGains, design_loop_gains, loop_roots
+from app.physics.readout import AxisReadoutError, readout_error_budget
+from app.physics.response import EndState, alignment_response, compare_rough_alignment
 from app.schemas.analysis import (
+    AcceptanceCurveIn,
+    AcceptanceCurveOut,
     AcceptanceIn,
     AcceptanceOut,
     AcceptanceRisks,
     AlignmentResponseIn,
     AlignmentResponseOut,
+    AxisReadoutOut,
     AzimuthBudgetOut,
+    ConfidenceCurveOut,
     EarthIn,
     EarthOut,
     ErrorBudgetIn,
@@ -24,33 +30,48 @@ from app.schemas.analysis import (
     LevelBudgetOut,
     LoopGainsIn,
     LoopGainsOut,
+    PlatformsRequiredCurveIn,
+    PlatformsRequiredCurveOut,
     PlatformsRequiredIn,
     PlatformsRequiredOut,
+    ReadoutCombinationIn,
+    ReadoutCombinationOut,
+    ReadoutDeviceOut,
+    RootOut,
+    SitePlatformIn,
+    SmallAngleIn,
+    SmallAngleOut,
+    SmallAngleRowOut,
 )
 from app.stats.acceptance import (
     AcceptanceResult,
+    acceptance_curve,
     acceptance_given_table_offset,
     acceptance_probabilities,
     guardband_for_false_accept,
     table_sigma_from_platforms,
 )
-from app.stats.averaging import platforms_required
+from app.stats.averaging import confidence_curves, platforms_required
 
 __all__ = [
     "DEFAULT_PLATFORMS_AVERAGED",
     "budget_out",
     "compute_acceptance",
+    "compute_acceptance_curve",
     "compute_alignment_response",
     "compute_error_budget",
     "compute_loop_gains",
     "compute_platforms_required",
+    "compute_platforms_required_curve",
+    "compute_readout_combination",
+    "compute_small_angle",
     "earth_from",
     "error_budget_for",
     "gains_for",
     "sources_for",
 ]
 
-DEFAULT_PLATFORMS_AVERAGED = 4
+DEFAULT_PLATFORMS_AVERAGED = defaults.PLATFORMS_AVERAGED
 
 
 def earth_from(spec: EarthIn) -> EarthModel:
@@ -62,7 +83,7 @@ def earth_from(spec: EarthIn) -> EarthModel:
     )
 
 
-def gains_for(params: LoopGainsIn | ErrorBudgetIn) -> LoopGains:
+def gains_for(params: LoopGainsIn | ErrorBudgetIn | SmallAngleIn) -> LoopGains:
     """Loop gains from a request's time constants and Earth model (5.65–5.70)."""
     return design_loop_gains(
         earth_from(params.earth), params.level_time_constant_s, params.gyrocompass_time_constant_s
@@ -73,6 +94,7 @@ def compute_loop_gains(params: LoopGainsIn) -> LoopGainsOut:
     """Loop gains from the time constants (thesis 5.65–5.70)."""
     gains = gains_for(params)
     earth = gains.earth
+    roots = loop_roots(gains)
     return LoopGainsOut(
         k_rn=gains.k_rn,
         k_bn=gains.k_bn,
@@ -89,11 +111,27 @@ def compute_loop_gains(params: LoopGainsIn) -> LoopGainsOut:
             gravity_m_s2=earth.gravity_m_s2,
             earth_radius_m=earth.earth_radius_m,
         ),
+        level_roots_per_s=[RootOut(real_per_s=z.real, imag_per_s=z.imag) for z in roots.level],
+        gyrocompass_roots_per_s=[
+            RootOut(real_per_s=z.real, imag_per_s=z.imag) for z in roots.gyrocompass
+        ],
+        level_design_root_per_s=roots.level_design_root_per_s,
+        gyrocompass_design_root_per_s=roots.gyrocompass_design_root_per_s,
     )
 
 
-def sources_for(params: ErrorBudgetIn, initial_tilt_arcmin: float = 30.0) -> ErrorSources:
-    """The error sources of a request, in the core's SI units."""
+def sources_for(
+    params: SitePlatformIn,
+    initial_tilt_arcmin: float = defaults.INITIAL_TILT_ARCMIN,
+    initial_azimuth_error_deg: float | None = None,
+) -> ErrorSources:
+    """The error sources of a request, in the core's SI units.
+
+    ψ₀ is ``initial_azimuth_error_deg`` if given, else the request's own (error budget and
+    alignment response), else 0.
+    """
+    if initial_azimuth_error_deg is None:
+        initial_azimuth_error_deg = getattr(params, "initial_azimuth_error_deg", 0.0)
     return ErrorSources.from_api_units(
         accel_bias_north_g=params.accel_bias_north_g,
         accel_bias_east_g=params.accel_bias_east_g,
@@ -102,25 +140,35 @@ def sources_for(params: ErrorBudgetIn, initial_tilt_arcmin: float = 30.0) -> Err
         gyro_drift_azimuth_deg_per_h=params.gyro_drift_azimuth_deg_per_h,
         latitude_error_arcmin=params.latitude_error_arcmin,
         gyro_misalignment_arcsec=params.gyro_misalignment_arcsec,
-        initial_azimuth_error_deg=params.initial_azimuth_error_deg,
+        initial_azimuth_error_deg=initial_azimuth_error_deg,
         initial_tilt_arcmin=initial_tilt_arcmin,
+    )
+
+
+def _level_out(level: LevelBudget) -> LevelBudgetOut:
+    return LevelBudgetOut(
+        terms_arcsec=level.terms_arcsec,
+        rss_arcsec=level.rss_arcsec,
+        steady_state_arcsec=level.steady_state_arcsec,
+        variance_percent=level.variance_percent,
+    )
+
+
+def _azimuth_out(azimuth: AzimuthBudget) -> AzimuthBudgetOut:
+    return AzimuthBudgetOut(
+        terms_arcmin=azimuth.terms_arcmin,
+        rss_arcmin=azimuth.rss_arcmin,
+        steady_state_arcmin=azimuth.steady_state_arcmin,
+        variance_percent=azimuth.variance_percent,
     )
 
 
 def budget_out(budget: ErrorBudget) -> ErrorBudgetOut:
     """The API shape of an error budget."""
     return ErrorBudgetOut(
-        level_north_south=LevelBudgetOut(
-            terms_arcsec=budget.level_north_south.terms_arcsec,
-            rss_arcsec=budget.level_north_south.rss_arcsec,
-        ),
-        level_east_west=LevelBudgetOut(
-            terms_arcsec=budget.level_east_west.terms_arcsec,
-            rss_arcsec=budget.level_east_west.rss_arcsec,
-        ),
-        azimuth=AzimuthBudgetOut(
-            terms_arcmin=budget.azimuth.terms_arcmin, rss_arcmin=budget.azimuth.rss_arcmin
-        ),
+        level_north_south=_level_out(budget.level_north_south),
+        level_east_west=_level_out(budget.level_east_west),
+        azimuth=_azimuth_out(budget.azimuth),
     )
 
 
@@ -152,6 +200,7 @@ def compute_alignment_response(params: AlignmentResponseIn) -> AlignmentResponse
         level_north_south_arcsec=response.level_north_south_arcsec.tolist(),
         level_east_west_arcsec=response.level_east_west_arcsec.tolist(),
         azimuth_arcmin=response.azimuth_arcmin.tolist(),
+        samples=int(response.time_s.size),
         steady_state=budget_out(error_budget(params.latitude_deg, sources, gains)),
     )
 
@@ -238,4 +287,137 @@ def compute_platforms_required(params: PlatformsRequiredIn) -> PlatformsRequired
     )
     return PlatformsRequiredOut(
         platforms=result.platforms, platforms_exact=result.platforms_exact, c=result.c
+    )
+
+
+def _axis_out(axis: AxisReadoutError) -> AxisReadoutOut:
+    return AxisReadoutOut(
+        platform_alignment_arcmin=axis.platform_alignment_arcmin,
+        latitude_error_arcmin=axis.latitude_error_arcmin,
+        pickoff_synchro_arcmin=axis.pickoff_synchro_arcmin,
+        readout_device_arcmin=axis.readout_device_arcmin,
+        mounting_arcmin=axis.mounting_arcmin,
+        total_arcmin=axis.total_arcmin,
+        random_arcmin=axis.random_arcmin,
+        fixed_floor_arcmin=axis.fixed_floor_arcmin,
+    )
+
+
+def compute_readout_combination(params: ReadoutCombinationIn) -> ReadoutCombinationOut:
+    """What a table aligned to one platform inherits, per readout device (thesis 6.3–6.4)."""
+    budget = error_budget_for(params)
+    devices = []
+    for device in params.readout_devices:
+        r = readout_error_budget(
+            budget,
+            device,
+            pickoff_synchro_arcmin=params.pickoff_synchro_arcmin,
+            mounting_repeatability_arcsec=params.mounting_repeatability_arcsec,
+        )
+        devices.append(
+            ReadoutDeviceOut(
+                readout_device=r.readout_device,
+                readout_device_arcmin=r.azimuth.readout_device_arcmin,
+                level_arcmin=r.level_arcmin,
+                level_north_south=_axis_out(r.level_north_south),
+                level_east_west=_axis_out(r.level_east_west),
+                azimuth=_axis_out(r.azimuth),
+            )
+        )
+    return ReadoutCombinationOut(devices=devices)
+
+
+def _end_out(end: EndState) -> dict[str, float]:
+    return {
+        "level_north_south_arcsec": end.level_north_south_arcsec,
+        "level_east_west_arcsec": end.level_east_west_arcsec,
+        "azimuth_arcmin": end.azimuth_arcmin,
+    }
+
+
+def _minutes(seconds: float | None) -> float | None:
+    return None if seconds is None else seconds / 60.0
+
+
+def compute_small_angle(params: SmallAngleIn) -> SmallAngleOut:
+    """Linear against nonlinear gyrocompassing from several rough alignments (thesis IV)."""
+    gains = gains_for(params)
+    sources = sources_for(params, params.initial_tilt_arcmin, 0.0)  # ψ₀ set per row
+    rows = compare_rough_alignment(
+        params.latitude_deg,
+        sources,
+        gains,
+        tuple(params.initial_azimuth_errors_deg),
+        params.duration_s,
+        params.sample_interval_s,
+        params.settle_tolerance_arcmin,
+    )
+    return SmallAngleOut(
+        duration_s=params.duration_s,
+        duration_min=params.duration_s / 60.0,
+        settle_tolerance_arcmin=params.settle_tolerance_arcmin,
+        rows=[
+            SmallAngleRowOut.model_validate(
+                {
+                    "initial_azimuth_deg": r.initial_azimuth_deg,
+                    "linear_final": _end_out(r.linear_final),
+                    "nonlinear_final": _end_out(r.nonlinear_final),
+                    "final_difference": _end_out(r.final_difference),
+                    "max_azimuth_difference_arcmin": r.max_azimuth_difference_arcmin,
+                    "max_level_north_south_difference_arcsec": (
+                        r.max_level_north_south_difference_arcsec
+                    ),
+                    "max_level_east_west_difference_arcsec": (
+                        r.max_level_east_west_difference_arcsec
+                    ),
+                    "settling_time_linear_s": r.settling_time_linear_s,
+                    "settling_time_nonlinear_s": r.settling_time_nonlinear_s,
+                    "settling_time_linear_min": _minutes(r.settling_time_linear_s),
+                    "settling_time_nonlinear_min": _minutes(r.settling_time_nonlinear_s),
+                    "small_angle_holds": r.small_angle_holds,
+                }
+            )
+            for r in rows
+        ],
+    )
+
+
+def compute_acceptance_curve(params: AcceptanceCurveIn) -> AcceptanceCurveOut:
+    """Acceptance risks against the number of platforms averaged (thesis VII.B)."""
+    curve = acceptance_curve(
+        params.platform_sigma_arcmin,
+        params.acceptance_limit_arcmin,
+        params.platforms_averaged,
+        params.guardband_arcmin,
+    )
+    rs = curve.results
+    return AcceptanceCurveOut(
+        platforms_averaged=list(curve.platforms_averaged),
+        table_sigma_arcmin=[r.table_sigma_arcmin for r in rs],
+        total_sigma_arcmin=[r.total_sigma_arcmin for r in rs],
+        p_good=rs[0].p_good,
+        p_accept=[r.p_accept for r in rs],
+        p_accept_and_good=[r.p_accept_and_good for r in rs],
+        p_accept_given_good=[r.p_accept_given_good for r in rs],
+        p_accept_given_bad=[r.p_accept_given_bad for r in rs],
+        false_accept=[r.false_accept for r in rs],
+        false_reject=[r.false_reject for r in rs],
+    )
+
+
+def compute_platforms_required_curve(params: PlatformsRequiredCurveIn) -> PlatformsRequiredCurveOut:
+    """Half-interval of the mean against n per confidence level (Figures 19–20, eq 6.6)."""
+    curves = confidence_curves(
+        params.platform_sigma_arcmin,
+        list(range(1, params.max_platforms + 1)),
+        tuple(params.confidences),
+    )
+    return PlatformsRequiredCurveOut(
+        platforms=[int(n) for n in curves.platforms],
+        curves=[
+            ConfidenceCurveOut(confidence=g, c=c, half_interval_arcmin=row.tolist())
+            for g, c, row in zip(
+                curves.confidences, curves.c, curves.half_interval_arcmin, strict=True
+            )
+        ],
     )

@@ -1,38 +1,41 @@
 """The Analysis pages: one per calculator, a form whose results and plots update live.
 
 Each page posts its form (htmx, debounced) to the same path; the response is the ``result``
-block of the same template. The numbers come from :mod:`app.services.analysis`, the same code
-as the REST API.
+block of the same template. A page computes nothing of its own: each calculator calls the
+service functions behind the REST endpoints (:mod:`app.services.analysis`) and renders what
+they return, keyed by endpoint name. Every number shown carries ``data-value="endpoint:path"``
+(the field of that endpoint's response it shows) and every plotted series names its
+``source``, so ``tests/web/test_analysis_pages.py`` can compare the page with the API.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
 from app.deps import PageUser, csrf_guard
 from app.errors import RANGE_ERROR_TYPES, range_text
-from app.physics.readout import readout_error_budget
-from app.physics.response import compare_rough_alignment
+from app.physics import defaults
+from app.physics.defaults import MAX_LATITUDE_DEG
+from app.physics.thesis import THESIS_LATITUDE_DEG
 from app.schemas.analysis import (
+    AcceptanceCurveIn,
     AcceptanceIn,
     AlignmentResponseIn,
     ErrorBudgetIn,
     LoopGainsIn,
+    PlatformsRequiredCurveIn,
     PlatformsRequiredIn,
+    ReadoutCombinationIn,
+    SmallAngleIn,
 )
 from app.services import analysis as svc
-from app.stats.acceptance import acceptance_probabilities, table_sigma_from_platforms
-from app.stats.averaging import confidence_curves
 from app.web.templating import render
 
 router = APIRouter(prefix="/analysis", include_in_schema=False, dependencies=[Depends(csrf_guard)])
@@ -49,6 +52,9 @@ class FormField:
 
 @dataclass(frozen=True)
 class Calculator:
+    """One Analysis page: its form (``schema``, ``fields``) and ``build``, which calls the
+    services and returns their responses keyed by the endpoint name under /api/v1/analysis."""
+
     slug: str
     title: str
     summary: str
@@ -66,20 +72,54 @@ EARTH_FIELD = FormField(
     choices=(("wgs84", "WGS-84"), ("bott1971", "Bott 1971")),
 )
 TAU_FIELDS = (
-    FormField("level_time_constant_s", "Level loop time constant", "s", "Thesis: 10 s."),
-    FormField("gyrocompass_time_constant_s", "Gyrocompass time constant", "s", "Thesis: 900 s."),
+    FormField(
+        "level_time_constant_s",
+        "Level loop time constant",
+        "s",
+        f"Thesis: {defaults.LEVEL_TIME_CONSTANT_S:g} s.",
+    ),
+    FormField(
+        "gyrocompass_time_constant_s",
+        "Gyrocompass time constant",
+        "s",
+        f"Thesis: {defaults.GYROCOMPASS_TIME_CONSTANT_S:g} s.",
+    ),
+)
+LATITUDE_FIELD = FormField(
+    "latitude_deg",
+    "Latitude",
+    "°",
+    f"Within ±{MAX_LATITUDE_DEG:g}°: beyond, sec φ diverges.",
 )
 SOURCE_FIELDS = (
-    FormField("latitude_deg", "Latitude", "°", "Within ±85°: beyond, sec φ diverges."),
-    FormField("accel_bias_north_g", "North accelerometer bias", "g", "Table I: 1e-5 g."),
+    LATITUDE_FIELD,
+    FormField(
+        "accel_bias_north_g",
+        "North accelerometer bias",
+        "g",
+        f"Table I: {defaults.ACCEL_BIAS_G:g} g.",
+    ),
     FormField("accel_bias_east_g", "East accelerometer bias", "g"),
-    FormField("gyro_drift_north_deg_per_h", "North gyro drift", "°/h", "Table II: 0.02 °/h."),
+    FormField(
+        "gyro_drift_north_deg_per_h",
+        "North gyro drift",
+        "°/h",
+        f"Table II: {defaults.GYRO_DRIFT_DEG_PER_H:g} °/h.",
+    ),
     FormField("gyro_drift_east_deg_per_h", "East gyro drift", "°/h"),
     FormField("gyro_drift_azimuth_deg_per_h", "Azimuth gyro drift", "°/h"),
     FormField("latitude_error_arcmin", "Latitude error", "′", "Known to 1 mile ≈ 1′."),
-    FormField("gyro_misalignment_arcsec", "Gyro input-axis misalignment λ", "″", "≈ 10″."),
+    FormField(
+        "gyro_misalignment_arcsec",
+        "Gyro input-axis misalignment λ",
+        "″",
+        f"≈ {defaults.GYRO_MISALIGNMENT_ARCSEC:g}″.",
+    ),
     FormField("initial_azimuth_error_deg", "Rough alignment error ψ₀", "°"),
 )
+
+COLORS = ("#1f5f99", "#1d7a3e", "#8a5a00", "#6b3fa0", "#444")
+LIMIT_COLOR = "#b3261e"
 
 
 def _plot(
@@ -88,40 +128,46 @@ def _plot(
     x_label: str,
     y_label: str,
     x: list[float],
+    x_source: str,
     series: list[dict[str, Any]],
     *,
     log_x: bool = False,
 ) -> dict[str, Any]:
-    """A plot spec that static/js/app.js draws with uPlot."""
+    """A plot spec that static/js/app.js draws with uPlot. ``x_source`` and each series'
+    ``source`` name the response field plotted (``"endpoint:path"``; a series with
+    ``"repeat": True`` draws one value as a horizontal line)."""
     return {
         "id": plot_id,
         "title": title,
         "x_label": x_label,
         "y_label": y_label,
         "x": x,
+        "x_source": x_source,
         "series": series,
         "log_x": log_x,
     }
 
 
-def _finite(values: Any) -> list[float | None]:
-    return [float(v) if math.isfinite(float(v)) else None for v in values]
+def _series(label: str, values: list[float], source: str, color: str) -> dict[str, Any]:
+    return {"label": label, "values": values, "source": source, "color": color}
 
 
-# --- builders: validated input → template context --------------------------------------
+def _level_line(label: str, value: float, count: int, source: str) -> dict[str, Any]:
+    return {
+        "label": label,
+        "values": [value] * count,
+        "source": source,
+        "repeat": True,
+        "color": LIMIT_COLOR,
+        "dash": True,
+    }
+
+
+# --- builders: validated input → the services' responses, keyed by endpoint ----------------
 
 
 def _build_loop_gains(params: LoopGainsIn) -> dict[str, Any]:
-    out = svc.compute_loop_gains(params)
-    w0 = out.schuler_frequency_rad_s
-    omega = out.earth.earth_rate_rad_s
-    poly = [1.0, out.k_be, w0**2 * out.k_re, w0**2 * out.k_re * out.k_n * omega]
-    roots = np.roots(poly)
-    return {
-        "out": out,
-        "roots": [complex(r) for r in roots],
-        "alpha": 1 / out.gyrocompass_time_constant_s,
-    }
+    return {"loop-gains": svc.compute_loop_gains(params)}
 
 
 TERM_LABELS = {
@@ -144,181 +190,174 @@ def _term_label(key: str) -> str:
     return key.replace("_", " ")
 
 
-def _budget_rows(terms: dict[str, float], unit: str) -> list[dict[str, Any]]:
-    total = sum(v * v for v in terms.values())
-    rows: list[dict[str, Any]] = [
-        {
-            "term": _term_label(name),
-            "value": value,
-            "unit": unit,
-            "share": (value * value / total) if total > 0 else 0.0,
-        }
-        for name, value in terms.items()
-    ]
-    rows.sort(key=lambda r: abs(r["value"]), reverse=True)
-    return rows
+BUDGET_AXES = (
+    # (response key, title, equations, terms key, rss key, unit)
+    ("level_north_south", "North/south level θ_N", "5.18–5.24", "terms_arcsec", "rss_arcsec", "″"),
+    ("level_east_west", "East/west level θ_E", "5.35–5.44", "terms_arcsec", "rss_arcsec", "″"),
+    ("azimuth", "Azimuth ψ", "5.55–5.64", "terms_arcmin", "rss_arcmin", "′"),
+)
+
+
+def _budget_tables(out: Any) -> list[dict[str, Any]]:
+    """Presentation only: each axis's terms with their labels, largest first."""
+    tables = []
+    for axis, title, eqs, terms_key, rss_key, unit in BUDGET_AXES:
+        budget = getattr(out, axis)
+        terms: dict[str, float] = getattr(budget, terms_key)
+        keys = sorted(terms, key=lambda k: abs(terms[k]), reverse=True)
+        tables.append(
+            {
+                "axis": axis,
+                "title": title,
+                "eqs": eqs,
+                "terms_key": terms_key,
+                "rss_key": rss_key,
+                "rss": getattr(budget, rss_key),
+                "unit": unit,
+                "rows": [
+                    {
+                        "key": k,
+                        "term": _term_label(k),
+                        "value": terms[k],
+                        "share": budget.variance_percent[k],
+                    }
+                    for k in keys
+                ],
+            }
+        )
+    return tables
+
+
+READOUT_LABELS = {
+    "synchro_bridge": "Synchro bridge",
+    "angle_indicator": "Precision angle indicator",
+}
 
 
 def _build_error_budget(params: ErrorBudgetIn) -> dict[str, Any]:
-    budget = svc.error_budget_for(params)
-    out = svc.budget_out(budget)
-    axes = [
-        (
-            "North/south level θ_N",
-            "5.18–5.24",
-            out.level_north_south.terms_arcsec,
-            out.level_north_south.rss_arcsec,
-            "″",
-        ),
-        (
-            "East/west level θ_E",
-            "5.35–5.44",
-            out.level_east_west.terms_arcsec,
-            out.level_east_west.rss_arcsec,
-            "″",
-        ),
-        ("Azimuth ψ", "5.55–5.64", out.azimuth.terms_arcmin, out.azimuth.rss_arcmin, "′"),
-    ]
-    tables = [
-        {"title": t, "eqs": eqs, "rows": _budget_rows(terms, unit), "rss": rss, "unit": unit}
-        for t, eqs, terms, rss, unit in axes
-    ]
-    readout = {
-        device: readout_error_budget(budget, device)
-        for device in ("synchro_bridge", "angle_indicator")
+    out = svc.compute_error_budget(params)
+    readout = svc.compute_readout_combination(
+        ReadoutCombinationIn.model_validate(params.model_dump(), strict=False)
+    )
+    return {
+        "error-budget": out,
+        "readout-combination": readout,
+        "tables": _budget_tables(out),
+        "readout_labels": READOUT_LABELS,
     }
-    return {"out": out, "tables": tables, "readout": readout}
 
 
 def _build_alignment(params: AlignmentResponseIn) -> dict[str, Any]:
     out = svc.compute_alignment_response(params)
-    t_min = [t / 60.0 for t in out.time_s]
     ss = out.steady_state
-    steady = {
-        "ns": sum(ss.level_north_south.terms_arcsec.values()),
-        "ew": sum(ss.level_east_west.terms_arcsec.values()),
-        "az": sum(ss.azimuth.terms_arcmin.values()),
-    }
-    n = len(t_min)
-
-    def series(label: str, values: list[float], level: float) -> list[dict[str, Any]]:
-        return [
-            {"label": label, "values": values, "color": "#1f5f99"},
-            {"label": "steady state", "values": [level] * n, "color": "#b3261e", "dash": True},
-        ]
-
+    n = out.samples
+    axes = (
+        ("ns", "North/south level θ_N", "arcsec", "θ_N", "level_north_south_arcsec",
+         ss.level_north_south.steady_state_arcsec,
+         "steady_state.level_north_south.steady_state_arcsec"),
+        ("ew", "East/west level θ_E", "arcsec", "θ_E", "level_east_west_arcsec",
+         ss.level_east_west.steady_state_arcsec,
+         "steady_state.level_east_west.steady_state_arcsec"),
+        ("az", "Azimuth ψ", "arcmin", "ψ", "azimuth_arcmin",
+         ss.azimuth.steady_state_arcmin, "steady_state.azimuth.steady_state_arcmin"),
+    )  # fmt: skip
     plots = [
         _plot(
-            "ns",
-            "North/south level θ_N",
-            "time (min)",
-            "arcsec",
-            t_min,
-            series("θ_N", out.level_north_south_arcsec, steady["ns"]),
-        ),
-        _plot(
-            "ew",
-            "East/west level θ_E",
-            "time (min)",
-            "arcsec",
-            t_min,
-            series("θ_E", out.level_east_west_arcsec, steady["ew"]),
-        ),
-        _plot(
-            "az",
-            "Azimuth ψ",
-            "time (min)",
-            "arcmin",
-            t_min,
-            series("ψ", out.azimuth_arcmin, steady["az"]),
-        ),
+            pid,
+            title,
+            "time (s)",
+            unit,
+            out.time_s,
+            "alignment-response:time_s",
+            [
+                _series(label, getattr(out, key), f"alignment-response:{key}", COLORS[0]),
+                _level_line("steady state", level, n, f"alignment-response:{level_path}"),
+            ],
+        )
+        for pid, title, unit, label, key, level, level_path in axes
     ]
-    final = {
-        "ns": out.level_north_south_arcsec[-1],
-        "ew": out.level_east_west_arcsec[-1],
-        "az": out.azimuth_arcmin[-1],
-    }
-    return {"out": out, "plots": plots, "steady": steady, "final": final, "samples": n}
+    return {"alignment-response": out, "plots": plots}
 
 
-def _build_small_angle(params: AlignmentResponseIn) -> dict[str, Any]:
-    gains = svc.gains_for(params)
-    sources = svc.sources_for(params, params.initial_tilt_arcmin)
-    psi_list = (1.0, 5.0, 10.0, 20.0)
-    rows = compare_rough_alignment(
-        params.latitude_deg, sources, gains, psi_list, params.duration_s, 30.0
-    )
-    return {"rows": rows, "psi_list": psi_list, "duration_min": params.duration_s / 60}
-
-
-PLATFORM_COUNTS = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64]
+def _build_small_angle(params: SmallAngleIn) -> dict[str, Any]:
+    return {"small-angle": svc.compute_small_angle(params)}
 
 
 def _build_acceptance(params: AcceptanceIn) -> dict[str, Any]:
     out = svc.compute_acceptance(params)
-    given_good, given_bad = [], []
-    for n in PLATFORM_COUNTS:
-        r = acceptance_probabilities(
-            params.platform_sigma_arcmin,
-            params.acceptance_limit_arcmin,
-            table_sigma_from_platforms(params.platform_sigma_arcmin, n),
-            params.guardband_arcmin,
+    curve = svc.compute_acceptance_curve(
+        AcceptanceCurveIn(
+            platform_sigma_arcmin=params.platform_sigma_arcmin,
+            acceptance_limit_arcmin=params.acceptance_limit_arcmin,
+            guardband_arcmin=params.guardband_arcmin,
         )
-        given_good.append(r.p_accept_given_good)
-        given_bad.append(r.p_accept_given_bad)
+    )
     plot = _plot(
         "risk",
         f"Acceptance vs platforms averaged (a = {params.acceptance_limit_arcmin:g}′)",
         "platforms averaged n",
         "probability",
-        [float(n) for n in PLATFORM_COUNTS],
+        [float(n) for n in curve.platforms_averaged],
+        "acceptance-curve:platforms_averaged",
         [
-            {
-                "label": "P(A|G) accept a good platform",
-                "values": _finite(given_good),
-                "color": "#1d7a3e",
-            },
-            {
-                "label": "P(A|Ḡ) accept a bad platform",
-                "values": _finite(given_bad),
-                "color": "#b3261e",
-            },
+            _series(
+                "P(A|G) accept a good platform",
+                curve.p_accept_given_good,
+                "acceptance-curve:p_accept_given_good",
+                "#1d7a3e",
+            ),
+            _series(
+                "P(A|Ḡ) accept a bad platform",
+                curve.p_accept_given_bad,
+                "acceptance-curve:p_accept_given_bad",
+                LIMIT_COLOR,
+            ),
         ],
         log_x=True,
     )
-    return {"out": out, "plot": plot}
+    return {"acceptance": out, "acceptance-curve": curve, "plot": plot}
+
+
+#: Confidence levels always drawn on the platforms-required plot, with the one asked for.
+CURVE_CONFIDENCES = (0.90, 0.95, 0.99)
 
 
 def _build_platforms(params: PlatformsRequiredIn) -> dict[str, Any]:
     out = svc.compute_platforms_required(params)
-    ns = np.arange(1, 65)
-    levels = sorted({0.90, 0.95, 0.99, round(params.confidence, 6)})
-    curves = confidence_curves(params.platform_sigma_arcmin, ns, tuple(levels))
-    colors = ["#1f5f99", "#1d7a3e", "#8a5a00", "#6b3fa0", "#444"]
-    series: list[dict[str, Any]] = [
-        {"label": f"γ = {g:g}", "values": _finite(row), "color": colors[i % len(colors)]}
-        for i, (g, row) in enumerate(
-            zip(curves.confidences, curves.half_interval_arcmin, strict=True)
+    curve = svc.compute_platforms_required_curve(
+        PlatformsRequiredCurveIn(
+            platform_sigma_arcmin=params.platform_sigma_arcmin,
+            confidences=sorted({*CURVE_CONFIDENCES, params.confidence}),
         )
+    )
+    series = [
+        _series(
+            f"γ = {c.confidence:g}",
+            c.half_interval_arcmin,
+            f"platforms-required-curve:curves.{i}.half_interval_arcmin",
+            COLORS[i % len(COLORS)],
+        )
+        for i, c in enumerate(curve.curves)
     ]
     series.append(
-        {
-            "label": f"k = {params.half_interval_arcmin:g}′",
-            "values": [params.half_interval_arcmin] * len(ns),
-            "color": "#b3261e",
-            "dash": True,
-        }
+        _level_line(
+            f"k = {params.half_interval_arcmin:g}′",
+            params.half_interval_arcmin,
+            len(curve.platforms),
+            "input:half_interval_arcmin",
+        )
     )
     plot = _plot(
         "ci",
         f"Half-interval of the mean vs n (σ = {params.platform_sigma_arcmin:g}′; Figures 19–20)",
         "platforms averaged n",
         "half-interval k (arcmin)",
-        [float(n) for n in ns],
+        [float(n) for n in curve.platforms],
+        "platforms-required-curve:platforms",
         series,
         log_x=True,
     )
-    return {"out": out, "plot": plot}
+    return {"platforms-required": out, "platforms-required-curve": curve, "plot": plot}
 
 
 CALCULATORS: dict[str, Calculator] = {
@@ -343,7 +382,7 @@ CALCULATORS: dict[str, Calculator] = {
             ErrorBudgetIn,
             (*SOURCE_FIELDS, *TAU_FIELDS, EARTH_FIELD),
             _build_error_budget,
-            {"latitude_deg": 40.0},
+            {"latitude_deg": THESIS_LATITUDE_DEG},
         ),
         Calculator(
             "alignment-response",
@@ -367,7 +406,7 @@ CALCULATORS: dict[str, Calculator] = {
                 EARTH_FIELD,
             ),
             _build_alignment,
-            {"latitude_deg": 40.0, "duration_s": 14400.0, "sample_interval_s": 20.0},
+            {"latitude_deg": THESIS_LATITUDE_DEG, "duration_s": 14400.0, "sample_interval_s": 20.0},
         ),
         Calculator(
             "small-angle",
@@ -375,27 +414,21 @@ CALCULATORS: dict[str, Calculator] = {
             "Linear against nonlinear gyrocompassing from rough alignments of 1°, 5°, 10° and "
             "20°: where the thesis's small-angle analysis stops holding.",
             'Thesis IV ("roughly aligned to within a few degrees"), 5.1–5.10.',
-            AlignmentResponseIn,
+            SmallAngleIn,
             (
-                FormField("latitude_deg", "Latitude", "°", "Within ±85°."),
+                LATITUDE_FIELD,
                 FormField(
                     "initial_tilt_arcmin",
                     "Initial tilt",
                     "′",
                     "0 isolates the effect of ψ₀; a tilt adds its own nonlinear coupling.",
                 ),
-                FormField("duration_s", "Duration", "s", "At most 6 h for the nonlinear model."),
+                FormField("duration_s", "Duration", "s", "At most 6 h (the nonlinear model)."),
                 *TAU_FIELDS,
                 EARTH_FIELD,
             ),
             _build_small_angle,
-            {
-                "latitude_deg": 40.0,
-                "initial_tilt_arcmin": 0.0,
-                "duration_s": 10800.0,
-                "sample_interval_s": 30.0,
-                "model": "nonlinear",
-            },
+            {"latitude_deg": THESIS_LATITUDE_DEG},
         ),
         Calculator(
             "acceptance",
@@ -405,9 +438,18 @@ CALCULATORS: dict[str, Calculator] = {
             "Thesis VII.B, eqs 7.1–7.12, Tables III–V (computed exactly, not by the sum 7.12).",
             AcceptanceIn,
             (
-                FormField("platform_sigma_arcmin", "Platform σₓ", "′", "Thesis 6.4: 8.5′."),
                 FormField(
-                    "acceptance_limit_arcmin", "Acceptance limit a", "′", "2σ: 17′; 1σ: 8.5′."
+                    "platform_sigma_arcmin",
+                    "Platform σₓ",
+                    "′",
+                    f"Thesis 6.4: {defaults.PLATFORM_SIGMA_ARCMIN:g}′.",
+                ),
+                FormField(
+                    "acceptance_limit_arcmin",
+                    "Acceptance limit a",
+                    "′",
+                    f"2σ: {defaults.ACCEPTANCE_LIMIT_ARCMIN:g}′; "
+                    f"1σ: {defaults.PLATFORM_SIGMA_ARCMIN:g}′.",
                 ),
                 FormField("platforms_averaged", "Platforms averaged n", "", "σᵧ = σₓ/√n."),
                 FormField("guardband_arcmin", "Guardband g", "′", "Accept when |z| ≤ a − g."),
@@ -420,7 +462,7 @@ CALCULATORS: dict[str, Calculator] = {
                 ),
             ),
             _build_acceptance,
-            {"platforms_averaged": 4},
+            {"platforms_averaged": defaults.PLATFORMS_AVERAGED},
         ),
         Calculator(
             "platforms-required",
@@ -430,7 +472,13 @@ CALCULATORS: dict[str, Calculator] = {
             "Thesis VI.D, eqs 6.5–6.6, Figures 19–20.",
             PlatformsRequiredIn,
             (
-                FormField("platform_sigma_arcmin", "Platform σ", "′", "Azimuth 8.5′, level 6′."),
+                FormField(
+                    "platform_sigma_arcmin",
+                    "Platform σ",
+                    "′",
+                    f"Azimuth {defaults.PLATFORM_SIGMA_ARCMIN:g}′, "
+                    f"level {defaults.LEVEL_SIGMA_ARCMIN:g}′.",
+                ),
                 FormField("half_interval_arcmin", "Half-interval k", "′"),
                 FormField("confidence", "Confidence γ", "", "Two-sided, 0 < γ < 1."),
             ),
@@ -555,7 +603,7 @@ def calculator_page(request: Request, slug: str, user: PageUser) -> Response:
             "calc": calc,
             "values": values,
             **context,
-            "plot_json": _plot_json(context),
+            "plots": _plots(context),
         },
     )
 
@@ -581,16 +629,16 @@ async def calculator_result(request: Request, slug: str, user: PageUser) -> Resp
             "calc": calc,
             "values": values,
             **context,
-            "plot_json": _plot_json(context),
+            "plots": _plots(context),
         },
         status_code=status,
         hx_block="result",
     )
 
 
-def _plot_json(context: dict[str, Any]) -> dict[str, str]:
+def _plots(context: dict[str, Any]) -> dict[str, dict[str, Any]]:
     result = context.get("result") or {}
     plots = list(result.get("plots", []))
     if "plot" in result:
         plots.append(result["plot"])
-    return {p["id"]: json.dumps(p, allow_nan=False) for p in plots}
+    return {p["id"]: p for p in plots}

@@ -1,5 +1,6 @@
 """The analysis calculators (API.md): loop gains, error budget, alignment response, acceptance
-risks and platforms required. The same services back the Analysis pages."""
+risks and platforms required, plus the readout combination, the small-angle limits and the
+curves the pages plot. The same services back the Analysis pages (docs/api.md, Analysis)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from starlette.concurrency import run_in_threadpool
 
 from app.deps import ApiUser
 from app.schemas.analysis import (
+    AcceptanceCurveIn,
+    AcceptanceCurveOut,
     AcceptanceIn,
     AcceptanceOut,
     AlignmentResponseIn,
@@ -16,8 +19,14 @@ from app.schemas.analysis import (
     ErrorBudgetOut,
     LoopGainsIn,
     LoopGainsOut,
+    PlatformsRequiredCurveIn,
+    PlatformsRequiredCurveOut,
     PlatformsRequiredIn,
     PlatformsRequiredOut,
+    ReadoutCombinationIn,
+    ReadoutCombinationOut,
+    SmallAngleIn,
+    SmallAngleOut,
 )
 from app.services import analysis as svc
 
@@ -65,3 +74,41 @@ def platforms_required(
     _user: ApiUser, body: PlatformsRequiredIn | None = None
 ) -> PlatformsRequiredOut:
     return svc.compute_platforms_required(body or PlatformsRequiredIn())
+
+
+@router.post(
+    "/readout-combination",
+    response_model=ReadoutCombinationOut,
+    summary="What a table aligned to one platform inherits, per readout device (6.3–6.4)",
+)
+def readout_combination(_user: ApiUser, body: ReadoutCombinationIn) -> ReadoutCombinationOut:
+    return svc.compute_readout_combination(body)
+
+
+@router.post(
+    "/small-angle",
+    response_model=SmallAngleOut,
+    summary="Linear against nonlinear gyrocompassing from rough alignments (thesis IV)",
+)
+async def small_angle(_user: ApiUser, body: SmallAngleIn) -> SmallAngleOut:
+    return await run_in_threadpool(svc.compute_small_angle, body)
+
+
+@router.post(
+    "/acceptance-curve",
+    response_model=AcceptanceCurveOut,
+    summary="Acceptance risks against platforms averaged (VII.B)",
+)
+def acceptance_curve(_user: ApiUser, body: AcceptanceCurveIn | None = None) -> AcceptanceCurveOut:
+    return svc.compute_acceptance_curve(body or AcceptanceCurveIn())
+
+
+@router.post(
+    "/platforms-required-curve",
+    response_model=PlatformsRequiredCurveOut,
+    summary="Half-interval of the mean against n per confidence (Figures 19–20)",
+)
+def platforms_required_curve(
+    _user: ApiUser, body: PlatformsRequiredCurveIn | None = None
+) -> PlatformsRequiredCurveOut:
+    return svc.compute_platforms_required_curve(body or PlatformsRequiredCurveIn())
