@@ -1,4 +1,5 @@
-"""The five analysis endpoints of API.md, checked against independent computations."""
+"""The analysis endpoints (API.md's five and the ones added since), checked against
+independent computations."""
 
 from __future__ import annotations
 
@@ -35,11 +36,19 @@ def test_loop_gains_defaults(client: TestClient, auth: dict[str, str]) -> None:
     assert body["k_be"] == pytest.approx(3 * alpha, rel=1e-12)
     assert body["k_re"] == pytest.approx(3 * alpha**2 / w0**2, rel=1e-12)
     assert body["k_n"] == pytest.approx(alpha**3 / (w0**2 * body["k_re"] * OMEGA_WGS84), rel=1e-12)
-    # The characteristic polynomial has the triple root -alpha (5.68-5.70).
+    # The characteristic polynomial has the triple root -alpha (5.68-5.70) and the level loop a
+    # double root at -1/τ (5.65-5.67); the response's roots are those of the state matrices.
     roots = np.roots(
         [1, body["k_be"], w0**2 * body["k_re"], w0**2 * body["k_re"] * body["k_n"] * OMEGA_WGS84]
     )
     assert np.allclose(roots, -alpha, atol=1e-5 * alpha)
+    assert body["gyrocompass_design_root_per_s"] == pytest.approx(-alpha, rel=1e-15)
+    assert body["level_design_root_per_s"] == pytest.approx(-0.1, rel=1e-15)
+    gyro = [complex(r["real_per_s"], r["imag_per_s"]) for r in body["gyrocompass_roots_per_s"]]
+    level = [complex(r["real_per_s"], r["imag_per_s"]) for r in body["level_roots_per_s"]]
+    assert len(gyro) == 3 and len(level) == 2
+    assert all(abs(z + alpha) <= 1e-4 * alpha for z in gyro)
+    assert all(abs(z + 0.1) <= 1e-6 for z in level)
 
 
 def test_loop_gains_bott1971_and_override(client: TestClient, auth: dict[str, str]) -> None:
@@ -70,8 +79,13 @@ def test_error_budget_terms(client: TestClient, auth: dict[str, str]) -> None:
     psi = -eps_e / (OMEGA_WGS84 * math.cos(math.radians(-35.0)))  # eq 5.57
     assert az["terms_arcmin"]["east_gyro_drift"] == pytest.approx(psi / (arcsec * 60), rel=1e-9)
     for axis, key in ((ns, "terms_arcsec"), (ew, "terms_arcsec"), (az, "terms_arcmin")):
-        rss_key = "rss_arcsec" if key == "terms_arcsec" else "rss_arcmin"
-        assert axis[rss_key] >= max(abs(v) for v in axis[key].values())
+        unit = key.removeprefix("terms_")
+        terms = axis[key]
+        assert axis[f"rss_{unit}"] == pytest.approx(math.sqrt(sum(v * v for v in terms.values())))
+        assert axis[f"steady_state_{unit}"] == pytest.approx(sum(terms.values()), abs=1e-12)
+        total = sum(v * v for v in terms.values())
+        for name, value in terms.items():
+            assert axis["variance_percent"][name] == pytest.approx(100 * value**2 / total)
 
 
 def test_alignment_response_shape_and_end(client: TestClient, auth: dict[str, str]) -> None:
@@ -98,12 +112,13 @@ def test_alignment_response_sample_limit(client: TestClient, auth: dict[str, str
     assert "200000" in r.json()["message"]
 
 
-def _p_accept_and_good(sx: float, a: float, sy: float) -> float:
-    """Eq 7.9 by direct adaptive quadrature over x."""
+def _p_accept_and_good(sx: float, a: float, sy: float, b: float | None = None) -> float:
+    """Eq 7.9 by direct adaptive quadrature over x (accepting when |z| ≤ b, default a)."""
+    b = a if b is None else b
 
     def inner(x: float) -> float:
         return stats.norm.pdf(x, scale=sx) * (
-            stats.norm.cdf((a - x) / sy) - stats.norm.cdf((-a - x) / sy)
+            stats.norm.cdf((b - x) / sy) - stats.norm.cdf((-b - x) / sy)
         )
 
     value, _ = integrate.quad(inner, -a, a, epsabs=1e-13, epsrel=1e-12)
@@ -139,9 +154,29 @@ def test_acceptance_options(client: TestClient, auth: dict[str, str]) -> None:
     ).json()
     assert body["platforms_averaged"] is None
     guard = body["recommended_guardband"]
-    assert guard["status"] in {"solved", "zero_suffices", "unattainable"}
-    if guard["status"] == "solved":
-        assert guard["achieved"] == pytest.approx(0.005, rel=1e-4)
+    # Without a guardband the false-accept risk P(A) − P(A,G) is above the target (so the
+    # status must be "solved"); at the returned guardband it meets it, and 0.01′ less does not.
+    sx, a, sy = 8.5, 17.0, 4.25
+    sz = math.hypot(sx, sy)
+
+    def false_accept(g: float) -> float:
+        p_accept = 2 * stats.norm.cdf((a - g) / sz) - 1
+        return p_accept - _p_accept_and_good(sx, a, sy, a - g)
+
+    assert false_accept(0.0) > 0.005
+    assert guard["status"] == "solved"
+    g = guard["guardband_arcmin"]
+    assert 0 < g < a
+    assert false_accept(g) == pytest.approx(0.005, rel=1e-6)
+    assert false_accept(g - 0.01) > 0.005
+    assert guard["achieved"] == pytest.approx(false_accept(g), rel=1e-6)
+    loose = client.post(
+        "/api/v1/analysis/acceptance",
+        json={"table_sigma_arcmin": 4.25, "target_false_accept": 0.05},
+        headers=auth,
+    ).json()["recommended_guardband"]
+    assert false_accept(0.0) <= 0.05
+    assert loose["status"] == "zero_suffices" and loose["guardband_arcmin"] == 0
     assert body["given_table_offset"]["p_good"] == pytest.approx(body["p_good"])
     both = client.post(
         "/api/v1/analysis/acceptance",
@@ -164,6 +199,128 @@ def test_platforms_required(client: TestClient, auth: dict[str, str]) -> None:
     assert body["platforms"] == math.ceil(c**2) == 4
 
 
+def test_alignment_response_samples(client: TestClient, auth: dict[str, str]) -> None:
+    request = {"latitude_deg": 10.0, "duration_s": 100, "sample_interval_s": 30}
+    body = client.post("/api/v1/analysis/alignment-response", json=request, headers=auth).json()
+    assert body["time_s"] == [0, 30, 60, 90, 100]
+    assert body["samples"] == 5
+
+
+def test_readout_combination_is_thesis_6_3_6_4(client: TestClient, auth: dict[str, str]) -> None:
+    """The RSS of platform, pickoff synchro (6′), device and mounting, per device."""
+    request = {"latitude_deg": 40.0, "earth": {"preset": "bott1971"}}
+    budget = client.post("/api/v1/analysis/error-budget", json=request, headers=auth).json()
+    body = client.post(
+        "/api/v1/analysis/readout-combination",
+        json={**request, "mounting_repeatability_arcsec": 0},
+        headers=auth,
+    ).json()
+    devices = {d["readout_device"]: d for d in body["devices"]}
+    assert list(devices) == ["synchro_bridge", "angle_indicator"]
+    platform = budget["azimuth"]["rss_arcmin"]
+    for device, error in (("synchro_bridge", 10 / 60), ("angle_indicator", 6.0)):
+        d = devices[device]
+        assert d["readout_device_arcmin"] == pytest.approx(error)
+        assert d["azimuth"]["total_arcmin"] == pytest.approx(
+            math.sqrt(platform**2 + 6.0**2 + error**2), rel=1e-12
+        )
+        latitude = abs(budget["azimuth"]["terms_arcmin"]["latitude_error"])
+        assert d["azimuth"]["fixed_floor_arcmin"] == pytest.approx(math.hypot(latitude, error))
+        level = max(
+            math.sqrt((budget[axis]["rss_arcsec"] / 60) ** 2 + 6.0**2 + error**2)
+            for axis in ("level_north_south", "level_east_west")
+        )
+        assert d["level_arcmin"] == pytest.approx(level, rel=1e-12)
+    assert devices["synchro_bridge"]["azimuth"]["total_arcmin"] == pytest.approx(8.5, abs=0.1)
+    assert devices["angle_indicator"]["azimuth"]["total_arcmin"] == pytest.approx(10.4, abs=0.1)
+    one = client.post(
+        "/api/v1/analysis/readout-combination",
+        json={"latitude_deg": 0, "readout_devices": ["angle_indicator"]},
+        headers=auth,
+    ).json()
+    assert [d["readout_device"] for d in one["devices"]] == ["angle_indicator"]
+    assert one["devices"][0]["azimuth"]["mounting_arcmin"] == pytest.approx(20 / 60)
+
+
+def test_small_angle_linear_rows_follow_the_closed_form(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    """With ψ₀ the only error, linear ψ(T) = ψ₀ e^(−αT)(1 + αT + (αT)²/2) (inverse of 4.6)."""
+    zero = {
+        "accel_bias_north_g": 0,
+        "accel_bias_east_g": 0,
+        "gyro_drift_north_deg_per_h": 0,
+        "gyro_drift_east_deg_per_h": 0,
+        "gyro_drift_azimuth_deg_per_h": 0,
+        "latitude_error_arcmin": 0,
+        "gyro_misalignment_arcsec": 0,
+    }
+    request = {
+        "latitude_deg": 40.0,
+        **zero,
+        "initial_azimuth_errors_deg": [0.5, 2.0],
+        "duration_s": 2700,
+        "sample_interval_s": 30,
+    }
+    body = client.post("/api/v1/analysis/small-angle", json=request, headers=auth).json()
+    assert body["duration_min"] == 45 and body["settle_tolerance_arcmin"] == 1
+    at = 2700 / 900
+    for row, psi0 in zip(body["rows"], (0.5, 2.0), strict=True):
+        assert row["initial_azimuth_deg"] == psi0
+        expected = psi0 * 60 * math.exp(-at) * (1 + at + at**2 / 2)
+        assert row["linear_final"]["azimuth_arcmin"] == pytest.approx(expected, rel=1e-9)
+        # A rough alignment this small: the nonlinear model agrees closely.
+        assert row["nonlinear_final"]["azimuth_arcmin"] == pytest.approx(expected, rel=0.05)
+        diff = row["nonlinear_final"]["azimuth_arcmin"] - row["linear_final"]["azimuth_arcmin"]
+        assert row["final_difference"]["azimuth_arcmin"] == pytest.approx(diff, abs=1e-12)
+        assert row["small_angle_holds"] == (row["max_azimuth_difference_arcmin"] <= 1)
+        for model in ("linear", "nonlinear"):
+            s, m = row[f"settling_time_{model}_s"], row[f"settling_time_{model}_min"]
+            assert (s is None and m is None) or m == pytest.approx(s / 60)
+
+
+def test_acceptance_curve_points_equal_acceptance(client: TestClient, auth: dict[str, str]) -> None:
+    request = {
+        "platform_sigma_arcmin": 8.5,
+        "acceptance_limit_arcmin": 8.5,
+        "guardband_arcmin": 0.5,
+    }
+    curve = client.post(
+        "/api/v1/analysis/acceptance-curve",
+        json={**request, "platforms_averaged": [1, 4, 64]},
+        headers=auth,
+    ).json()
+    assert curve["platforms_averaged"] == [1, 4, 64]
+    for i, n in enumerate((1, 4, 64)):
+        assert curve["table_sigma_arcmin"][i] == pytest.approx(8.5 / math.sqrt(n))
+        joint = _p_accept_and_good(8.5, 8.5, 8.5 / math.sqrt(n), 8.0)
+        assert curve["p_accept_and_good"][i] == pytest.approx(joint, abs=1e-9)
+        assert curve["p_accept_given_good"][i] == pytest.approx(joint / curve["p_good"], abs=1e-9)
+        point = client.post(
+            "/api/v1/analysis/acceptance", json={**request, "platforms_averaged": n}, headers=auth
+        ).json()
+        for key in ("p_accept", "p_accept_given_good", "p_accept_given_bad", "false_accept"):
+            assert curve[key][i] == point[key]
+    default = client.post("/api/v1/analysis/acceptance-curve", headers=auth).json()
+    assert default["platforms_averaged"][0] == 1 and default["platforms_averaged"][-1] == 64
+
+
+def test_platforms_required_curve_is_c_sigma_over_root_n(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    body = client.post(
+        "/api/v1/analysis/platforms-required-curve",
+        json={"platform_sigma_arcmin": 6.0, "confidences": [0.9, 0.999], "max_platforms": 10},
+        headers=auth,
+    ).json()
+    assert body["platforms"] == list(range(1, 11))
+    for curve, gamma in zip(body["curves"], (0.9, 0.999), strict=True):
+        c = stats.norm.ppf((1 + gamma) / 2)
+        assert curve["confidence"] == gamma and curve["c"] == pytest.approx(c, rel=1e-12)
+        expected = [c * 6.0 / math.sqrt(n) for n in range(1, 11)]
+        assert curve["half_interval_arcmin"] == pytest.approx(expected, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("path", "payload", "field", "text"),
     [
@@ -179,6 +336,50 @@ def test_platforms_required(client: TestClient, auth: dict[str, str]) -> None:
         ("platforms-required", {"confidence": 1.0}, "confidence", "0 < confidence ≤ 0.999999"),
         ("loop-gains", {"earth": {"preset": "mars"}}, "earth.preset", "'wgs84' or 'bott1971'"),
         ("alignment-response", {"latitude_deg": 1, "model": "x"}, "model", "'linear'"),
+        ("small-angle", {"latitude_deg": 1, "duration_s": 30000}, "duration_s", "21600"),
+        ("small-angle", {"latitude_deg": 86}, "latitude_deg", "less than or equal to 85"),
+        (
+            "small-angle",
+            {"latitude_deg": 1, "initial_azimuth_errors_deg": [50]},
+            "initial_azimuth_errors_deg",
+            "less than or equal to 45",
+        ),
+        (
+            "readout-combination",
+            {"latitude_deg": 1, "readout_devices": ["x"]},
+            "readout_devices",
+            "'synchro_bridge'",
+        ),
+        (
+            "readout-combination",
+            {"latitude_deg": 1, "readout_devices": ["synchro_bridge", "synchro_bridge"]},
+            "readout_devices",
+            "once",
+        ),
+        (
+            "acceptance-curve",
+            {"platforms_averaged": [0]},
+            "platforms_averaged",
+            "greater than or equal to 1",
+        ),
+        (
+            "acceptance-curve",
+            {"guardband_arcmin": 20},
+            "guardband_arcmin",
+            "less than acceptance_limit",
+        ),
+        (
+            "platforms-required-curve",
+            {"confidences": [1.0]},
+            "confidences",
+            "less than or equal to 0.999999",
+        ),
+        (
+            "platforms-required-curve",
+            {"max_platforms": 0},
+            "max_platforms",
+            "1 ≤ max_platforms ≤ 10000",
+        ),
     ],
 )
 def test_validation_names_field_and_range(
@@ -316,7 +517,16 @@ _FIELDS = [
 )
 @given(
     path=st.sampled_from(
-        ["loop-gains", "error-budget", "alignment-response", "acceptance", "platforms-required"]
+        [
+            "loop-gains",
+            "error-budget",
+            "alignment-response",
+            "acceptance",
+            "platforms-required",
+            "readout-combination",
+            "acceptance-curve",
+            "platforms-required-curve",
+        ]
     ),
     payload=st.dictionaries(st.sampled_from(_FIELDS), _json_values, max_size=6),
 )

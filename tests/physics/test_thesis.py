@@ -8,7 +8,6 @@ import re
 import pytest
 
 from app.physics import thesis
-from app.physics.budget import error_budget
 
 KINDS = {"agrees", "rounding", "constant", "arithmetic slip", "convention"}
 
@@ -29,14 +28,26 @@ def test_every_printed_equation_of_v_d_and_vi_is_listed() -> None:
     assert expected <= eqs
 
 
-def test_computed_column_comes_from_the_library() -> None:
-    _, gains, sources = thesis.thesis_inputs()
-    b = error_budget(thesis.THESIS_LATITUDE_DEG, sources, gains)
+def test_computed_column_against_the_equations_written_out() -> None:
+    """The computed column, checked against the thesis's equations evaluated by hand here:
+    bott1971 constants (ω₀ = 1.204e-3 rad/s as printed, Ω = 15.04 °/h), τ = 10 s and 900 s,
+    φ = 40°, ε = 0.02 °/h."""
+    w0 = 1.204e-3
+    omega = math.radians(15.04) / 3600.0
+    alpha = 1.0 / 900.0
+    eps = math.radians(0.02) / 3600.0
+    phi = math.radians(40.0)
+    arcmin = math.radians(1.0 / 60.0)
     rows = {r["equation"]: r for r in thesis.chapter_v_values()}
-    assert rows["5.66"]["computed"] == gains.k_rn
-    assert rows["5.70"]["computed"] == gains.k_n
-    assert rows["5.82"]["computed"] == b.azimuth.terms_arcmin["east_gyro_drift"]
-    assert rows["5.91"]["computed"] == b.azimuth.rss_bias_and_drift_arcmin
+    assert rows["5.66"]["computed"] == pytest.approx((1 / 10.0) ** 2 / w0**2, rel=1e-12)
+    assert rows["5.70"]["computed"] == pytest.approx(
+        alpha / (3 * omega), rel=1e-12
+    )  # α³/(ω₀²K_RE Ω)
+    east = -eps / (omega * math.cos(phi)) / arcmin  # 5.57: ψ = −ε_E sec φ/Ω
+    assert rows["5.82"]["computed"] == pytest.approx(east, rel=1e-12)
+    azimuth = 3 * eps / alpha / arcmin  # 5.58: ψ = ε_AZ/(K_N Ω) = 3 ε_AZ/α
+    assert abs(rows["5.83"]["computed"]) == pytest.approx(azimuth, rel=1e-12)
+    assert rows["5.91"]["computed"] == pytest.approx(math.hypot(east, azimuth), rel=1e-12)
 
 
 def test_classification_is_honest() -> None:
