@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from typing import TypedDict
 
+from app.physics import defaults
 from app.physics.budget import ErrorBudget, error_budget
 from app.physics.earth import EarthModel, earth_model
 from app.physics.loops import ErrorSources, LoopGains, design_loop_gains, earth_rate_errors
@@ -68,16 +69,18 @@ def thesis_inputs() -> tuple[EarthModel, LoopGains, ErrorSources]:
     ('bott1971', 2.555)
     """
     em = earth_model("bott1971")
-    gains = design_loop_gains(em, 10.0, 900.0)
+    gains = design_loop_gains(
+        em, defaults.LEVEL_TIME_CONSTANT_S, defaults.GYROCOMPASS_TIME_CONSTANT_S
+    )
     sources = ErrorSources.from_api_units(
-        accel_bias_north_g=1e-5,
-        accel_bias_east_g=1e-5,
-        gyro_drift_north_deg_per_h=0.02,
-        gyro_drift_east_deg_per_h=0.02,
-        gyro_drift_azimuth_deg_per_h=0.02,
-        latitude_error_arcmin=1.0,
-        gyro_misalignment_arcsec=10.0,
-        initial_azimuth_error_deg=1.0,
+        accel_bias_north_g=defaults.ACCEL_BIAS_G,
+        accel_bias_east_g=defaults.ACCEL_BIAS_G,
+        gyro_drift_north_deg_per_h=defaults.GYRO_DRIFT_DEG_PER_H,
+        gyro_drift_east_deg_per_h=defaults.GYRO_DRIFT_DEG_PER_H,
+        gyro_drift_azimuth_deg_per_h=defaults.GYRO_DRIFT_DEG_PER_H,
+        latitude_error_arcmin=defaults.LATITUDE_ERROR_ARCMIN,
+        gyro_misalignment_arcsec=defaults.GYRO_MISALIGNMENT_ARCSEC,
+        initial_azimuth_error_deg=defaults.INITIAL_AZIMUTH_ERROR_DEG,
         initial_tilt_arcmin=0.0,
     )
     return em, gains, sources
