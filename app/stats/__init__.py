@@ -11,8 +11,10 @@
 """
 
 from app.stats.acceptance import (
+    AcceptanceCurve,
     AcceptanceResult,
     GuardbandSolution,
+    acceptance_curve,
     acceptance_given_table_offset,
     acceptance_probabilities,
     guardband_for_false_accept,
@@ -47,6 +49,7 @@ from app.stats.control import (
 from app.stats.drift import DriftFit, fit_drift
 
 __all__ = [
+    "AcceptanceCurve",
     "AcceptanceResult",
     "ConfidenceCurves",
     "CusumResult",
@@ -58,6 +61,7 @@ __all__ = [
     "PlatformsRequired",
     "Recommendation",
     "RunningStatistics",
+    "acceptance_curve",
     "acceptance_given_table_offset",
     "acceptance_probabilities",
     "confidence_curves",
