@@ -10,8 +10,8 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from sqlalchemy.orm import Session
 
-from app.services.benches import state_cache
 from app.db.models import User
+from app.services.benches import state_cache
 from app.sim import Bench, BenchConfig
 from tests.conftest import bearer
 
