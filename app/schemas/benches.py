@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
+from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.base import ApiModel, RequestModel
 
 __all__ = [
@@ -27,7 +28,9 @@ MAX_SEED = 2**31 - 1
 class BenchCreate(RequestModel):
     name: str = Field(min_length=1, max_length=200)
     latitude_deg: float = Field(
-        ge=-85, le=85, description="set latitude; beyond ±85° sec φ diverges"
+        ge=-MAX_LATITUDE_DEG,
+        le=MAX_LATITUDE_DEG,
+        description=f"set latitude; beyond ±{MAX_LATITUDE_DEG:g}° sec φ diverges",
     )
     seed: int = Field(ge=0, le=MAX_SEED, description="seed of every hidden draw of this bench")
     readout_device: Literal["synchro_bridge", "angle_indicator"] = "synchro_bridge"

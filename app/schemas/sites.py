@@ -7,7 +7,7 @@ from datetime import datetime
 from pydantic import Field
 
 from app.db.models import ReadoutDevice
-from app.physics.loops import MAX_LATITUDE_DEG
+from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.base import ApiModel, RequestModel
 
 __all__ = ["SiteCreate", "SitePublic", "SitesPublic"]

@@ -11,7 +11,7 @@ from fastapi.responses import RedirectResponse, Response
 from app.db.base import utcnow
 from app.db.models import ReadoutDevice, Role, User
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
-from app.physics.loops import MAX_LATITUDE_DEG
+from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.sites import SiteCreate
 from app.services import accounts, sites
 from app.services import benches as bench_service
