@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Depends, Query, status
@@ -19,6 +20,7 @@ from app.schemas.benches import (
     BenchSummary,
 )
 from app.services import benches as svc
+from app.services import grading
 from app.services.errors import Invalid
 from app.sim import actions_table
 
@@ -83,7 +85,9 @@ def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic
     summary="The hidden true values now in effect (supervisor or admin)",
 )
 def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
-    return svc.truth(session, svc.get_bench(session, bench_id))
+    truth = svc.truth(session, svc.get_bench(session, bench_id))
+    # the supervisor's grade of the residual errors (the bench page's truth panel shows it)
+    return {**truth, "grade": [asdict(row) for row in grading.grade(truth)]}
 
 
 @router.post(

@@ -1,0 +1,241 @@
+"""The supervisor's grade: each residual error now in effect on a bench against its spec.
+
+A pure function of the bench's truth (:meth:`app.sim.Bench.truth`, as returned by
+:func:`app.services.benches.truth`): the same rows feed the bench page's truth panel and the
+``grade`` field of ``GET /api/v1/benches/{id}/truth``, so a page never grades on its own.
+
+Limits
+------
+- Accelerometer bias: the Table I zero stability (0.00001 g), as the platform model's spec
+  sheet in :mod:`app.sim.platform` holds it.
+- Gyro drift: the Table II short-term drift (0.02 °/h level gyros, 0.03 °/h azimuth gyro); the
+  spec sheet stores the per-run draw's σ, Table II / √2 (see ``PlatformSpec``), so the limit is
+  that σ × √2.
+- Tilt table: the facility specification, ±30″ in level and azimuth (thesis I), and for the
+  azimuth also the ±1′ floor the latitude error sets on any alignment by the platforms
+  (thesis V.D, VI.E).
+
+Every limit taken from :mod:`app.sim` is read in :func:`spec_limits` only (one place to re-point
+when the constants are consolidated there).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from app.physics.units import DEG_PER_H_RAD_S, STANDARD_GRAVITY_M_S2
+from app.sim.platform import PLATFORM_MODELS
+
+__all__ = [
+    "DEFAULT_PLATFORM_MODEL",
+    "TABLE_AZIMUTH_FLOOR_ARCMIN",
+    "TABLE_SPEC_ARCSEC",
+    "GradeRow",
+    "SpecLimits",
+    "Verdict",
+    "grade",
+    "spec_limits",
+]
+
+Verdict = Literal["pass", "fail", "not_measurable"]
+
+#: The tilt-table facility specification, level and azimuth, arcsec (thesis I: "aligned to
+#: within ± 30 arc seconds in both level and azimuth").
+TABLE_SPEC_ARCSEC = 30.0
+#: The azimuth floor of an alignment by the platforms: latitude known to about 1 mile ≈ 1′
+#: (thesis V.D, VI.E).
+TABLE_AZIMUTH_FLOOR_ARCMIN = 1.0
+#: The spec sheet graded against when no platform (or an unknown model) is mounted.
+DEFAULT_PLATFORM_MODEL = "LN-12"
+
+
+@dataclass(frozen=True)
+class SpecLimits:
+    """The limits of one platform model's grade, in the units the truth reports."""
+
+    accel_bias_g: float
+    gyro_drift_level_deg_per_h: float
+    gyro_drift_azimuth_deg_per_h: float
+
+
+def spec_limits(model: str | None = None) -> SpecLimits:
+    """The Table I/II limits of a platform model (the default model when unknown).
+
+    Examples
+    --------
+    >>> limits = spec_limits()
+    >>> round(limits.accel_bias_g, 12), round(limits.gyro_drift_level_deg_per_h, 12)
+    (1e-05, 0.02)
+    """
+    spec = PLATFORM_MODELS.get(model or "") or PLATFORM_MODELS[DEFAULT_PLATFORM_MODEL]
+    level, _east, azimuth = spec.gyro_short_term_sigma_rad_s
+    return SpecLimits(
+        accel_bias_g=spec.accel_bias_sigma_m_s2 / STANDARD_GRAVITY_M_S2,
+        gyro_drift_level_deg_per_h=level * math.sqrt(2.0) / DEG_PER_H_RAD_S,
+        gyro_drift_azimuth_deg_per_h=azimuth * math.sqrt(2.0) / DEG_PER_H_RAD_S,
+    )
+
+
+@dataclass(frozen=True)
+class GradeRow:
+    """One graded quantity.
+
+    Attributes
+    ----------
+    quantity
+        What is graded, e.g. "North accelerometer bias".
+    value
+        Its true value now, in ``unit`` (None when not measurable: no platform mounted).
+    unit
+        "g", "°/h", "′" or "″".
+    limit
+        The verdict is "pass" when ``|value| <= limit``.
+    spec
+        Where the limit comes from.
+    verdict
+        "pass", "fail" or "not_measurable".
+    meaning
+        What the verdict means for the technician's work.
+    """
+
+    quantity: str
+    value: float | None
+    unit: str
+    limit: float
+    spec: str
+    verdict: Verdict
+    meaning: str
+
+
+@dataclass(frozen=True)
+class _Item:
+    quantity: str
+    value: Any
+    unit: str
+    limit: float
+    spec: str
+    passed: str
+    failed: str
+
+
+def _row(item: _Item) -> GradeRow:
+    value = item.value
+    number = (
+        float(value) if isinstance(value, int | float) and not isinstance(value, bool) else None
+    )
+    if number is None or not math.isfinite(number):
+        return GradeRow(
+            item.quantity,
+            None,
+            item.unit,
+            item.limit,
+            item.spec,
+            "not_measurable",
+            "No platform mounted: nothing to grade yet.",
+        )
+    ok = abs(number) <= item.limit
+    return GradeRow(
+        item.quantity,
+        number,
+        item.unit,
+        item.limit,
+        item.spec,
+        "pass" if ok else "fail",
+        item.passed if ok else item.failed,
+    )
+
+
+def _level_label(axis: str) -> str:
+    return {"north_south": "N/S", "east_west": "E/W"}.get(axis, axis.replace("_", " "))
+
+
+def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
+    """Grade the residual errors in ``truth`` against their specs.
+
+    Parameters
+    ----------
+    truth
+        ``accel_bias_g`` ({axis: g or None}), ``gyro_drift_deg_per_h`` ({gyro: °/h or None}),
+        ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` ({axis: ″}) and
+        ``platform`` (its ``model`` selects the spec sheet), as :meth:`app.sim.Bench.truth`.
+
+    Returns
+    -------
+    list of GradeRow
+        Accelerometer biases, gyro drifts, the table azimuth (spec and floor), the table level.
+    """
+    platform = truth.get("platform") or {}
+    limits = spec_limits(platform.get("model") if isinstance(platform, Mapping) else None)
+    items: list[_Item] = []
+    for axis, value in (truth.get("accel_bias_g") or {}).items():
+        items.append(
+            _Item(
+                f"{axis.capitalize()} accelerometer bias",
+                value,
+                "g",
+                limits.accel_bias_g,
+                "zero stability, Table I",
+                "Nulled within spec.",
+                "Null the bias again by ±1 g reversal (thesis VI.A.1).",
+            )
+        )
+    for gyro, value in (truth.get("gyro_drift_deg_per_h") or {}).items():
+        azimuth = gyro == "azimuth"
+        items.append(
+            _Item(
+                f"{gyro.capitalize()} gyro drift",
+                value,
+                "°/h",
+                limits.gyro_drift_azimuth_deg_per_h
+                if azimuth
+                else limits.gyro_drift_level_deg_per_h,
+                "short-term drift, Table II",
+                "Trimmed within spec.",
+                "Trim the drift again: "
+                + (
+                    "control-transformer output (thesis VI.A.3)."
+                    if azimuth
+                    else "drift run (thesis VI.A.2)."
+                ),
+            )
+        )
+    azimuth_error = truth.get("table_azimuth_misalignment_arcmin")
+    items.append(
+        _Item(
+            "Table azimuth misalignment",
+            azimuth_error,
+            "′",
+            TABLE_SPEC_ARCSEC / 60.0,
+            "±30″ facility spec (thesis I)",
+            "The table meets the facility spec in azimuth.",
+            "Realign the table in azimuth with a validated platform (thesis VI.B).",
+        )
+    )
+    items.append(
+        _Item(
+            "Table azimuth misalignment",
+            azimuth_error,
+            "′",
+            TABLE_AZIMUTH_FLOOR_ARCMIN,
+            "±1′: the latitude-error floor (thesis VI.E)",
+            "Within what one platform's alignment can reach.",
+            "Beyond what the platforms' alignment allows: realign (thesis VI.B), average more "
+            "platforms (VI.D).",
+        )
+    )
+    for axis, value in (truth.get("table_level_error_arcsec") or {}).items():
+        items.append(
+            _Item(
+                f"Table level {_level_label(axis)}",
+                value,
+                "″",
+                TABLE_SPEC_ARCSEC,
+                "±30″ facility spec (thesis I)",
+                "The table meets the facility spec in level.",
+                "Relevel the table with the spirit level by reversal (thesis VI.B).",
+            )
+        )
+    return [_row(item) for item in items]
