@@ -47,8 +47,6 @@
     (root || document).querySelectorAll("figure[data-plot]").forEach(drawPlot);
   }
 
-  window.surveylessDrawPlots = drawPlots;
-
   // A failed request must not leave an old result looking current.
   document.addEventListener("htmx:responseError", function (ev) {
     var target = ev.detail.target;

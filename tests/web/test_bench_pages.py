@@ -19,17 +19,16 @@ from app.db.models import ReadoutDevice, User
 from app.db.sites import insert_site
 from app.schemas.benches import BenchCreate
 from app.services import benches as svc
+from app.services.grading import grade
 from app.sim import ACTIONS
-from app.web.benches import format_hms, grade, parse_action_form, table_drawing
+from app.web.benches import format_hms, parse_action_form, table_drawing
 from tests.conftest import csrf_from, login
 
 HX = {"HX-Request": "true"}
 
 
 def _bench(db: Session, name: str = "Van 3", seed: int = 11) -> BenchRecord:
-    return svc.create_bench(
-        db, BenchCreate(name=name, latitude_deg=40.0, seed=seed), actor="tech"
-    )
+    return svc.create_bench(db, BenchCreate(name=name, latitude_deg=40.0, seed=seed), actor="tech")
 
 
 def _act(
@@ -488,18 +487,18 @@ def test_grade_limits() -> None:
         "table_azimuth_misalignment_arcmin": 0.75,
         "table_level_error_arcsec": {"north_south": 12.0, "east_west": -31.0},
     }
-    verdicts = [(g.item, g.limit, g.passed) for g in grade(truth)]
+    verdicts = [(g.quantity, pytest.approx(g.limit), g.verdict) for g in grade(truth)]
     assert verdicts == [
-        ("North accelerometer bias", 1e-5, True),
-        ("East accelerometer bias", 1e-5, False),
-        ("Vertical accelerometer bias", 1e-5, None),
-        ("North gyro drift", 0.02, True),
-        ("East gyro drift", 0.02, False),
-        ("Azimuth gyro drift", 0.03, True),
-        ("Table azimuth misalignment", 0.5, False),
-        ("Table azimuth misalignment", 1.0, True),
-        ("Table level N/S", 30.0, True),
-        ("Table level E/W", 30.0, False),
+        ("North accelerometer bias", 1e-5, "pass"),
+        ("East accelerometer bias", 1e-5, "fail"),
+        ("Vertical accelerometer bias", 1e-5, "not_measurable"),
+        ("North gyro drift", 0.02, "pass"),
+        ("East gyro drift", 0.02, "fail"),
+        ("Azimuth gyro drift", 0.03, "pass"),
+        ("Table azimuth misalignment", 0.5, "fail"),
+        ("Table azimuth misalignment", 1.0, "pass"),
+        ("Table level N/S", 30.0, "pass"),
+        ("Table level E/W", 30.0, "fail"),
     ]
 
 

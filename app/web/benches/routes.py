@@ -1,26 +1,21 @@
-"""The bench pages: the list of benches with a create form, and one page per bench.
-
-A bench page shows the tilt table drawn to scale (from above and from the side), the mounted
-platform, the instruments' last readings, the event log, a strip chart of a drift run played
-back in simulated time, and controls for every action of :data:`app.sim.ACTIONS`, generated
-from its parameter specs. Supervisors also see the hidden truth and a grade.
+"""The bench pages' routes: the list of benches with a create form, one page per bench, its
+strip chart and truth fragments, its event log as CSV, and the action forms' endpoint.
 
 Every action form posts to ``POST /benches/{id}/actions``; htmx swaps the ``live`` block of
-``benches/bench.html`` (the same block the full page renders) and the acting form's feedback
-out of band. Errors come back as the ``action_error`` block with ``HX-Retarget`` to the form's
-feedback box (409: what must come first or a stale page; 422: a bad parameter).
+``benches/bench.html`` (the same block the full page renders), the acting form's feedback and
+the controls prefilled from the bench's state out of band. Errors come back as the
+``action_error`` block with ``HX-Retarget`` to the form's feedback box (409: what must come
+first or a stale page; 422: a bad parameter).
 
-The numbers come from :mod:`app.services.benches` and :mod:`app.sim`, the same code as the
-REST API. Technicians never get the truth: it is computed only for supervisor+ requests.
+The numbers come from :mod:`app.services` (the bench use cases and the grade), the same code
+as the REST API. Technicians never get the truth: it is computed only for supervisor+ requests.
+A page reads a bounded number of rows (:mod:`app.web.benches.panels`), never the whole log.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import secrets
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Form, HTTPException, Request
@@ -29,29 +24,32 @@ from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
 from app.csvout import csv_response
-from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.benches import list_benches, list_events
+from app.db import benches as store
+from app.db.bench_models import BenchRecord
 from app.db.models import ReadoutDevice, Role, Site, User
+from app.db.session import end_read
 from app.db.sites import list_sites
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
 from app.physics.earth import PRESETS
 from app.schemas.benches import MAX_SEED, BenchCreate
 from app.services import benches as svc
+from app.services import grading
 from app.services.errors import DomainError, Invalid, NotFound, Stale
-from app.sim import ACTIONS, ActionSpec, ParamSpec
+from app.sim import ACTIONS
+from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
+from app.web.benches.drawing import table_drawing
+from app.web.benches.formatting import format_hms, key_readings
+from app.web.benches.panels import (
+    LOG_ROWS,
+    instruments,
+    log_rows,
+    mounted_platforms,
+    strip_chart,
+)
 from app.web.templating import render
 
-__all__ = [
-    "ACTION_GROUPS",
-    "GRADE_LIMITS",
-    "format_hms",
-    "grade",
-    "key_readings",
-    "parse_action_form",
-    "router",
-    "table_drawing",
-]
+__all__ = ["EARTH_LABELS", "READOUT_LABELS", "router"]
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
@@ -62,521 +60,6 @@ READOUT_LABELS = {
     ReadoutDevice.angle_indicator.value: "Precision angle indicator (6′)",
 }
 EARTH_LABELS = {"wgs84": "WGS-84", "bott1971": "Bott 1971 (thesis constants)"}
-
-#: Events shown on the page (the CSV has them all).
-LOG_ROWS = 100
-
-# --- the controls, generated from app.sim.ACTIONS ---------------------------------------------
-
-#: How the controls are grouped on the page; an action missing here lands in "Other", so every
-#: action of ACTIONS always has a control.
-ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    (
-        "Platform",
-        ("mount_platform", "unmount_platform", "set_mode", "align", "navigate", "slew_azimuth"),
-    ),
-    ("Accelerometers (DVM)", ("read_accelerometer", "adjust_bias_pot")),
-    ("Gyros (strip chart)", ("drift_run", "adjust_drift_pot", "read_control_transformer")),
-    ("Synchro readout", ("read_synchros",)),
-    (
-        "Tilt table",
-        (
-            "set_table",
-            "rotate_barrel",
-            "tap_barrel",
-            "turn_leveling_screw",
-            "read_spirit_level",
-            "read_compass",
-        ),
-    ),
-)
-
-#: Input step and starting value of number parameters, by (action, parameter); others get
-#: step "any" and no starting value.
-_STEPS: dict[str, float] = {"s": 1.0, "turn": 0.01}
-_PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
-    ("align", "duration_s"): {"value": 3600},
-    ("drift_run", "duration_s"): {"value": 900},
-    ("set_table", "azimuth_deg"): {"step": 0.0001},
-    ("set_table", "tilt_deg"): {"step": 0.001},
-    ("rotate_barrel", "degrees"): {"step": 0.1, "value": 0},
-    ("read_spirit_level", "azimuth_deg"): {"step": 0.0001, "value": 0},
-    ("adjust_bias_pot", "turns"): {"value": 0},
-    ("adjust_drift_pot", "turns"): {"value": 0},
-    ("turn_leveling_screw", "turns"): {"value": 0},
-}
-
-
-@dataclass(frozen=True)
-class ParamControl:
-    """One input of an action form."""
-
-    action: str
-    spec: ParamSpec
-    input_id: str
-    step: str
-    value: str
-    options: tuple[tuple[str, str], ...]
-
-    @property
-    def label(self) -> str:
-        return self.spec.description
-
-    @property
-    def help(self) -> str:
-        required = "" if self.spec.required else "Optional. "
-        allowed = self.spec.allowed()
-        return f"{required}{allowed[:1].upper()}{allowed[1:]}."
-
-
-@dataclass(frozen=True)
-class ActionControl:
-    """One action form."""
-
-    spec: ActionSpec
-    params: tuple[ParamControl, ...]
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def title(self) -> str:
-        return self.spec.name.replace("_", " ").capitalize()
-
-    @property
-    def takes(self) -> str:
-        if self.spec.time_s is None:
-            return "takes its duration"
-        t = self.spec.time_s
-        return f"takes {t:g} s" if t < 60 else f"takes {format_hms(t)}"
-
-
-def _num(value: float) -> str:
-    return f"{value:g}"
-
-
-def _param_control(action: str, p: ParamSpec, table: Mapping[str, Any]) -> ParamControl:
-    ui = _PARAM_UI.get((action, p.name), {})
-    step = ui.get("step", _STEPS.get(p.unit or "", "any"))
-    value: Any = ui.get("value", "")
-    if action == "set_table" and p.name in table:
-        value = table[p.name]
-    options: tuple[tuple[str, str], ...] = ()
-    if p.kind == "choice":
-        options = tuple((str(c), f"{c:+g} {p.unit}" if p.unit else str(c)) for c in p.choices)
-        value = str(p.default if p.default is not None else p.choices[0])
-    return ParamControl(
-        action=action,
-        spec=p,
-        input_id=f"{action}-{p.name}",
-        step=_num(step) if isinstance(step, float | int) else str(step),
-        value=_num(value) if isinstance(value, float | int) else str(value),
-        options=options,
-    )
-
-
-def action_groups(table: Mapping[str, Any]) -> list[tuple[str, list[ActionControl]]]:
-    """The controls of every action in ACTIONS, grouped."""
-    seen: set[str] = set()
-    groups: list[tuple[str, list[ActionControl]]] = []
-
-    def control(name: str) -> ActionControl:
-        spec = ACTIONS[name]
-        return ActionControl(spec, tuple(_param_control(name, p, table) for p in spec.params))
-
-    for title, names in ACTION_GROUPS:
-        items = [control(n) for n in names if n in ACTIONS]
-        seen.update(c.name for c in items)
-        if items:
-            groups.append((title, items))
-    rest = [control(n) for n in ACTIONS if n not in seen]
-    if rest:
-        groups.append(("Other", rest))
-    return groups
-
-
-class ActionFormError(Exception):
-    """A form that cannot become an action (422)."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
-
-
-def _convert(action: str, p: ParamSpec, raw: str) -> Any:
-    if p.kind == "number":
-        try:
-            value = float(raw)
-        except ValueError:
-            raise ActionFormError(
-                f"{action}: {p.name} must be {p.allowed()}; got {raw!r}"
-            ) from None
-        return value
-    if p.kind == "choice":
-        for choice in p.choices:
-            if str(choice) == raw:
-                return choice
-        return raw  # aliases and bad values: the sim validates and names what is allowed
-    return raw
-
-
-def parse_action_form(form: Mapping[str, str]) -> tuple[str, dict[str, Any], int | None]:
-    """Form fields → (action, params converted per its ParamSpecs, expected_sequence).
-
-    Empty fields are left out (optional parameters); fields that are no parameter of the
-    action (the CSRF token, other forms' inputs) are ignored.
-
-    Raises
-    ------
-    ActionFormError
-        Unknown action, a number that does not parse, or a bad expected_sequence.
-    """
-    action = (form.get("action") or "").strip()
-    spec = ACTIONS.get(action)
-    if spec is None:
-        raise ActionFormError(f"unknown action {action!r}; allowed: {', '.join(ACTIONS)}")
-    params: dict[str, Any] = {}
-    for p in spec.params:
-        raw = (form.get(p.name) or "").strip()
-        if raw:
-            params[p.name] = _convert(action, p, raw)
-    expected: int | None = None
-    raw_seq = (form.get("expected_sequence") or "").strip()
-    if raw_seq:
-        if not raw_seq.isdigit():
-            raise ActionFormError("expected_sequence: must be a whole number ≥ 0")
-        expected = int(raw_seq)
-    return action, params, expected
-
-
-# --- formatting ---------------------------------------------------------------------------------
-
-
-def format_hms(seconds: float | None) -> str:
-    """Simulated time as h:mm:ss (hours not wrapped at 24)."""
-    if seconds is None or not math.isfinite(seconds):
-        return "—"
-    total = round(seconds)
-    sign = "−" if total < 0 else ""
-    total = abs(total)
-    return f"{sign}{total // 3600}:{total % 3600 // 60:02d}:{total % 60:02d}"
-
-
-_SUFFIX_UNITS = (  # longest first: "_v_per_s" is not "_s"
-    ("_deg_per_h", "°/h"),
-    ("_v_per_s", " V/s"),
-    ("_v_per_cm", " V/cm"),
-    ("_mm_per_s", " mm/s"),
-    ("_arcmin", "′"),
-    ("_arcsec", "″"),
-    ("_deg", "°"),
-    ("_g", " g"),
-    ("_s", " s"),
-    ("_turns", " turn"),
-)
-_KEY_UNITS = {"volts": " V", "divisions": " div", "turns": " turn", "v_per_deg": " V/°"}
-_HIDDEN_READINGS = {"samples", "action_time_s"}
-
-
-def format_value(key: str, value: Any) -> str:
-    """One reading with its unit, from the key's unit suffix (DESIGN.md 7)."""
-    if value is None:
-        return "—"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    unit = _KEY_UNITS.get(key, "")
-    if not unit:
-        unit = next((u for suffix, u in _SUFFIX_UNITS if key.endswith(suffix)), "")
-    if unit == " s" and isinstance(value, int | float):
-        return format_hms(float(value)) if value >= 60 else f"{value:g} s"
-    if isinstance(value, float):
-        if key == "volts":
-            return f"{value:+.5f} V"
-        if key.endswith("_g"):
-            return f"{value:+.6f} g"
-        if key.endswith("_deg_per_h"):
-            return f"{value:+.4f} °/h"
-        text = f"{value:.6g}"
-        return f"{text}{unit}"
-    if isinstance(value, int):
-        return f"{value}{unit}"
-    if isinstance(value, dict):
-        return ", ".join(f"{k} {format_value(k, v)}" for k, v in value.items())
-    return f"{value}{unit}"
-
-
-def key_readings(readings: Mapping[str, Any]) -> list[tuple[str, str]]:
-    """The readings of one event worth a log line (the strip chart samples are left out)."""
-    return [
-        (k.replace("_", " "), format_value(k, v))
-        for k, v in readings.items()
-        if k not in _HIDDEN_READINGS
-    ]
-
-
-def _params_text(params: Mapping[str, Any]) -> str:
-    return ", ".join(
-        f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in params.items()
-    )
-
-
-# --- the drawing --------------------------------------------------------------------------------
-
-#: PI-2 envelope (thesis III.A): 17 in wide × 12 5/8 in deep × 7 in high when level.
-TABLE_WIDTH_IN = 17.0
-TABLE_DEPTH_IN = 12.625
-TABLE_HEIGHT_IN = 7.0
-PLATEN_DIAMETER_IN = 7.875
-#: Leveling-screw circle of the simulated leveling plate (app.sim.table: 0.25 m radius).
-SCREW_RADIUS_IN = 0.25 / 0.0254
-SCREW_PITCH_IN_PER_TURN = 0.5e-3 / 0.0254
-SCREW_AZIMUTHS_DEG = (0.0, 120.0, 240.0)
-#: Screw heights (and the tilt they give) are drawn this many times larger than they are.
-SCREW_EXAGGERATION = 10.0
-#: Platform outline: the thesis gives only the 10 in spacing of the three mounting holes (VI.E).
-PLATFORM_OUTLINE_IN = 12.0
-MOUNT_HOLE_SPACING_IN = 10.0
-PLATE_THICKNESS_IN = 0.75
-
-
-def table_drawing(table: Mapping[str, Any], mounted: bool) -> dict[str, Any]:
-    """Numbers for the SVG views (inches; SVG x east, y south; angles clockwise from above).
-
-    The base's 0° line is drawn along its 12 5/8 in depth, the tilt axis (its 90°–270° line,
-    app.sim.table) along the 17 in width. North is drawn as the table was installed: its 0°
-    line on north when the barrel scale reads 0 (the hidden installation error is what the
-    alignment finds). The platen pivots about the tilt axis at its 0° edge; the 0° side goes
-    down as it tilts (thesis VII.A.2: tilting pitches the north accelerometer down).
-    """
-    barrel = float(table.get("barrel_scale_deg") or 0.0)
-    platen = float(table.get("azimuth_deg") or 0.0)
-    tilt = float(table.get("tilt_deg") or 0.0)
-    cos_t = math.cos(math.radians(tilt))
-    r = PLATEN_DIAMETER_IN / 2
-    turns_map = table.get("leveling_screw_turns") or {}
-    turns = [float(turns_map.get(str(i + 1), 0.0)) for i in range(3)]
-    heights = [t * SCREW_PITCH_IN_PER_TURN * SCREW_EXAGGERATION for t in turns]
-    # Plane through the (exaggerated) screw tops: z = c + gx·north + gy·east.
-    pts = [
-        (
-            SCREW_RADIUS_IN * math.cos(math.radians(a)),
-            SCREW_RADIUS_IN * math.sin(math.radians(a)),
-        )
-        for a in SCREW_AZIMUTHS_DEG
-    ]
-    gx, gy = _plane_slopes(pts, heights)
-    b = math.radians(barrel)
-    slope_along = gx * math.cos(b) + gy * math.sin(b)
-    lift = sum(heights) / 3
-    screws: list[dict[str, Any]] = []
-    for i, (a, h) in enumerate(zip(SCREW_AZIMUTHS_DEG, heights, strict=True)):
-        side_s = SCREW_RADIUS_IN * math.cos(math.radians(a - barrel))
-        screws.append(
-            {
-                "n": i + 1,
-                "x": SCREW_RADIUS_IN * math.sin(math.radians(a)),
-                "y": -SCREW_RADIUS_IN * math.cos(math.radians(a)),
-                "side_s": side_s,
-                # SVG y of the plate's underside above this screw in the side view
-                "side_top": PLATE_THICKNESS_IN - lift - side_s * slope_along,
-                "height": h,
-                "turns": turns[i],
-            }
-        )
-    # screws seen one behind the other in the side view share one label ("2, 3")
-    for sc in screws:
-        same = [o["n"] for o in screws if abs(o["side_s"] - sc["side_s"]) < 0.8]
-        sc["side_label"] = ", ".join(map(str, same)) if sc["n"] == same[0] else ""
-    return {
-        "plate_lift": lift,
-        "barrel_deg": barrel,
-        "platen_deg": platen,
-        "tilt_deg": tilt,
-        "cos_tilt": cos_t,
-        "platen_r": r,
-        "platen_shift": -r * (1 - cos_t),
-        "width": TABLE_WIDTH_IN,
-        "depth": TABLE_DEPTH_IN,
-        "height": TABLE_HEIGHT_IN,
-        "screw_r": SCREW_RADIUS_IN,
-        "screws": screws,
-        "screw_exaggeration": SCREW_EXAGGERATION,
-        "plate_tilt_deg": math.degrees(math.atan(slope_along)),
-        "mounted": mounted,
-        "platform": PLATFORM_OUTLINE_IN,
-        "holes": [
-            (
-                MOUNT_HOLE_SPACING_IN / math.sqrt(3) * math.sin(math.radians(a)),
-                -MOUNT_HOLE_SPACING_IN / math.sqrt(3) * math.cos(math.radians(a)),
-            )
-            for a in (0.0, 120.0, 240.0)
-        ],
-    }
-
-
-def _plane_slopes(pts: Sequence[tuple[float, float]], z: Sequence[float]) -> tuple[float, float]:
-    (x1, y1), (x2, y2), (x3, y3) = pts
-    z1, z2, z3 = z
-    det = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1)
-    gx = ((z2 - z1) * (y3 - y1) - (z3 - z1) * (y2 - y1)) / det
-    gy = ((x2 - x1) * (z3 - z1) - (x3 - x1) * (z2 - z1)) / det
-    return gx, gy
-
-
-# --- instruments, log, strip chart --------------------------------------------------------------
-
-#: Instrument → the action whose readings it displays.
-INSTRUMENT_ACTIONS = {
-    "dvm": "read_accelerometer",
-    "synchros": "read_synchros",
-    "spirit_level": "read_spirit_level",
-    "compass": "read_compass",
-    "control_transformer": "read_control_transformer",
-}
-
-
-@dataclass(frozen=True)
-class LogRow:
-    sequence: int
-    action: str
-    params: str
-    readings: list[tuple[str, str]]
-    user: str | None
-    sim_time: str
-    is_drift_run: bool
-
-
-def _loaded_events(events: Sequence[BenchEvent]) -> list[tuple[BenchEvent, dict[str, Any]]]:
-    return [(e, json.loads(e.readings)) for e in events]
-
-
-def instruments(events: Sequence[tuple[BenchEvent, dict[str, Any]]]) -> dict[str, Any]:
-    """Each instrument's last reading: {name: {"readings", "sequence", "sim_time"}}."""
-    out: dict[str, Any] = {}
-    wanted = {v: k for k, v in INSTRUMENT_ACTIONS.items()}
-    for event, readings in reversed(events):
-        name = wanted.get(event.action)
-        if name and name not in out:
-            out[name] = {
-                "readings": readings,
-                "sequence": event.sequence,
-                "sim_time": format_hms(event.sim_time_s),
-            }
-        if len(out) == len(wanted):
-            break
-    return out
-
-
-def log_rows(events: Sequence[tuple[BenchEvent, dict[str, Any]]]) -> list[LogRow]:
-    """The newest LOG_ROWS events, newest first."""
-    return [
-        LogRow(
-            sequence=e.sequence,
-            action=e.action,
-            params=_params_text(json.loads(e.params)),
-            readings=key_readings(readings),
-            user=e.user,
-            sim_time=format_hms(e.sim_time_s),
-            is_drift_run=e.action == "drift_run",
-        )
-        for e, readings in reversed(events[-LOG_ROWS:])
-    ]
-
-
-def strip_chart(
-    events: Sequence[tuple[BenchEvent, dict[str, Any]]], sequence: int | None = None
-) -> dict[str, Any] | None:
-    """The drift run to chart: the one at ``sequence``, or the newest."""
-    runs = [(e, r) for e, r in events if e.action == "drift_run"]
-    if sequence is not None:
-        runs = [(e, r) for e, r in runs if e.sequence == sequence]
-    if not runs:
-        return None
-    event, readings = runs[-1]
-    samples = readings.get("samples") or {}
-    time_s = [float(t) for t in samples.get("time_s", [])]
-    volts = [float(v) for v in samples.get("volts", [])]
-    duration = float(readings.get("duration_s") or (time_s[-1] if time_s else 0.0))
-    spec = {
-        "sequence": event.sequence,
-        "gyro": readings.get("gyro"),
-        "duration_s": duration,
-        "time_s": time_s,
-        "millivolts": [v * 1e3 for v in volts],
-        "test_point": readings.get("test_point"),
-    }
-    return {
-        "sequence": event.sequence,
-        "gyro": readings.get("gyro"),
-        "duration": format_hms(duration),
-        "duration_s": duration,
-        "started": format_hms(event.sim_time_s - duration),
-        "test_point": readings.get("test_point"),
-        "drift_deg_per_h": readings.get("drift_estimate_deg_per_h"),
-        "slope_v_per_s": readings.get("slope_v_per_s"),
-        "scale_v_per_cm": readings.get("scale_v_per_cm"),
-        "speed_mm_per_s": readings.get("speed_mm_per_s"),
-        "samples": len(time_s),
-        "json": json.dumps(spec, allow_nan=False),
-    }
-
-
-# --- truth and grade (supervisor+) -------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class GradeRow:
-    item: str
-    value: float | None
-    limit: float
-    unit: str
-    source: str
-
-    @property
-    def passed(self) -> bool | None:
-        if self.value is None or not math.isfinite(self.value):
-            return None
-        return abs(self.value) <= self.limit
-
-
-#: The limits the grade uses: (limit, unit, where it comes from).
-GRADE_LIMITS: dict[str, tuple[float, str, str]] = {
-    "accel_bias_g": (1e-5, "g", "zero stability, Table I"),
-    "gyro_drift_level_deg_per_h": (0.02, "°/h", "short-term drift, Table II"),
-    "gyro_drift_azimuth_deg_per_h": (0.03, "°/h", "short-term drift, Table II"),
-    "table_azimuth_spec_arcmin": (0.5, "′", "±30″ facility spec (thesis II)"),
-    "table_azimuth_floor_arcmin": (1.0, "′", "±1′: the latitude-error floor (VI.E)"),
-    "table_level_arcsec": (30.0, "″", "±30″ facility spec (thesis II)"),
-}
-
-
-def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
-    """Pass/fail of each residual error against its spec (None when not measurable now)."""
-    rows: list[GradeRow] = []
-    limit, unit, source = GRADE_LIMITS["accel_bias_g"]
-    for axis, value in (truth.get("accel_bias_g") or {}).items():
-        rows.append(GradeRow(f"{axis.capitalize()} accelerometer bias", value, limit, unit, source))
-    for gyro, value in (truth.get("gyro_drift_deg_per_h") or {}).items():
-        key = "gyro_drift_azimuth_deg_per_h" if gyro == "azimuth" else "gyro_drift_level_deg_per_h"
-        limit, unit, source = GRADE_LIMITS[key]
-        rows.append(GradeRow(f"{gyro.capitalize()} gyro drift", value, limit, unit, source))
-    az = truth.get("table_azimuth_misalignment_arcmin")
-    for key in ("table_azimuth_spec_arcmin", "table_azimuth_floor_arcmin"):
-        limit, unit, source = GRADE_LIMITS[key]
-        rows.append(GradeRow("Table azimuth misalignment", az, limit, unit, source))
-    limit, unit, source = GRADE_LIMITS["table_level_arcsec"]
-    for axis, value in (truth.get("table_level_error_arcsec") or {}).items():
-        label = (
-            axis.replace("_", "/").upper().replace("NORTH/SOUTH", "N/S").replace("EAST/WEST", "E/W")
-        )
-        rows.append(GradeRow(f"Table level {label}", value, limit, unit, source))
-    return rows
-
-
-def _truth_context(session: Session, record: BenchRecord) -> dict[str, Any]:
-    truth = svc.truth(session, record)
-    return {"truth": truth, "grade": grade(truth)}
 
 
 # --- pages --------------------------------------------------------------------------------------
@@ -592,35 +75,41 @@ def _bench_context(
     feedback: Mapping[str, dict[str, Any]] | None = None,
     autoplay: bool = False,
 ) -> dict[str, Any]:
-    public = svc.bench_public(session, record)
-    events = _loaded_events(list_events(session, record.id))
+    # Bounded reads, in the read transaction the record was read in: the newest LOG_ROWS
+    # events, their count, one drift run and each instrument's newest event.
+    recent = store.recent_events(session, record.id, LOG_ROWS)
+    event_count = store.count_events(session, record.id)
+    chart_event = store.last_event(session, record.id, "drift_run", sequence=chart_sequence)
+    readouts = instruments(session, record.id)
+    site = session.get(Site, record.site_id) if record.site_id else None
+    public = svc.bench_public(session, record)  # ends the read transaction
+    show_truth = user.role.at_least(Role.supervisor)
+    truth = svc.truth(session, record) if show_truth else None
+    end_read(session)  # everything is read: do not hold the database while the page renders
     table = public.table or {}
     platform = public.platform
     context: dict[str, Any] = {
         "title": record.name,
         "bench": public,
         "record": record,
-        "site": session.get(Site, record.site_id) if record.site_id else None,
+        "site": site,
         "readout_labels": READOUT_LABELS,
         "earth_labels": EARTH_LABELS,
         "clock": format_hms(public.sim_time_s),
         "drawing": table_drawing(table, platform is not None),
         "platform": platform,
-        "instruments": instruments(events),
-        "log": log_rows(events),
-        "event_count": len(events),
+        "instruments": readouts,
+        "log": log_rows(recent),
+        "event_count": event_count,
         "log_limit": LOG_ROWS,
-        "chart": strip_chart(events, chart_sequence),
+        "chart": strip_chart(chart_event),
         "autoplay": autoplay,
         "groups": action_groups(table),
         "feedback": feedback or {},
-        "fmt": format_value,
-        "hms": format_hms,
-        "show_truth": user.role.at_least(Role.supervisor),
+        "show_truth": show_truth,
     }
-    if context["show_truth"]:
-        context.update(_truth_context(session, record))
-    session.commit()  # everything is read: do not hold the database while the page renders
+    if truth is not None:
+        context.update({"truth": truth, "grade": grading.grade(truth)})
     return context
 
 
@@ -773,12 +262,13 @@ def _benches_page(
     values: dict[str, str] | None = None,
     status_code: int = 200,
 ) -> Response:
-    rows = []
-    for record in list_benches(session):
-        state = svc.load(session, record).bench.public_state()
-        rows.append({"record": record, "platform": state.get("platform")})
+    records = store.list_benches(session)
+    # The mounted platform of every bench from its newest mount/unmount and mode events, one
+    # query for all benches (panels.mounted_platforms), not a rebuild of each bench's state.
+    platforms = mounted_platforms(session)
+    rows = [{"record": r, "platform": platforms.get(r.id)} for r in records]
     sites = list_sites(session)
-    session.commit()  # everything is read: do not hold the database while the page renders
+    end_read(session)  # everything is read: do not hold the database while the page renders
     defaults = {
         "name": "",
         "latitude_deg": "",

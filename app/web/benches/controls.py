@@ -1,0 +1,208 @@
+"""The bench page's controls: one form per action of :data:`app.sim.ACTIONS`, generated from
+its parameter specs, and the parsing of a submitted form back into an action.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from app.sim import ACTIONS, ActionSpec, ParamSpec
+from app.web.benches.formatting import format_hms
+
+__all__ = [
+    "ACTION_GROUPS",
+    "ActionControl",
+    "ActionFormError",
+    "ParamControl",
+    "action_groups",
+    "parse_action_form",
+]
+
+#: How the controls are grouped on the page; an action missing here lands in "Other", so every
+#: action of ACTIONS always has a control.
+ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    (
+        "Platform",
+        ("mount_platform", "unmount_platform", "set_mode", "align", "navigate", "slew_azimuth"),
+    ),
+    ("Accelerometers (DVM)", ("read_accelerometer", "adjust_bias_pot")),
+    ("Gyros (strip chart)", ("drift_run", "adjust_drift_pot", "read_control_transformer")),
+    ("Synchro readout", ("read_synchros",)),
+    (
+        "Tilt table",
+        (
+            "set_table",
+            "rotate_barrel",
+            "tap_barrel",
+            "turn_leveling_screw",
+            "read_spirit_level",
+            "read_compass",
+        ),
+    ),
+)
+
+#: Input step and starting value of number parameters, by (action, parameter); others get
+#: step "any" and no starting value.
+_STEPS: dict[str, float] = {"s": 1.0, "turn": 0.01}
+_PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
+    ("align", "duration_s"): {"value": 3600},
+    ("drift_run", "duration_s"): {"value": 900},
+    ("set_table", "azimuth_deg"): {"step": 0.0001},
+    ("set_table", "tilt_deg"): {"step": 0.001},
+    ("rotate_barrel", "degrees"): {"step": 0.1, "value": 0},
+    ("read_spirit_level", "azimuth_deg"): {"step": 0.0001, "value": 0},
+    ("adjust_bias_pot", "turns"): {"value": 0},
+    ("adjust_drift_pot", "turns"): {"value": 0},
+    ("turn_leveling_screw", "turns"): {"value": 0},
+}
+#: Parameters prefilled from the bench's state (its table settings): refreshed after every
+#: action (out of band), so they show the bench as it now is.
+_FROM_TABLE = frozenset({("set_table", "azimuth_deg"), ("set_table", "tilt_deg")})
+
+
+@dataclass(frozen=True)
+class ParamControl:
+    """One input of an action form."""
+
+    action: str
+    spec: ParamSpec
+    input_id: str
+    step: str
+    value: str
+    options: tuple[tuple[str, str], ...]
+    from_state: bool = False
+
+    @property
+    def label(self) -> str:
+        return self.spec.description
+
+    @property
+    def help(self) -> str:
+        required = "" if self.spec.required else "Optional. "
+        allowed = self.spec.allowed()
+        return f"{required}{allowed[:1].upper()}{allowed[1:]}."
+
+
+@dataclass(frozen=True)
+class ActionControl:
+    """One action form."""
+
+    spec: ActionSpec
+    params: tuple[ParamControl, ...]
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def title(self) -> str:
+        return self.spec.name.replace("_", " ").capitalize()
+
+    @property
+    def takes(self) -> str:
+        if self.spec.time_s is None:
+            return "takes its duration"
+        t = self.spec.time_s
+        return f"takes {t:g} s" if t < 60 else f"takes {format_hms(t)}"
+
+
+def _num(value: float) -> str:
+    return f"{value:g}"
+
+
+def _param_control(action: str, p: ParamSpec, table: Mapping[str, Any]) -> ParamControl:
+    ui = _PARAM_UI.get((action, p.name), {})
+    step = ui.get("step", _STEPS.get(p.unit or "", "any"))
+    value: Any = ui.get("value", "")
+    from_state = (action, p.name) in _FROM_TABLE
+    if from_state and p.name in table:
+        value = table[p.name]
+    options: tuple[tuple[str, str], ...] = ()
+    if p.kind == "choice":
+        options = tuple((str(c), f"{c:+g} {p.unit}" if p.unit else str(c)) for c in p.choices)
+        value = str(p.default if p.default is not None else p.choices[0])
+    return ParamControl(
+        action=action,
+        spec=p,
+        input_id=f"{action}-{p.name}",
+        step=_num(step) if isinstance(step, float | int) else str(step),
+        value=_num(value) if isinstance(value, float | int) else str(value),
+        options=options,
+        from_state=from_state,
+    )
+
+
+def action_groups(table: Mapping[str, Any]) -> list[tuple[str, list[ActionControl]]]:
+    """The controls of every action in ACTIONS, grouped; ``table`` prefills set_table."""
+    seen: set[str] = set()
+    groups: list[tuple[str, list[ActionControl]]] = []
+
+    def control(name: str) -> ActionControl:
+        spec = ACTIONS[name]
+        return ActionControl(spec, tuple(_param_control(name, p, table) for p in spec.params))
+
+    for title, names in ACTION_GROUPS:
+        items = [control(n) for n in names if n in ACTIONS]
+        seen.update(c.name for c in items)
+        if items:
+            groups.append((title, items))
+    rest = [control(n) for n in ACTIONS if n not in seen]
+    if rest:
+        groups.append(("Other", rest))
+    return groups
+
+
+class ActionFormError(Exception):
+    """A form that cannot become an action (422)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+def _convert(action: str, p: ParamSpec, raw: str) -> Any:
+    if p.kind == "number":
+        try:
+            value = float(raw)
+        except ValueError:
+            raise ActionFormError(
+                f"{action}: {p.name} must be {p.allowed()}; got {raw!r}"
+            ) from None
+        return value
+    if p.kind == "choice":
+        for choice in p.choices:
+            if str(choice) == raw:
+                return choice
+        return raw  # aliases and bad values: the sim validates and names what is allowed
+    return raw
+
+
+def parse_action_form(form: Mapping[str, str]) -> tuple[str, dict[str, Any], int | None]:
+    """Form fields → (action, params converted per its ParamSpecs, expected_sequence).
+
+    Empty fields are left out (optional parameters); fields that are no parameter of the
+    action (the CSRF token, other forms' inputs) are ignored.
+
+    Raises
+    ------
+    ActionFormError
+        Unknown action, a number that does not parse, or a bad expected_sequence.
+    """
+    action = (form.get("action") or "").strip()
+    spec = ACTIONS.get(action)
+    if spec is None:
+        raise ActionFormError(f"unknown action {action!r}; allowed: {', '.join(ACTIONS)}")
+    params: dict[str, Any] = {}
+    for p in spec.params:
+        raw = (form.get(p.name) or "").strip()
+        if raw:
+            params[p.name] = _convert(action, p, raw)
+    expected: int | None = None
+    raw_seq = (form.get("expected_sequence") or "").strip()
+    if raw_seq:
+        if not raw_seq.isdigit():
+            raise ActionFormError("expected_sequence: must be a whole number ≥ 0")
+        expected = int(raw_seq)
+    return action, params, expected

@@ -1,0 +1,121 @@
+"""How the bench pages write numbers: simulated time, readings with their units.
+
+Registered as Jinja filters on :data:`app.web.templating.templates` when this module is
+imported (the bench routes import it): ``hms`` (:func:`format_hms`), ``reading``
+(``{{ value|reading(key) }}``, :func:`format_value`) and ``key_readings``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from app.web.templating import templates
+
+__all__ = [
+    "format_grade_value",
+    "format_hms",
+    "format_limit",
+    "format_value",
+    "key_readings",
+    "params_text",
+]
+
+
+def format_hms(seconds: float | None) -> str:
+    """Simulated time as h:mm:ss (hours not wrapped at 24)."""
+    if seconds is None or not math.isfinite(seconds):
+        return "—"
+    total = round(seconds)
+    sign = "−" if total < 0 else ""
+    total = abs(total)
+    return f"{sign}{total // 3600}:{total % 3600 // 60:02d}:{total % 60:02d}"
+
+
+_SUFFIX_UNITS = (  # longest first: "_v_per_s" is not "_s"
+    ("_deg_per_h", "°/h"),
+    ("_v_per_s", " V/s"),
+    ("_v_per_cm", " V/cm"),
+    ("_mm_per_s", " mm/s"),
+    ("_arcmin", "′"),
+    ("_arcsec", "″"),
+    ("_deg", "°"),
+    ("_g", " g"),
+    ("_s", " s"),
+    ("_turns", " turn"),
+)
+_KEY_UNITS = {"volts": " V", "divisions": " div", "turns": " turn", "v_per_deg": " V/°"}
+_HIDDEN_READINGS = {"samples", "action_time_s"}
+
+
+def format_value(key: str, value: Any) -> str:
+    """One reading with its unit, from the key's unit suffix (DESIGN.md 7)."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    unit = _KEY_UNITS.get(key, "")
+    if not unit:
+        unit = next((u for suffix, u in _SUFFIX_UNITS if key.endswith(suffix)), "")
+    if unit == " s" and isinstance(value, int | float):
+        return format_hms(float(value)) if value >= 60 else f"{value:g} s"
+    if isinstance(value, float):
+        if key == "volts":
+            return f"{value:+.5f} V"
+        if key.endswith("_g"):
+            return f"{value:+.6f} g"
+        if key.endswith("_deg_per_h"):
+            return f"{value:+.4f} °/h"
+        text = f"{value:.6g}"
+        return f"{text}{unit}"
+    if isinstance(value, int):
+        return f"{value}{unit}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {format_value(k, v)}" for k, v in value.items())
+    return f"{value}{unit}"
+
+
+def key_readings(readings: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The readings of one event worth a log line (the strip chart samples are left out)."""
+    return [
+        (k.replace("_", " "), format_value(k, v))
+        for k, v in readings.items()
+        if k not in _HIDDEN_READINGS
+    ]
+
+
+def params_text(params: Mapping[str, Any]) -> str:
+    """An action's parameters on one line: ``gyro=north, duration_s=900``."""
+    return ", ".join(
+        f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in params.items()
+    )
+
+
+def _reading_filter(value: Any, key: str) -> str:
+    return format_value(key, value)
+
+
+def format_grade_value(value: float | None, unit: str) -> str:
+    """A graded true value with its unit, as the truth panel shows it."""
+    if value is None:
+        return "—"
+    if unit == "g":
+        return f"{value:+.2e} g"
+    if unit == "°/h":
+        return f"{value:+.4f} °/h"
+    return f"{value:+.2f}{unit}"
+
+
+def format_limit(limit: float, unit: str) -> str:
+    """``±limit`` with its unit (angles written without a space)."""
+    return f"±{limit:g}{'' if unit in ('′', '″') else ' '}{unit}"
+
+
+templates.env.filters.update(
+    hms=format_hms,
+    reading=_reading_filter,
+    key_readings=key_readings,
+    grade_value=format_grade_value,
+    limit=format_limit,
+)
