@@ -7,14 +7,19 @@ import csv
 import html
 import io
 import json
+import math
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
-from sqlalchemy import select
+from sqlalchemy import Engine, event, select
 from sqlalchemy.orm import Session
 
-from app.db.bench_models import BenchRecord
+from app.db.bench_models import BenchEvent, BenchRecord
 from app.db.models import ReadoutDevice, User
 from app.db.sites import insert_site
 from app.schemas.benches import BenchCreate
@@ -22,7 +27,9 @@ from app.services import benches as svc
 from app.services.grading import grade
 from app.sim import ACTIONS
 from app.web.benches import format_hms, parse_action_form, table_drawing
-from tests.conftest import csrf_from, login
+from app.web.benches.drawing import SCREW_EXAGGERATION, SCREW_RADIUS_IN
+from app.web.benches.panels import INSTRUMENT_ACTIONS
+from tests.conftest import bearer, csrf_from, login
 
 HX = {"HX-Request": "true"}
 
@@ -502,12 +509,273 @@ def test_grade_limits() -> None:
     ]
 
 
-def test_drawing_to_scale() -> None:
-    d = table_drawing({"tilt_deg": 60.0, "azimuth_deg": 90.0, "barrel_scale_deg": 0.0}, False)
-    assert (d["width"], d["depth"], d["height"]) == (17.0, 12.625, 7.0)
-    assert d["platen_r"] * 2 == 7.875
-    assert d["cos_tilt"] == pytest.approx(0.5)
-    level = table_drawing({"leveling_screw_turns": {"1": 1.0, "2": 0.0, "3": 0.0}}, False)
-    # one turn of screw 1 (north): 0.5 mm over the screw triangle, drawn ×10
-    assert level["screws"][0]["height"] == pytest.approx(0.5 / 25.4 * 10)
-    assert level["plate_tilt_deg"] > 0
+def test_drawing_screws_and_plate_tilt() -> None:
+    r = SCREW_RADIUS_IN
+    flat = table_drawing({}, False)
+    for sc in flat["screws"]:  # every screw on the leveling-screw circle, screw 1 at north
+        assert math.hypot(sc["x"], sc["y"]) == pytest.approx(r)
+    assert (flat["screws"][0]["x"], flat["screws"][0]["y"]) == pytest.approx((0.0, -r))
+    # seen from the 90° side at barrel 0, screws 2 and 3 stand one behind the other
+    assert [sc["side_label"] for sc in flat["screws"]] == ["1", "2, 3", ""]
+    # equal turns lift the plate without tilting it
+    even = table_drawing({"leveling_screw_turns": {"1": 2.0, "2": 2.0, "3": 2.0}}, False)
+    h = 2.0 * 0.5 / 25.4 * SCREW_EXAGGERATION  # 0.5 mm per turn, drawn exaggerated
+    assert even["plate_tilt_deg"] == pytest.approx(0.0, abs=1e-12)
+    assert even["plate_lift"] == pytest.approx(h)
+    # screw 1 alone: the plate tilts about the line through screws 2 and 3, 1.5 r away
+    one = {"1": 1.0, "2": 0.0, "3": 0.0}
+    tilt = math.degrees(math.atan(h / 2 / (1.5 * r)))
+    north = table_drawing({"leveling_screw_turns": one}, True)
+    assert north["plate_tilt_deg"] == pytest.approx(tilt)
+    south = table_drawing({"leveling_screw_turns": one, "barrel_scale_deg": 180.0}, True)
+    assert south["plate_tilt_deg"] == pytest.approx(-tilt)
+    east = table_drawing({"leveling_screw_turns": one, "barrel_scale_deg": 90.0}, True)
+    assert east["plate_tilt_deg"] == pytest.approx(0.0, abs=1e-12)  # screw 1 on the view line
+    # a tilted platen is foreshortened from above, pivoting at its 0° edge
+    tilted = table_drawing({"tilt_deg": 60.0}, False)
+    assert tilted["cos_tilt"] == pytest.approx(0.5)
+    assert tilted["platen_shift"] == pytest.approx(-tilted["platen_r"] / 2)
+
+
+# --- one grade behind the page and the API ----------------------------------------------------
+
+
+def _page_grade(text: str) -> list[tuple[str, str, str, str]]:
+    rows = re.findall(
+        r'<tr class="grade-row" data-verdict="([a-z_]+)">\s*<td>(.*?)</td>\s*'
+        r'<td class="num">(.*?)</td>\s*<td class="num">(.*?)</td>',
+        text,
+        re.S,
+    )
+    return [
+        (html.unescape(q), verdict, html.unescape(v), html.unescape(lim))
+        for verdict, q, v, lim in rows
+    ]
+
+
+def test_page_grade_equals_api_grade(client: TestClient, supervisor: User, db: Session) -> None:
+    record = _bench(db)
+    for action, params in (
+        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("align", {"duration_s": 3600}),
+        ("navigate", {}),
+    ):
+        svc.act(db, record.id, action=action, params=params, actor="super")
+    login(client, "super")
+    page = _page_grade(client.get(f"/benches/{record.id}").text)
+    api = client.get(f"/api/v1/benches/{record.id}/truth", headers=bearer(db, supervisor)).json()
+    assert len(page) == len(api["grade"]) == 10
+    digits = {"g": None, "°/h": 5e-5, "′": 5e-3, "″": 5e-3}
+    for (quantity, verdict, value, limit), row in zip(page, api["grade"], strict=True):
+        assert (quantity, verdict) == (row["quantity"], row["verdict"])
+        assert verdict in ("pass", "fail")
+        shown = float(value.removesuffix(row["unit"]).strip())
+        tol = digits[row["unit"]]
+        assert shown == pytest.approx(row["value"], rel=6e-3 if tol is None else 0, abs=tol or 0)
+        assert float(limit.removeprefix("±").removesuffix(row["unit"]).strip()) == pytest.approx(
+            row["limit"]
+        )
+    # the truth the grade is computed from is the API's own (every truth field kept)
+    assert set(svc.truth(db, record)) | {"grade"} == set(api)
+    tech = client.get(f"/api/v1/benches/{record.id}/truth", headers=bearer(db, _tech(db)))
+    assert tech.status_code == 403
+
+
+def _tech(db: Session) -> User:
+    from tests.conftest import make_user
+
+    return make_user(db, "tech2")
+
+
+# --- page costs do not grow with history -------------------------------------------------------
+
+
+@contextmanager
+def _statements(engine: Engine) -> Iterator[list[str]]:
+    seen: list[str] = []
+
+    def before(*args: Any) -> None:
+        seen.append(args[2])
+
+    event.listen(engine, "before_cursor_execute", before)
+    try:
+        yield seen
+    finally:
+        event.remove(engine, "before_cursor_execute", before)
+
+
+def _grow(db: Session, bench_id: int, until: int) -> None:
+    record = db.get(BenchRecord, bench_id)
+    assert record is not None
+    if record.last_sequence == 0:
+        svc.act(
+            db,
+            bench_id,
+            action="mount_platform",
+            params={"model": "LN-12", "serial": "SN-1"},
+            actor="t",
+        )
+    cycle = ("read_compass", "read_synchros", "tap_barrel", "rotate_barrel")
+    params: dict[str, dict[str, Any]] = {
+        "tap_barrel": {"direction": "cw"},
+        "rotate_barrel": {"degrees": 1},
+    }
+    while db.get(BenchRecord, bench_id).last_sequence < until:  # type: ignore[union-attr]
+        n = db.get(BenchRecord, bench_id).last_sequence  # type: ignore[union-attr]
+        action = cycle[n % len(cycle)]
+        svc.act(db, bench_id, action=action, params=params.get(action, {}), actor="t")
+
+
+@dataclass
+class _Cost:
+    statements: int
+    events_loaded: int
+
+
+def _page_cost(client: TestClient, db: Session, engine: Engine, path: str) -> _Cost:
+    """SQL statements of one GET, and event rows it loads (a warm state cache, as in use)."""
+    client.get(path)
+    db.expunge_all()  # rows the test wrote are loaded again, and counted, when a page reads them
+    loaded: list[object] = []
+
+    def on_load(target: object, _context: object) -> None:
+        loaded.append(target)
+
+    event.listen(BenchEvent, "load", on_load)
+    try:
+        with _statements(engine) as seen:
+            response = client.get(path)
+    finally:
+        event.remove(BenchEvent, "load", on_load)
+    assert response.status_code == 200
+    return _Cost(len(seen), len(loaded))
+
+
+def test_bench_page_cost_does_not_grow_with_events(
+    client: TestClient,
+    supervisor: User,
+    db: Session,
+    engine: Engine,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from app.web.benches import routes
+
+    monkeypatch.setattr(routes, "LOG_ROWS", 4)
+    record = _bench(db)
+    login(client, "super")
+    _grow(db, record.id, 5)
+    few = _page_cost(client, db, engine, f"/benches/{record.id}")
+    assert few.statements > 3  # the listener sees the page's statements
+    _grow(db, record.id, 60)
+    many = _page_cost(client, db, engine, f"/benches/{record.id}")
+    assert many.statements == few.statements
+    # the 4 log rows and at most one event per instrument and the strip chart, not all 60
+    assert many.events_loaded <= 4 + len(INSTRUMENT_ACTIONS) + 1
+    assert many.events_loaded == few.events_loaded
+    page = client.get(f"/benches/{record.id}").text
+    assert 'Sequence</span> <strong id="bench-sequence">60<' in page
+    assert "showing the 4 newest of 60 events" in page
+
+
+def test_log_shows_newest_rows_and_the_total(
+    client: TestClient, technician: User, db: Session, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from app.web.benches import routes
+
+    monkeypatch.setattr(routes, "LOG_ROWS", 4)
+    record = _bench(db)
+    _grow(db, record.id, 9)
+    login(client, "tech")
+    page = client.get(f"/benches/{record.id}").text
+    log = page[page.index('class="event-log"') :]
+    shown = [int(n) for n in re.findall(r'<tr>\s*<td class="num">(\d+)</td>', log)]
+    assert shown == [9, 8, 7, 6]
+    assert "showing the 4 newest of 9 events" in page
+    assert f'href="/benches/{record.id}/events.csv"' in page
+
+
+def test_list_page_queries_do_not_grow_with_benches(
+    client: TestClient, technician: User, db: Session, engine: Engine
+) -> None:
+    login(client, "tech")
+    for i in range(2):
+        _grow(db, _bench(db, name=f"B{i}", seed=i).id, 3)
+    few = _page_cost(client, db, engine, "/benches")
+    for i in range(2, 8):
+        _grow(db, _bench(db, name=f"B{i}", seed=i).id, 3 + i)
+    many = _page_cost(client, db, engine, "/benches")
+    assert many.statements == few.statements
+    # one mount event per bench (each has only mounted), not every event of every bench
+    assert (few.events_loaded, many.events_loaded) == (2, 8)
+
+
+def test_list_page_shows_the_mounted_platform_as_replayed(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    mounted, unmounted, bare = _bench(db, "M", 1), _bench(db, "U", 2), _bench(db, "N", 3)
+    for bench_id, steps in (
+        (
+            mounted.id,
+            (
+                ("mount_platform", {"model": "LN-12", "serial": "SN-9"}),
+                ("align", {"duration_s": 600}),
+                ("read_compass", {}),
+            ),
+        ),
+        (
+            unmounted.id,
+            (
+                ("mount_platform", {"model": "LN-12", "serial": "SN-8"}),
+                ("unmount_platform", {}),
+                ("read_compass", {}),
+            ),
+        ),
+    ):
+        for action, params in steps:
+            svc.act(db, bench_id, action=action, params=params, actor="t")
+    login(client, "tech")
+    page = client.get("/benches").text
+    cells = dict(
+        re.findall(
+            r'<a href="/benches/(\d+)">.*?</a>.*?<td>(.*?)</td>\s*<td>[^<]*</td>\s*</tr>',
+            page,
+            re.S,
+        )
+    )
+    for record in (mounted, unmounted, bare):
+        state = svc.load(db, db.get(BenchRecord, record.id)).bench.public_state()  # type: ignore[arg-type]
+        platform = state["platform"]
+        cell = cells[str(record.id)]
+        if platform is None:
+            assert "none" in cell and "SN-" not in cell, cell
+        else:
+            assert f"{platform['model']} {platform['serial']}" in cell
+            assert f"mode-{platform['mode']}" in cell and platform["mode"] == "align"
+
+
+# --- controls refreshed with the live region ----------------------------------------------------
+
+
+def test_state_prefilled_inputs_refresh_out_of_band(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    record = _bench(db)
+    login(client, "tech")
+    page = client.get(f"/benches/{record.id}").text
+    assert '<datalist id="serials"></datalist>' in page
+    token = csrf_from(page)
+    mount = _act(client, record.id, token, "mount_platform", model="LN-12", serial="SN-7")
+    assert (
+        '<datalist id="serials" hx-swap-oob="true"><option value="SN-7">LN-12</option>'
+        in mount.text
+    )
+    assert re.search(r'<input id="mount_platform-serial"[^>]*list="serials"', page)
+    moved = _act(client, record.id, token, "set_table", azimuth_deg="12.5", tilt_deg="30")
+    assert moved.status_code == 200
+    later = _act(client, record.id, token, "read_compass").text  # any action refreshes them
+    for text in (moved.text, later):
+        for name, value in (("azimuth_deg", "12.5"), ("tilt_deg", "30")):
+            tag = re.search(rf'<input id="set_table-{name}"[^>]*>', text)
+            assert (
+                tag and 'hx-swap-oob="true"' in tag.group(0) and f'value="{value}"' in tag.group(0)
+            )
