@@ -177,9 +177,9 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
                 value,
                 "g",
                 limits.accel_bias_g,
-                "zero stability, Table I",
+                "Table I zero stability",
                 "Nulled within spec.",
-                "Null the bias again by ±1 g reversal (thesis VI.A.1).",
+                "Null the bias again (±1 g reversal, thesis VI.A.1).",
             )
         )
     for gyro, value in (truth.get("gyro_drift_deg_per_h") or {}).items():
@@ -192,13 +192,12 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
                 limits.gyro_drift_azimuth_deg_per_h
                 if azimuth
                 else limits.gyro_drift_level_deg_per_h,
-                "short-term drift, Table II",
+                "Table II short-term drift",
                 "Trimmed within spec.",
-                "Trim the drift again: "
-                + (
-                    "control-transformer output (thesis VI.A.3)."
+                (
+                    "Trim again by the control transformer (thesis VI.A.3)."
                     if azimuth
-                    else "drift run (thesis VI.A.2)."
+                    else "Trim again by a drift run (thesis VI.A.2)."
                 ),
             )
         )
@@ -209,9 +208,9 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
             azimuth_error,
             "′",
             TABLE_SPEC_ARCSEC / 60.0,
-            "±30″ facility spec (thesis I)",
-            "The table meets the facility spec in azimuth.",
-            "Realign the table in azimuth with a validated platform (thesis VI.B).",
+            "facility spec (thesis I)",
+            "Meets the facility spec in azimuth.",
+            "Realign the table in azimuth (thesis VI.B).",
         )
     )
     items.append(
@@ -220,10 +219,9 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
             azimuth_error,
             "′",
             TABLE_AZIMUTH_FLOOR_ARCMIN,
-            "±1′: the latitude-error floor (thesis VI.E)",
-            "Within what one platform's alignment can reach.",
-            "Beyond what the platforms' alignment allows: realign (thesis VI.B), average more "
-            "platforms (VI.D).",
+            "latitude-error floor (thesis VI.E)",
+            "Within what an alignment by the platforms reaches.",
+            "Beyond the floor: realign (thesis VI.B).",
         )
     )
     for axis, value in (truth.get("table_level_error_arcsec") or {}).items():
@@ -233,9 +231,9 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
                 value,
                 "″",
                 TABLE_SPEC_ARCSEC,
-                "±30″ facility spec (thesis I)",
-                "The table meets the facility spec in level.",
-                "Relevel the table with the spirit level by reversal (thesis VI.B).",
+                "facility spec (thesis I)",
+                "Meets the facility spec in level.",
+                "Relevel by spirit-level reversal (thesis VI.B).",
             )
         )
     return [_row(item) for item in items]

@@ -75,7 +75,7 @@ def test_table_azimuth_spec_and_floor() -> None:
 def test_a_failed_row_says_what_to_do() -> None:
     rows = grade(_truth(gyro_drift_deg_per_h={"north": 0.0, "east": 0.0, "azimuth": 0.05}))
     failed = _row(rows, "Azimuth gyro drift")
-    assert failed.verdict == "fail" and "control-transformer" in failed.meaning
+    assert failed.verdict == "fail" and "control transformer" in failed.meaning
     assert _row(rows, "North gyro drift").meaning != failed.meaning
 
 

@@ -661,6 +661,7 @@ def test_bench_page_cost_does_not_grow_with_events(
     from app.web.benches import routes
 
     monkeypatch.setattr(routes, "LOG_ROWS", 4)
+    svc.state_cache.clear()  # bench ids recur across rolled-back tests: no stale entry
     record = _bench(db)
     login(client, "super")
     _grow(db, record.id, 5)

@@ -109,7 +109,8 @@ def format_grade_value(value: float | None, unit: str) -> str:
 
 def format_limit(limit: float, unit: str) -> str:
     """``±limit`` with its unit (angles written without a space)."""
-    return f"±{limit:g}{'' if unit in ('′', '″') else ' '}{unit}"
+    text = f"{limit:.10f}".rstrip("0").rstrip(".") if unit == "g" else f"{limit:g}"
+    return f"±{text}{'' if unit in ('′', '″') else ' '}{unit}"
 
 
 templates.env.filters.update(
