@@ -100,9 +100,8 @@ class _StateCache:
 
     def put(self, bench_id: int, item: _Cached) -> None:
         with self._lock:
-            current = self._data.get(bench_id)
-            if current is not None and current.sequence > item.sequence:
-                return  # a newer state is already cached
+            # The newest put wins, even at a lower sequence: it may be of another history (a
+            # reused id), and an older state of the same history only means a longer replay.
             self._data[bench_id] = item
             self._data.move_to_end(bench_id)
             while len(self._data) > self._size:

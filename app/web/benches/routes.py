@@ -1,0 +1,373 @@
+"""The bench pages' routes: the list of benches with a create form, one page per bench, its
+strip chart and truth fragments, its event log as CSV, and the action forms' endpoint.
+
+Every action form posts to ``POST /benches/{id}/actions``; htmx swaps the ``live`` block of
+``benches/bench.html`` (the same block the full page renders), the acting form's feedback and
+the controls prefilled from the bench's state out of band. Errors come back as the
+``action_error`` block with ``HX-Retarget`` to the form's feedback box (409: what must come
+first or a stale page; 422: a bad parameter).
+
+The numbers come from :mod:`app.services` (the bench use cases and the grade), the same code
+as the REST API. Technicians never get the truth: it is computed only for supervisor+ requests.
+A page reads a bounded number of rows (:mod:`app.web.benches.panels`), never the whole log.
+"""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Mapping
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Form, HTTPException, Request
+from fastapi.responses import RedirectResponse, Response
+from pydantic import ValidationError
+from sqlalchemy.orm import Session
+
+from app.csvout import csv_response
+from app.db import benches as store
+from app.db.bench_models import BenchRecord
+from app.db.models import ReadoutDevice, Role, Site, User
+from app.db.session import end_read
+from app.db.sites import list_sites
+from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.errors import status_for
+from app.physics.earth import PRESETS
+from app.schemas.benches import MAX_SEED, BenchCreate
+from app.services import benches as svc
+from app.services import grading
+from app.services.errors import DomainError, Invalid, NotFound, Stale
+from app.sim import ACTIONS
+from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
+from app.web.benches.drawing import table_drawing
+from app.web.benches.formatting import format_hms, key_readings
+from app.web.benches.panels import (
+    LOG_ROWS,
+    instruments,
+    log_rows,
+    mounted_platforms,
+    strip_chart,
+)
+from app.web.templating import render
+
+__all__ = ["EARTH_LABELS", "READOUT_LABELS", "router"]
+
+router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
+
+SupervisorPage = Annotated[User, Depends(require_page_role(Role.supervisor))]
+
+READOUT_LABELS = {
+    ReadoutDevice.synchro_bridge.value: "Synchro bridge (10″)",
+    ReadoutDevice.angle_indicator.value: "Precision angle indicator (6′)",
+}
+EARTH_LABELS = {"wgs84": "WGS-84", "bott1971": "Bott 1971 (thesis constants)"}
+
+
+# --- pages --------------------------------------------------------------------------------------
+
+
+def _bench_context(
+    request: Request,
+    session: Session,
+    record: BenchRecord,
+    user: User,
+    *,
+    chart_sequence: int | None = None,
+    feedback: Mapping[str, dict[str, Any]] | None = None,
+    autoplay: bool = False,
+) -> dict[str, Any]:
+    # Bounded reads, in the read transaction the record was read in: the newest LOG_ROWS
+    # events, their count, one drift run and each instrument's newest event.
+    recent = store.recent_events(session, record.id, LOG_ROWS)
+    event_count = store.count_events(session, record.id)
+    chart_event = store.last_event(session, record.id, "drift_run", sequence=chart_sequence)
+    readouts = instruments(session, record.id)
+    site = session.get(Site, record.site_id) if record.site_id else None
+    public = svc.bench_public(session, record)  # ends the read transaction
+    show_truth = user.role.at_least(Role.supervisor)
+    truth = svc.truth(session, record) if show_truth else None
+    end_read(session)  # everything is read: do not hold the database while the page renders
+    table = public.table or {}
+    platform = public.platform
+    context: dict[str, Any] = {
+        "title": record.name,
+        "bench": public,
+        "record": record,
+        "site": site,
+        "readout_labels": READOUT_LABELS,
+        "earth_labels": EARTH_LABELS,
+        "clock": format_hms(public.sim_time_s),
+        "drawing": table_drawing(table, platform is not None),
+        "platform": platform,
+        "instruments": readouts,
+        "log": log_rows(recent),
+        "event_count": event_count,
+        "log_limit": LOG_ROWS,
+        "chart": strip_chart(chart_event),
+        "autoplay": autoplay,
+        "groups": action_groups(table),
+        "feedback": feedback or {},
+        "show_truth": show_truth,
+    }
+    if truth is not None:
+        context.update({"truth": truth, "grade": grading.grade(truth)})
+    return context
+
+
+@router.get("/benches/{bench_id}")
+def bench_page(
+    request: Request,
+    bench_id: int,
+    user: PageUser,
+    session: SessionDep,
+    run: int | None = None,
+) -> Response:
+    record = svc.get_bench(session, bench_id)
+    return render(
+        request,
+        "benches/bench.html",
+        _bench_context(request, session, record, user, chart_sequence=run),
+        hx_block="content",
+    )
+
+
+@router.get("/benches/{bench_id}/strip-chart")
+def bench_strip_chart(
+    request: Request,
+    bench_id: int,
+    user: PageUser,
+    session: SessionDep,
+    sequence: int | None = None,
+) -> Response:
+    """The strip chart of one drift run (htmx: the ``strip_chart`` block)."""
+    record = svc.get_bench(session, bench_id)
+    context = _bench_context(request, session, record, user, chart_sequence=sequence)
+    if sequence is not None and context["chart"] is None:
+        raise HTTPException(
+            status_code=404, detail=f"bench {bench_id} has no drift run at sequence {sequence}"
+        )
+    context["autoplay"] = True
+    return render(request, "benches/bench.html", context, hx_block="strip_chart")
+
+
+@router.get("/benches/{bench_id}/truth")
+def bench_truth(
+    request: Request, bench_id: int, user: SupervisorPage, session: SessionDep
+) -> Response:
+    """The hidden truth and the grade (supervisor or admin only)."""
+    record = svc.get_bench(session, bench_id)
+    return render(
+        request,
+        "benches/bench.html",
+        _bench_context(request, session, record, user),
+        block="truth_panel",
+    )
+
+
+@router.get("/benches/{bench_id}/events.csv")
+def bench_events_csv(bench_id: int, user: PageUser, session: SessionDep) -> Response:
+    """The event log as CSV for the logged-in user (same columns as the REST API's)."""
+    svc.get_bench(session, bench_id)
+    return csv_response(
+        svc.events_public(session, bench_id),
+        ["id", "sequence", "action", "params", "readings", "sim_time_s", "user", "at"],
+        f"bench-{bench_id}-events.csv",
+    )
+
+
+async def _form_fields(request: Request) -> dict[str, str]:
+    form = await request.form()
+    return {k: v[:500] for k, v in form.items() if isinstance(v, str)}
+
+
+FormFields = Annotated[dict[str, str], Depends(_form_fields)]
+
+
+@router.post("/benches/{bench_id}/actions")
+def bench_action(
+    request: Request,
+    bench_id: int,
+    user: PageUser,
+    session: SessionDep,
+    form: FormFields,
+) -> Response:
+    """Apply one action from a control form; htmx gets the live block (or the error box)."""
+    record = svc.get_bench(session, bench_id)
+    name = (form.get("action") or "").strip()
+    status = 200
+    feedback: dict[str, Any]
+    try:
+        action, params, expected = parse_action_form(form)
+        applied = svc.act(
+            session,
+            bench_id,
+            action=action,
+            params=params,
+            actor=user.username,
+            expected_sequence=expected,
+        )
+        feedback = {
+            "ok": True,
+            "sequence": applied.event.sequence,
+            "sim_time": format_hms(applied.event.sim_time_s),
+            "readings": key_readings(applied.readings),
+        }
+    except ActionFormError as exc:
+        status, feedback = 422, {"ok": False, "status": 422, "message": exc.message}
+    except NotFound:
+        raise
+    except DomainError as exc:
+        status = status_for(exc)
+        feedback = {"ok": False, "status": status, "message": exc.message}
+        if isinstance(exc, Stale):
+            feedback["stale"] = True
+    record = svc.get_bench(session, bench_id, refresh=True)
+    target = name if name in ACTIONS else "general"
+    htmx = bool(request.headers.get("hx-request"))
+    if not feedback["ok"] and htmx:
+        context = {"fb_name": target, "fb": feedback, "record": record}
+        return render(
+            request,
+            "benches/bench.html",
+            context,
+            block="action_error",
+            status_code=status,
+            headers={"HX-Retarget": f"#fb-{target}", "HX-Reswap": "innerHTML"},
+        )
+    context = _bench_context(
+        request,
+        session,
+        record,
+        user,
+        feedback={target: feedback},
+        autoplay=bool(feedback["ok"]) and name == "drift_run",
+    )
+    context.update({"fb_name": target, "fb": feedback})
+    return render(
+        request,
+        "benches/bench.html",
+        context,
+        status_code=status,
+        hx_block="action_response",
+    )
+
+
+# --- the list and the create form ----------------------------------------------------------------
+
+
+def _benches_page(
+    request: Request,
+    session: Session,
+    *,
+    errors: dict[str, str] | None = None,
+    values: dict[str, str] | None = None,
+    status_code: int = 200,
+) -> Response:
+    records = store.list_benches(session)
+    # The mounted platform of every bench from its newest mount/unmount and mode events, one
+    # query for all benches (panels.mounted_platforms), not a rebuild of each bench's state.
+    platforms = mounted_platforms(session)
+    rows = [{"record": r, "platform": platforms.get(r.id)} for r in records]
+    sites = list_sites(session)
+    end_read(session)  # everything is read: do not hold the database while the page renders
+    defaults = {
+        "name": "",
+        "latitude_deg": "",
+        "seed": str(secrets.randbelow(MAX_SEED + 1)),
+        "readout_device": "synchro_bridge",
+        "earth_preset": "wgs84",
+        "site_id": "",
+    }
+    return render(
+        request,
+        "benches/list.html",
+        {
+            "title": "Benches",
+            "rows": rows,
+            "sites": sites,
+            "site_names": {s.id: s.name for s in sites},
+            "errors": errors or {},
+            "values": {**defaults, **(values or {})},
+            "readout_labels": READOUT_LABELS,
+            "earth_labels": {k: EARTH_LABELS.get(k, k) for k in PRESETS},
+            "max_seed": MAX_SEED,
+        },
+        status_code=status_code,
+        hx_block="content",
+    )
+
+
+@router.get("/benches")
+def benches_page(request: Request, user: PageUser, session: SessionDep) -> Response:
+    return _benches_page(request, session)
+
+
+def _create_errors(exc: ValidationError) -> dict[str, str]:
+    errors: dict[str, str] = {}
+    for err in exc.errors():
+        name = str(err["loc"][0]) if err["loc"] else "name"
+        message = err["msg"].removeprefix("Value error, ")
+        if name == "latitude_deg" and err["type"] in (
+            "greater_than_equal",
+            "less_than_equal",
+        ):
+            message = "Must be from -85 to 85: nearer the poles a platform cannot gyrocompass."
+        errors.setdefault(name, message)
+    return errors
+
+
+@router.post("/benches")
+def benches_create(
+    request: Request,
+    user: PageUser,
+    session: SessionDep,
+    name: Annotated[str, Form(max_length=200)] = "",
+    latitude_deg: Annotated[str, Form(max_length=50)] = "",
+    seed: Annotated[str, Form(max_length=50)] = "",
+    readout_device: Annotated[str, Form(max_length=50)] = "synchro_bridge",
+    earth_preset: Annotated[str, Form(max_length=50)] = "wgs84",
+    site_id: Annotated[str, Form(max_length=20)] = "",
+) -> Response:
+    values = {
+        "name": name,
+        "latitude_deg": latitude_deg,
+        "seed": seed,
+        "readout_device": readout_device,
+        "earth_preset": earth_preset,
+        "site_id": site_id,
+    }
+    errors: dict[str, str] = {}
+    site: Site | None = None
+    if site_id.strip():
+        raw_site = site_id.strip()
+        site = (
+            session.get(Site, int(raw_site)) if raw_site.isdigit() and len(raw_site) < 10 else None
+        )
+        if site is None:
+            errors["site_id"] = "Choose a site from the list, or none."
+    latitude_raw = latitude_deg.strip()
+    if not latitude_raw and site is not None:
+        latitude_raw = repr(site.latitude_deg)
+    payload: dict[str, Any] = {
+        "name": name.strip(),
+        "latitude_deg": latitude_raw,
+        "seed": seed.strip(),
+        "readout_device": readout_device,
+        "earth_preset": earth_preset,
+        "site_id": site.id if site is not None else None,
+    }
+    body: BenchCreate | None = None
+    try:
+        body = BenchCreate.model_validate(payload, strict=False)  # form values are text
+    except ValidationError as exc:
+        for key, message in _create_errors(exc).items():
+            errors.setdefault(key, message)
+    if not latitude_raw:
+        errors["latitude_deg"] = "Enter the latitude in degrees (north positive), or choose a site."
+    if body is not None and not errors:
+        try:
+            record = svc.create_bench(session, body, actor=user.username)
+            return RedirectResponse(f"/benches/{record.id}", status_code=303)
+        except Invalid as exc:
+            key = exc.message.split(":", 1)[0] if ":" in exc.message else "latitude_deg"
+            errors[key if key in values else "latitude_deg"] = exc.message
+    return _benches_page(request, session, errors=errors, values=values, status_code=422)
