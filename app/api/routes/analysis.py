@@ -32,9 +32,14 @@ from app.services import analysis as svc
 
 router = APIRouter(prefix="/analysis", tags=["analysis"])
 
+# Calculators that answer in well under a millisecond run on the event loop: a worker-thread
+# hop (and a second one for serialising a synchronous handler's response) costs more than they
+# do. The longer ones (time responses, the small-angle comparison, the acceptance curve) run in
+# the thread pool so that they never hold up other requests.
+
 
 @router.post("/loop-gains", response_model=LoopGainsOut, summary="Loop gains (5.65–5.70)")
-def loop_gains(_user: ApiUser, body: LoopGainsIn | None = None) -> LoopGainsOut:
+async def loop_gains(_user: ApiUser, body: LoopGainsIn | None = None) -> LoopGainsOut:
     return svc.compute_loop_gains(body or LoopGainsIn())
 
 
@@ -43,7 +48,7 @@ def loop_gains(_user: ApiUser, body: LoopGainsIn | None = None) -> LoopGainsOut:
     response_model=ErrorBudgetOut,
     summary="Steady-state alignment error budget (5.18–5.91)",
 )
-def error_budget(_user: ApiUser, body: ErrorBudgetIn) -> ErrorBudgetOut:
+async def error_budget(_user: ApiUser, body: ErrorBudgetIn) -> ErrorBudgetOut:
     return svc.compute_error_budget(body)
 
 
@@ -61,7 +66,7 @@ async def alignment_response(_user: ApiUser, body: AlignmentResponseIn) -> Align
     response_model=AcceptanceOut,
     summary="Acceptance-test decision risks (7.1–7.12, Tables III–V)",
 )
-def acceptance(_user: ApiUser, body: AcceptanceIn | None = None) -> AcceptanceOut:
+async def acceptance(_user: ApiUser, body: AcceptanceIn | None = None) -> AcceptanceOut:
     return svc.compute_acceptance(body or AcceptanceIn())
 
 
@@ -70,7 +75,7 @@ def acceptance(_user: ApiUser, body: AcceptanceIn | None = None) -> AcceptanceOu
     response_model=PlatformsRequiredOut,
     summary="Platforms to average, n = (cσ/k)² (6.5)",
 )
-def platforms_required(
+async def platforms_required(
     _user: ApiUser, body: PlatformsRequiredIn | None = None
 ) -> PlatformsRequiredOut:
     return svc.compute_platforms_required(body or PlatformsRequiredIn())
@@ -81,7 +86,7 @@ def platforms_required(
     response_model=ReadoutCombinationOut,
     summary="What a table aligned to one platform inherits, per readout device (6.3–6.4)",
 )
-def readout_combination(_user: ApiUser, body: ReadoutCombinationIn) -> ReadoutCombinationOut:
+async def readout_combination(_user: ApiUser, body: ReadoutCombinationIn) -> ReadoutCombinationOut:
     return svc.compute_readout_combination(body)
 
 
@@ -108,7 +113,7 @@ def acceptance_curve(_user: ApiUser, body: AcceptanceCurveIn | None = None) -> A
     response_model=PlatformsRequiredCurveOut,
     summary="Half-interval of the mean against n per confidence (Figures 19–20)",
 )
-def platforms_required_curve(
+async def platforms_required_curve(
     _user: ApiUser, body: PlatformsRequiredCurveIn | None = None
 ) -> PlatformsRequiredCurveOut:
     return svc.compute_platforms_required_curve(body or PlatformsRequiredCurveIn())
