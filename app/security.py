@@ -15,12 +15,28 @@ __all__ = [
     "hash_token",
     "new_token",
     "password_needs_rehash",
+    "use_password_hasher",
     "verify_password",
 ]
 
+#: The argon2id hasher in use: argon2-cffi's defaults (RFC 9106 low-memory profile) unless
+#: :func:`use_password_hasher` replaced it (the test suite does, with cheap parameters).
 _hasher = PasswordHasher()
 # Verifying against this keeps an unknown user as slow as a wrong password.
 _DUMMY_HASH = _hasher.hash("surveyless-dummy-password")
+
+
+def use_password_hasher(hasher: PasswordHasher) -> None:
+    """Hash and verify passwords with ``hasher`` from now on (process-wide).
+
+    For tests, which need cheap parameters; production keeps the default. Hashes made with
+    other parameters still verify (argon2 hashes carry their parameters) and are reported by
+    :func:`password_needs_rehash`.
+    """
+    global _hasher, _DUMMY_HASH
+    _hasher = hasher
+    _DUMMY_HASH = hasher.hash("surveyless-dummy-password")
+
 
 TOKEN_PREFIX = "svl_"
 

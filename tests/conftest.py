@@ -1,8 +1,17 @@
-"""Shared fixtures.
+"""Shared fixtures and the suite's settings.
 
 Storage tests run on SQLite and, when ``SURVEYLESS_TEST_POSTGRES_URL`` is set, on PostgreSQL
-too (in CI it must be set: a missing URL fails instead of skipping). Each test runs inside its
-own transaction, rolled back at the end (``join_transaction_mode="create_savepoint"``).
+too (in CI it must be set: a missing URL fails instead of skipping). A test is a storage test
+when it reaches the database fixtures (``database_url``, ``engine``, ``db`` and everything built
+on them: ``app``, ``client``, the users) — except the modules in :data:`SQLITE_ONLY_MODULES`,
+which test computations and use the database only to log in; they run on SQLite alone. Each
+test runs inside its own transaction, rolled back at the end
+(``join_transaction_mode="create_savepoint"``).
+
+Also set here, for the whole suite: cheap argon2 parameters (tests only; production keeps
+argon2-cffi's defaults) and the Hypothesis profiles — ``ci`` (no deadline, derandomised; loaded
+when ``CI`` is set) and ``dev`` (no deadline: this machine is shared and noisy). Set
+``HYPOTHESIS_PROFILE`` to choose one explicitly.
 """
 
 from __future__ import annotations
@@ -11,7 +20,9 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
+import hypothesis
 import pytest
+from argon2 import PasswordHasher
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from sqlalchemy import Engine, text
@@ -24,10 +35,37 @@ from app.db.session import make_engine
 from app.db.users import create_token, create_user
 from app.deps import get_db
 from app.main import create_app
+from app.security import use_password_hasher
 
 IN_CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
 PG_URL_ENV = "SURVEYLESS_TEST_POSTGRES_URL"
 PASSWORD = "correct-horse-battery"
+
+#: Test modules that use the database only to log in (computations behind the API and the
+#: pages): SQLite is enough for them; everything else that touches storage runs on both.
+SQLITE_ONLY_MODULES = frozenset(
+    {
+        "tests/api/test_analysis_api.py",
+        "tests/web/test_analysis_pages.py",
+    }
+)
+_ROOT = Path(__file__).resolve().parent.parent
+
+hypothesis.settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
+hypothesis.settings.register_profile("dev", deadline=None)
+hypothesis.settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if IN_CI else "dev"))
+
+# Cheap argon2 for tests only (the default costs ~64 MiB and tens of ms per hash).
+use_password_hasher(PasswordHasher(time_cost=1, memory_cost=8, parallelism=1))
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """Run storage tests on SQLite and PostgreSQL; the others once, on SQLite."""
+    if "database_url" not in metafunc.fixturenames:
+        return
+    module = metafunc.definition.path.resolve().relative_to(_ROOT).as_posix()
+    backends = ["sqlite"] if module in SQLITE_ONLY_MODULES else ["sqlite", "postgresql"]
+    metafunc.parametrize("database_url", backends, indirect=True, scope="session")
 
 
 def _reset_postgres(url: str) -> None:
@@ -38,7 +76,7 @@ def _reset_postgres(url: str) -> None:
     engine.dispose()
 
 
-@pytest.fixture(scope="session", params=["sqlite", "postgresql"])
+@pytest.fixture(scope="session")
 def database_url(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> str:
     if request.param == "sqlite":
         url = f"sqlite:///{tmp_path_factory.mktemp('db') / 'test.db'}"
