@@ -5,17 +5,21 @@ BIN := $(VENV)/bin
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: run test install install-test lint bench docs clean
+# Every dependency (the app's and the test and bench extras') is pinned, with hashes, in
+# requirements.lock; the app itself is installed on top without resolving again.
+LOCK ?= requirements.lock
+
+.PHONY: run test install install-test lint bench docs lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
 install: $(BIN)/python
-	$(BIN)/pip install --quiet -e .
+	$(BIN)/pip install --quiet -r $(LOCK)
+	$(BIN)/pip install --quiet --no-deps -e .
 
-install-test: $(BIN)/python
-	$(BIN)/pip install --quiet -e '.[test,bench]'
+install-test: install
 
 ## Install and run the app on SQLite, with the demo site seeded on first run.
 run: install
@@ -37,6 +41,14 @@ bench: install-test
 ## Regenerate docs/thesis-vs-computed.md from the code.
 docs: install
 	$(BIN)/python -m app.thesis_report > docs/thesis-vs-computed.md
+
+## Re-resolve requirements.lock from pyproject.toml (uv in a throwaway venv), e.g. to upgrade.
+lock:
+	tools=$$(mktemp -d) && trap 'rm -rf "$$tools"' EXIT && \
+	$(PYTHON) -m venv "$$tools" && "$$tools/bin/pip" install --quiet uv && \
+	"$$tools/bin/uv" pip compile pyproject.toml --extra test --extra bench --generate-hashes \
+		--universal --python-version 3.11 --custom-compile-command "make lock" \
+		--annotation-style line --quiet -o $(LOCK)
 
 clean:
 	rm -rf $(VENV) var test-artifacts .pytest_cache .mypy_cache .ruff_cache
