@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import shutil
 import signal
@@ -155,6 +156,8 @@ def _wrk(target: Target, duration_s: float, workdir: Path, timeout_s: float) -> 
     if result.returncode != 0 or line is None:
         raise RuntimeError(f"wrk failed ({result.returncode}):\n{result.stdout}{result.stderr}")
     raw = json.loads(line.removeprefix("WRKJSON "))
+    if raw["requests"] == 0:  # nothing answered within the run: the latency is unbounded
+        raw.update(p50_us=math.inf, p99_us=math.inf, max_us=math.inf)
     return Figure(
         label=target.label,
         connections=target.connections,
@@ -282,6 +285,8 @@ class Goal:
 
 def goals(figure: Figure) -> list[Goal]:
     """The issue's goals that apply to one figure."""
+    if figure.requests == 0:
+        return [Goal("any answer at all", False, "none within the run: the server stalled")]
     out = [Goal("0 errors", figure.errors == 0, f"{figure.errors}")]
     if figure.label in {"acceptance", "error-budget"}:
         ratio = figure.ratio or 0.0
