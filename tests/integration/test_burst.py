@@ -2,11 +2,16 @@
 
 The app runs under uvicorn with one worker on a fresh database (a temporary SQLite file; and a
 fresh PostgreSQL database beside ``SURVEYLESS_TEST_POSTGRES_URL`` when set — required in CI),
-with the demo seeded. 24 threads send about 15 token-authenticated requests each, at once:
-analysis POSTs, bench and event reads, and actions on two benches, some of them with
-``expected_sequence``. Nothing here is timed. The burst must leave:
+with the demo seeded. 48 threads send 8 token-authenticated requests each, at once: analysis
+POSTs, bench and event reads, and actions on two benches, some of them with
+``expected_sequence``. 48 is more than the server's thread pool (40): requests must queue for
+a thread while others hold database connections, which is where a server that keeps a
+connection (or SQLite's write lock) across a whole request stalls, and a burst must wait and
+succeed instead. Nothing here is timed. The burst must leave:
 
-* no 5xx answer, and no "database is locked" or "QueuePool limit" in the server's log;
+* an answer to every request, no 5xx, and no "database is locked" or "QueuePool limit" in the
+  server's log (the threads stop sending after the first 5xx or dropped request, so a broken
+  server fails the test soon);
 * only the statuses the API allows: 200 for analyses and reads, 2xx for actions that are always
   allowed on these benches, 2xx or 409 (stale) for an action sent with ``expected_sequence``;
 * every acknowledged action in ``GET /api/v1/benches/{id}/events`` exactly once, with its
@@ -28,8 +33,8 @@ import pytest
 from benchmarks.servers import Server, lock_error_lines, surveyless_server
 from tests.conftest import IN_CI, PG_URL_ENV
 
-THREADS = 24
-REQUESTS_PER_THREAD = 15
+THREADS = 48
+REQUESTS_PER_THREAD = 8
 #: Generous: the burst must wait and succeed, not fail; a hung server still ends the test.
 CLIENT_TIMEOUT_S = 120.0
 
@@ -72,6 +77,10 @@ def server(request: pytest.FixtureRequest) -> Iterator[Server]:
         f"burst-{request.param}", postgres_url=postgres_url, database_label="burst"
     ) as running:
         yield running
+
+
+#: The status recorded for a request the server dropped without an answer.
+NO_ANSWER = 0
 
 
 def _json(response: httpx.Response) -> Any:
@@ -143,6 +152,7 @@ def _burst(server: Server, plans: list[list[Callable[[httpx.Client], Outcome]]])
     failures: list[BaseException] = []
     lock = threading.Lock()
     start = threading.Barrier(len(plans))
+    broken = threading.Event()  # after the first 5xx or dropped request: stop, fail soon
     headers = {"Authorization": f"Bearer {server.token}"}
 
     def worker(steps: list[Callable[[httpx.Client], Outcome]]) -> None:
@@ -152,10 +162,17 @@ def _burst(server: Server, plans: list[list[Callable[[httpx.Client], Outcome]]])
             ) as client:
                 start.wait(timeout=60)
                 for step in steps:
-                    outcome = step(client)
+                    if broken.is_set():
+                        return
+                    try:
+                        outcome = step(client)
+                    except httpx.TransportError as exc:  # dropped or reset: no answer
+                        outcome = Outcome("transport", None, NO_ANSWER, repr(exc))
+                    if outcome.status >= 500 or outcome.status == NO_ANSWER:
+                        broken.set()
                     with lock:
                         outcomes.append(outcome)
-        except BaseException as exc:  # a transport error or timeout is a failure, reported below
+        except BaseException as exc:  # a bug in the test itself
             with lock:
                 failures.append(exc)
 
@@ -164,7 +181,7 @@ def _burst(server: Server, plans: list[list[Callable[[httpx.Client], Outcome]]])
         thread.start()
     for thread in threads:
         thread.join()
-    assert not failures, f"requests failed without an answer: {failures[:5]!r}"
+    assert not failures, f"the burst itself failed: {failures[:5]!r}"
     return outcomes
 
 
@@ -195,13 +212,15 @@ def test_concurrent_burst_loses_nothing(server: Server) -> None:
 
         outcomes = _burst(server, _plan(bench_ids))
 
-        assert len(outcomes) == THREADS * REQUESTS_PER_THREAD
-        server_errors = [o for o in outcomes if o.status >= 500]
-        assert not server_errors, (
-            f"{len(server_errors)} answers were 5xx, e.g. {server_errors[:3]!r}; "
-            f"statuses: {Counter(o.status for o in outcomes)}"
+        lock_lines = lock_error_lines(server)
+        failed = [o for o in outcomes if o.status >= 500 or o.status == NO_ANSWER]
+        assert not failed, (
+            f"{len(failed)} requests got a 5xx or no answer (statuses "
+            f"{dict(Counter(o.status for o in outcomes))}, 0 = none), e.g. {failed[:3]!r}; "
+            f"{len(lock_lines)} lock errors in the server log, e.g. {lock_lines[:3]}"
         )
-        assert not lock_error_lines(server), "\n".join(lock_error_lines(server)[:10])
+        assert not lock_lines, "\n".join(lock_lines[:10])
+        assert len(outcomes) == THREADS * REQUESTS_PER_THREAD
         unexpected = [o for o in outcomes if _unexpected(o)]
         assert not unexpected, f"statuses the API does not allow here: {unexpected[:5]!r}"
 
