@@ -319,16 +319,19 @@ def goals(figure: Figure) -> list[Goal]:
 
 @contextlib.contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
-    """Let SIGTERM unwind like Ctrl-C, so the servers are stopped either way."""
+    """Let SIGTERM unwind like Ctrl-C (and Ctrl-C raise even where a shell ignored SIGINT for
+    a background job), so the servers are stopped either way."""
 
     def handler(_signum: int, _frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous_term = signal.signal(signal.SIGTERM, handler)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, previous_term)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def _wait_for_wrk(wait_s: float) -> str:
