@@ -32,7 +32,13 @@ class BenchCreate(RequestModel):
         le=MAX_LATITUDE_DEG,
         description=f"set latitude; beyond ±{MAX_LATITUDE_DEG:g}° sec φ diverges",
     )
-    seed: int = Field(ge=0, le=MAX_SEED, description="seed of every hidden draw of this bench")
+    seed: int | None = Field(
+        default=None,
+        ge=0,
+        le=MAX_SEED,
+        description="seed of every hidden draw of this bench; without one the server draws it "
+        "from a secure random source",
+    )
     readout_device: Literal["synchro_bridge", "angle_indicator"] = "synchro_bridge"
     earth_preset: Literal["wgs84", "bott1971"] = "wgs84"
     site_id: int | None = Field(default=None, ge=1)

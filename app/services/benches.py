@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import random
+import secrets
 import threading
 import time
 from collections import OrderedDict
@@ -33,6 +34,7 @@ from app.db.bench_models import BenchEvent, BenchRecord
 from app.db.models import Site
 from app.db.session import end_read, writing
 from app.schemas.benches import (
+    MAX_SEED,
     BenchCreate,
     BenchEventPublic,
     BenchPublic,
@@ -293,10 +295,11 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
     """
     if body.site_id is not None and session.get(Site, body.site_id) is None:
         raise Invalid(f"site_id: no site with id {body.site_id}")
+    seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
     record = BenchRecord(
         name=body.name,
         latitude_deg=body.latitude_deg,
-        seed=body.seed,
+        seed=seed,
         readout_device=body.readout_device,
         earth_preset=body.earth_preset,
     )
@@ -309,7 +312,7 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
             session,
             name=body.name,
             latitude_deg=body.latitude_deg,
-            seed=body.seed,
+            seed=seed,
             readout_device=body.readout_device,
             earth_preset=body.earth_preset,
             site_id=body.site_id,

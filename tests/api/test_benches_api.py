@@ -182,3 +182,17 @@ def test_action_catalogue(client: TestClient, tech: dict[str, str]) -> None:
         "read_spirit_level",
     }
     assert required <= names
+
+
+def test_seed_is_optional_and_drawn_by_the_server(
+    client: TestClient, tech: dict[str, str]
+) -> None:
+    """API.md: without a seed the server draws one from a secure random source."""
+    seeds = set()
+    for k in range(3):
+        r = client.post(
+            "/api/v1/benches", json={"name": f"no seed {k}", "latitude_deg": 40.0}, headers=tech
+        )
+        assert r.status_code == 201, r.text
+        seeds.add(r.json()["seed"])
+    assert len(seeds) == 3 and all(0 <= s < 2**31 for s in seeds)
