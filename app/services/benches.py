@@ -80,9 +80,23 @@ _CACHE_SIZE = 256
 
 @dataclass(frozen=True)
 class _Cached:
+    """One bench's newest rebuilt state: serialised (to rebuild a mutable copy for an action)
+    and its public view (answered as it is by reads, so a read rebuilds nothing; never
+    mutated)."""
+
     sequence: int
     chain_hash: str
     state: str
+    public: dict[str, Any]
+
+    @classmethod
+    def of(cls, sequence: int, chain_hash: str, bench: Bench, state: str | None = None) -> _Cached:
+        return cls(
+            sequence=sequence,
+            chain_hash=chain_hash,
+            state=state if state is not None else json.dumps(bench.to_snapshot()),
+            public=bench.public_state(),
+        )
 
 
 class _StateCache:
@@ -192,14 +206,12 @@ def _rebuild(record: BenchRecord, rows: _Rows, *, use_snapshots: bool) -> Loaded
     bench = Bench.from_snapshot(config, json.loads(rows.state)) if rows.state else Bench.new(config)
     for event in rows.events:
         bench.apply(event.action, json.loads(event.params), event.sequence)
-    if not rows.events:
-        return LoadedBench(bench=bench, sequence=rows.start, chain_hash=rows.chain_hash)
-    newest = rows.events[-1]
-    if use_snapshots:
-        state_cache.put(
-            record.id, _Cached(newest.sequence, newest.chain_hash, json.dumps(bench.to_snapshot()))
-        )
-    return LoadedBench(bench=bench, sequence=newest.sequence, chain_hash=newest.chain_hash)
+    sequence, chain = rows.start, rows.chain_hash
+    if rows.events:
+        sequence, chain = rows.events[-1].sequence, rows.events[-1].chain_hash
+    if use_snapshots and (rows.events or rows.state is None):  # anything not from the cache
+        state_cache.put(record.id, _Cached.of(sequence, chain, bench))
+    return LoadedBench(bench=bench, sequence=sequence, chain_hash=chain)
 
 
 def load(session: Session, record: BenchRecord, *, use_snapshots: bool = True) -> LoadedBench:
@@ -234,13 +246,27 @@ def list_summaries(session: Session) -> list[BenchSummary]:
     return data
 
 
+def _public_state(session: Session, record: BenchRecord) -> dict[str, Any]:
+    """The public view after the bench's newest event: from the cache when it holds exactly
+    that history (one indexed query to check), else rebuilt."""
+    cached = state_cache.get(record.id)
+    if (
+        cached is not None
+        and cached.sequence == record.last_sequence
+        and store.chain_hash_at(session, record, cached.sequence) == cached.chain_hash
+    ):
+        end_read(session)
+        return cached.public
+    return load(session, record).bench.public_state()
+
+
 def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
     """What a technician can see on a bench (never the hidden truth)."""
     platforms = [
         PlatformPublic(id=p.id, model=p.model, serial=p.serial)
         for p in store.list_platforms(session, record.id)
     ]
-    state = load(session, record).bench.public_state()
+    state = _public_state(session, record)
     return BenchPublic(
         **summary(record).model_dump(),
         sim_time_s=state["sim_time_s"],
@@ -462,7 +488,10 @@ def _append(
 
 def _applied(record: BenchRecord, event: BenchEvent, computed: _Computed) -> AppliedAction:
     set_committed_value(record, "last_sequence", computed.sequence)
-    state_cache.put(record.id, _Cached(computed.sequence, computed.chain_hash, computed.state))
+    state_cache.put(
+        record.id,
+        _Cached.of(computed.sequence, computed.chain_hash, computed.bench, computed.state),
+    )
     return AppliedAction(event=event, readings=computed.readings, bench=computed.bench)
 
 
