@@ -18,7 +18,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import func, select, update
+from sqlalchemy import and_, func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
@@ -37,6 +37,7 @@ __all__ = [
     "insert_event",
     "insert_snapshot",
     "last_event",
+    "latest_events_by_bench",
     "latest_events_of",
     "latest_snapshot",
     "list_benches",
@@ -222,6 +223,35 @@ def latest_events_of(
         select(BenchEvent).where(BenchEvent.bench_id == bench_id, BenchEvent.sequence.in_(newest))
     ).scalars()
     return {event.action: event for event in rows}
+
+
+def latest_events_by_bench(
+    session: Session, actions: Iterable[str]
+) -> dict[int, dict[str, BenchEvent]]:
+    """bench id → {action: its newest event} for each of ``actions``, over every bench, in one
+    statement (grouped on the ``(bench_id, action, sequence)`` index)."""
+    names = sorted(set(actions))
+    newest = (
+        select(
+            BenchEvent.bench_id.label("bench_id"),
+            func.max(BenchEvent.sequence).label("sequence"),
+        )
+        .where(BenchEvent.action.in_(names))
+        .group_by(BenchEvent.bench_id, BenchEvent.action)
+        .subquery()
+    )
+    rows = session.execute(
+        select(BenchEvent).join(
+            newest,
+            and_(
+                BenchEvent.bench_id == newest.c.bench_id, BenchEvent.sequence == newest.c.sequence
+            ),
+        )
+    ).scalars()
+    out: dict[int, dict[str, BenchEvent]] = {}
+    for event in rows:
+        out.setdefault(event.bench_id, {})[event.action] = event
+    return out
 
 
 def latest_snapshot(

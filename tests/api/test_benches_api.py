@@ -184,9 +184,7 @@ def test_action_catalogue(client: TestClient, tech: dict[str, str]) -> None:
     assert required <= names
 
 
-def test_seed_is_optional_and_drawn_by_the_server(
-    client: TestClient, tech: dict[str, str]
-) -> None:
+def test_seed_is_optional_and_drawn_by_the_server(client: TestClient, tech: dict[str, str]) -> None:
     """API.md: without a seed the server draws one from a secure random source."""
     seeds = set()
     for k in range(3):

@@ -24,11 +24,11 @@ from app.db.models import ReadoutDevice, User
 from app.db.sites import insert_site
 from app.schemas.benches import BenchCreate
 from app.services import benches as svc
+from app.services.bench_views import INSTRUMENT_ACTIONS
 from app.services.grading import grade
 from app.sim import ACTIONS
 from app.web.benches import format_hms, parse_action_form, table_drawing
 from app.web.benches.drawing import SCREW_EXAGGERATION, SCREW_RADIUS_IN
-from app.web.benches.panels import INSTRUMENT_ACTIONS
 from tests.conftest import bearer, csrf_from, login
 
 HX = {"HX-Request": "true"}

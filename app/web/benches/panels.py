@@ -1,47 +1,20 @@
-"""The bench pages' read-outs built from bounded queries: each instrument's last reading, the
-newest rows of the event log, the strip chart of one drift run, and each bench's mounted
-platform on the list page. None of them reads the whole event log (issue 7 §1: a page's cost
-must not grow with the bench's history)."""
+"""The bench page's read-outs, formatted from what ``app.services.bench_views`` read with
+bounded queries: each instrument's last reading, the newest rows of the event log and the strip
+chart of one drift run. Formatting only: nothing here queries or computes a number."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy.orm import Session
-
-from app.db import benches as store
-from app.db.bench_models import BenchEvent
-from app.db.bench_queries import latest_events_by_bench
+from app.schemas.benches import BenchEventPublic
 from app.web.benches.formatting import format_hms, key_readings, params_text
 
-__all__ = [
-    "INSTRUMENT_ACTIONS",
-    "LOG_ROWS",
-    "LogRow",
-    "instruments",
-    "log_rows",
-    "mounted_platforms",
-    "strip_chart",
-]
+__all__ = ["LOG_ROWS", "LogRow", "instruments", "log_rows", "strip_chart"]
 
 #: Events shown on the page (the CSV has them all).
 LOG_ROWS = 100
-
-#: Instrument → the action whose readings it displays.
-INSTRUMENT_ACTIONS = {
-    "dvm": "read_accelerometer",
-    "synchros": "read_synchros",
-    "spirit_level": "read_spirit_level",
-    "compass": "read_compass",
-    "control_transformer": "read_control_transformer",
-}
-
-#: The actions that mount or unmount a platform or change its mode; each one's readings carry
-#: the platform's ``mode`` after it (app.sim.bench), and mount/unmount its model and serial.
-_PLATFORM_ACTIONS = ("mount_platform", "unmount_platform", "set_mode", "align", "navigate")
 
 
 @dataclass(frozen=True)
@@ -55,30 +28,26 @@ class LogRow:
     is_drift_run: bool
 
 
-def instruments(session: Session, bench_id: int) -> dict[str, Any]:
-    """Each instrument's last reading: {name: {"readings", "sequence", "sim_time"}} (one
-    indexed query: the newest event of each instrument's action)."""
-    newest = store.latest_events_of(session, bench_id, INSTRUMENT_ACTIONS.values())
-    out: dict[str, Any] = {}
-    for name, action in INSTRUMENT_ACTIONS.items():
-        event = newest.get(action)
-        if event is not None:
-            out[name] = {
-                "readings": json.loads(event.readings),
-                "sequence": event.sequence,
-                "sim_time": format_hms(event.sim_time_s),
-            }
-    return out
+def instruments(newest: Mapping[str, BenchEventPublic]) -> dict[str, Any]:
+    """Each instrument's last reading: {name: {"readings", "sequence", "sim_time"}}."""
+    return {
+        name: {
+            "readings": event.readings,
+            "sequence": event.sequence,
+            "sim_time": format_hms(event.sim_time_s),
+        }
+        for name, event in newest.items()
+    }
 
 
-def log_rows(events: Iterable[BenchEvent]) -> list[LogRow]:
-    """Log rows of ``events`` (given newest first, as :func:`app.db.benches.recent_events`)."""
+def log_rows(events: Iterable[BenchEventPublic]) -> list[LogRow]:
+    """Log rows of ``events`` (given newest first)."""
     return [
         LogRow(
             sequence=e.sequence,
             action=e.action,
-            params=params_text(json.loads(e.params)),
-            readings=key_readings(json.loads(e.readings)),
+            params=params_text(e.params),
+            readings=key_readings(e.readings),
             user=e.user,
             sim_time=format_hms(e.sim_time_s),
             is_drift_run=e.action == "drift_run",
@@ -87,11 +56,11 @@ def log_rows(events: Iterable[BenchEvent]) -> list[LogRow]:
     ]
 
 
-def strip_chart(event: BenchEvent | None) -> dict[str, Any] | None:
+def strip_chart(event: BenchEventPublic | None) -> dict[str, Any] | None:
     """The strip chart of one drift run event; ``spec`` is the JSON the page's script plays."""
     if event is None:
         return None
-    readings = json.loads(event.readings)
+    readings = event.readings
     samples = readings.get("samples") or {}
     time_s = [float(t) for t in samples.get("time_s", [])]
     volts = [float(v) for v in samples.get("volts", [])]
@@ -117,23 +86,3 @@ def strip_chart(event: BenchEvent | None) -> dict[str, Any] | None:
             "test_point": readings.get("test_point"),
         },
     }
-
-
-def mounted_platforms(session: Session) -> dict[int, dict[str, Any]]:
-    """bench id → {model, serial, mode} of the platform mounted now (benches without one are
-    left out).
-
-    Read from the newest mount/unmount event and the newest mode-changing event of every bench,
-    in one query (:func:`app.db.bench_queries.latest_events_by_bench`), instead of rebuilding
-    each bench's state: the list page costs the same however many benches and events exist.
-    """
-    out: dict[int, dict[str, Any]] = {}
-    for bench_id, newest in latest_events_by_bench(session, _PLATFORM_ACTIONS).items():
-        mount, unmount = newest.get("mount_platform"), newest.get("unmount_platform")
-        if mount is None or (unmount is not None and unmount.sequence > mount.sequence):
-            continue
-        last = max(newest.values(), key=lambda e: e.sequence)
-        params: Mapping[str, Any] = json.loads(mount.params)
-        mode = json.loads(last.readings).get("mode")
-        out[bench_id] = {"model": params.get("model"), "serial": params.get("serial"), "mode": mode}
-    return out

@@ -24,29 +24,20 @@ from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
 from app.csvout import csv_response
-from app.db import benches as store
-from app.db.bench_models import BenchRecord
-from app.db.models import ReadoutDevice, Role, Site, User
-from app.db.session import end_read
-from app.db.sites import list_sites
+from app.db.models import Role, Site, User
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
 from app.physics.earth import PRESETS
 from app.schemas.benches import MAX_SEED, BenchCreate
+from app.services import bench_views
 from app.services import benches as svc
-from app.services import grading
+from app.services import sites as site_service
 from app.services.errors import DomainError, Invalid, NotFound, Stale
-from app.sim import ACTIONS
+from app.sim import ACTIONS, READOUT_LABELS
 from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
 from app.web.benches.drawing import table_drawing
 from app.web.benches.formatting import format_hms, key_readings
-from app.web.benches.panels import (
-    LOG_ROWS,
-    instruments,
-    log_rows,
-    mounted_platforms,
-    strip_chart,
-)
+from app.web.benches.panels import LOG_ROWS, instruments, log_rows, strip_chart
 from app.web.templating import render
 
 __all__ = ["EARTH_LABELS", "READOUT_LABELS", "router"]
@@ -55,10 +46,6 @@ router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
 SupervisorPage = Annotated[User, Depends(require_page_role(Role.supervisor))]
 
-READOUT_LABELS = {
-    ReadoutDevice.synchro_bridge.value: "Synchro bridge (10″)",
-    ReadoutDevice.angle_indicator.value: "Precision angle indicator (6′)",
-}
 EARTH_LABELS = {"wgs84": "WGS-84", "bott1971": "Bott 1971 (thesis constants)"}
 
 
@@ -68,48 +55,46 @@ EARTH_LABELS = {"wgs84": "WGS-84", "bott1971": "Bott 1971 (thesis constants)"}
 def _bench_context(
     request: Request,
     session: Session,
-    record: BenchRecord,
+    bench_id: int,
     user: User,
     *,
     chart_sequence: int | None = None,
     feedback: Mapping[str, dict[str, Any]] | None = None,
     autoplay: bool = False,
 ) -> dict[str, Any]:
-    # Bounded reads, in the read transaction the record was read in: the newest LOG_ROWS
-    # events, their count, one drift run and each instrument's newest event.
-    recent = store.recent_events(session, record.id, LOG_ROWS)
-    event_count = store.count_events(session, record.id)
-    chart_event = store.last_event(session, record.id, "drift_run", sequence=chart_sequence)
-    readouts = instruments(session, record.id)
-    site = session.get(Site, record.site_id) if record.site_id else None
-    public = svc.bench_public(session, record)  # ends the read transaction
-    show_truth = user.role.at_least(Role.supervisor)
-    truth = svc.truth(session, record) if show_truth else None
-    end_read(session)  # everything is read: do not hold the database while the page renders
+    data = bench_views.bench_page_data(
+        session,
+        bench_id,
+        log_rows=LOG_ROWS,
+        drift_run_sequence=chart_sequence,
+        with_truth=user.role.at_least(Role.supervisor),
+        refresh=feedback is not None,
+    )
+    record, public, show_truth = data.record, data.public, data.truth is not None
     table = public.table or {}
     platform = public.platform
     context: dict[str, Any] = {
         "title": record.name,
         "bench": public,
         "record": record,
-        "site": site,
+        "site": data.site,
         "readout_labels": READOUT_LABELS,
         "earth_labels": EARTH_LABELS,
         "clock": format_hms(public.sim_time_s),
         "drawing": table_drawing(table, platform is not None),
         "platform": platform,
-        "instruments": readouts,
-        "log": log_rows(recent),
-        "event_count": event_count,
+        "instruments": instruments(data.instruments),
+        "log": log_rows(data.recent_events),
+        "event_count": data.event_count,
         "log_limit": LOG_ROWS,
-        "chart": strip_chart(chart_event),
+        "chart": strip_chart(data.drift_run),
         "autoplay": autoplay,
         "groups": action_groups(table),
         "feedback": feedback or {},
         "show_truth": show_truth,
     }
-    if truth is not None:
-        context.update({"truth": truth, "grade": grading.grade(truth)})
+    if data.truth is not None:
+        context.update({"truth": data.truth, "grade": data.grade})
     return context
 
 
@@ -121,11 +106,10 @@ def bench_page(
     session: SessionDep,
     run: int | None = None,
 ) -> Response:
-    record = svc.get_bench(session, bench_id)
     return render(
         request,
         "benches/bench.html",
-        _bench_context(request, session, record, user, chart_sequence=run),
+        _bench_context(request, session, bench_id, user, chart_sequence=run),
         hx_block="content",
     )
 
@@ -139,8 +123,7 @@ def bench_strip_chart(
     sequence: int | None = None,
 ) -> Response:
     """The strip chart of one drift run (htmx: the ``strip_chart`` block)."""
-    record = svc.get_bench(session, bench_id)
-    context = _bench_context(request, session, record, user, chart_sequence=sequence)
+    context = _bench_context(request, session, bench_id, user, chart_sequence=sequence)
     if sequence is not None and context["chart"] is None:
         raise HTTPException(
             status_code=404, detail=f"bench {bench_id} has no drift run at sequence {sequence}"
@@ -154,11 +137,10 @@ def bench_truth(
     request: Request, bench_id: int, user: SupervisorPage, session: SessionDep
 ) -> Response:
     """The hidden truth and the grade (supervisor or admin only)."""
-    record = svc.get_bench(session, bench_id)
     return render(
         request,
         "benches/bench.html",
-        _bench_context(request, session, record, user),
+        _bench_context(request, session, bench_id, user),
         block="truth_panel",
     )
 
@@ -220,7 +202,6 @@ def bench_action(
         feedback = {"ok": False, "status": status, "message": exc.message}
         if isinstance(exc, Stale):
             feedback["stale"] = True
-    record = svc.get_bench(session, bench_id, refresh=True)
     target = name if name in ACTIONS else "general"
     htmx = bool(request.headers.get("hx-request"))
     if not feedback["ok"] and htmx:
@@ -236,7 +217,7 @@ def bench_action(
     context = _bench_context(
         request,
         session,
-        record,
+        bench_id,
         user,
         feedback={target: feedback},
         autoplay=bool(feedback["ok"]) and name == "drift_run",
@@ -262,13 +243,8 @@ def _benches_page(
     values: dict[str, str] | None = None,
     status_code: int = 200,
 ) -> Response:
-    records = store.list_benches(session)
-    # The mounted platform of every bench from its newest mount/unmount and mode events, one
-    # query for all benches (panels.mounted_platforms), not a rebuild of each bench's state.
-    platforms = mounted_platforms(session)
-    rows = [{"record": r, "platform": platforms.get(r.id)} for r in records]
-    sites = list_sites(session)
-    end_read(session)  # everything is read: do not hold the database while the page renders
+    rows = [{"record": r.bench, "platform": r.platform} for r in bench_views.bench_list(session)]
+    sites = site_service.list_sites(session)
     defaults = {
         "name": "",
         "latitude_deg": "",
