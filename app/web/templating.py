@@ -10,7 +10,7 @@ from typing import Any
 from fastapi import Request
 from fastapi.responses import HTMLResponse
 from fastapi.templating import Jinja2Templates
-from jinja2 import Template
+from jinja2 import Template, Undefined
 
 from app.db.models import Role
 from app.paths import TEMPLATES_DIR
@@ -18,7 +18,20 @@ from app.web.assets import HTMX_VERSION, UPLOT_VERSION
 
 __all__ = ["NAV", "render", "render_error", "templates"]
 
+
+class PrintStrictUndefined(Undefined):
+    """A missing value may be tested (``{% if fb.stale %}``, ``x is defined``) but never printed:
+    a misspelt or renamed field fails loudly instead of rendering as nothing."""
+
+    __slots__ = ()
+
+    def __str__(self) -> str:
+        self._fail_with_undefined_error()
+        return ""  # pragma: no cover
+
+
 templates = Jinja2Templates(directory=str(TEMPLATES_DIR))
+templates.env.undefined = PrintStrictUndefined
 templates.env.globals.update(htmx_version=HTMX_VERSION, uplot_version=UPLOT_VERSION)
 
 #: The main navigation: (path, label). Every area exists as a page.

@@ -110,3 +110,25 @@ def test_dashboard_lists_benches(client: TestClient, technician: User, db: Sessi
     text = client.get("/").text
     assert f'href="/benches/{bench.id}"' in text
     assert "Bench on van 9" in text
+    assert "0 actions so far" in text
+
+
+def test_a_missing_field_fails_loudly_when_printed() -> None:
+    """A renamed field must not render as nothing (the dashboard once showed "— actions so
+    far" after BenchRecord.last_sequence became BenchSummary.sequence)."""
+    import jinja2
+
+    from app.web.templating import templates
+
+    env = templates.env
+    assert env.from_string("{% if x.missing %}yes{% else %}no{% endif %}").render(x={}) == "no"
+    with pytest.raises(jinja2.UndefinedError):
+        env.from_string("{{ x.missing }}").render(x={})
+
+
+def test_sites_form_offers_each_readout_device(
+    client: TestClient, supervisor: User, db: Session
+) -> None:
+    login(client, "super")
+    page = client.get("/sites").text
+    assert '<option value="synchro_bridge"' in page and '<option value="angle_indicator"' in page
