@@ -25,7 +25,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.db.session import is_database_busy
 from app.deps import CsrfError, LoginRequired, PageForbidden
-from app.schemas.messages import body_model_of, jsonable_errors, validation_message
+from app.schemas.messages import body_models_of, jsonable_errors, validation_message
 from app.services.errors import (
     Busy,
     Conflict,
@@ -116,7 +116,7 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:
         errors = jsonable_errors(list(exc.errors()))
-        message = validation_message(errors, body_model_of(request.scope.get("route")))
+        message = validation_message(errors, body_models_of(request.scope.get("route")))
         return _respond(
             request, 422, message, detail=errors, title="The form could not be accepted"
         )

@@ -7,13 +7,14 @@ fields, so both say the same thing. Pure pydantic: no HTTP.
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Literal, get_args, get_origin
 
 from pydantic import BaseModel
 
 __all__ = [
     "RANGE_ERROR_TYPES",
-    "body_model_of",
+    "body_models_of",
     "jsonable_errors",
     "range_text",
     "validation_message",
@@ -39,14 +40,42 @@ def _allowed(error: dict[str, Any]) -> str:
     return ""
 
 
-def body_model_of(route: Any) -> type[BaseModel] | None:
-    """The pydantic model of a route's JSON body, if it has one."""
+def body_models_of(route: Any) -> tuple[type[BaseModel], ...]:
+    """The pydantic models a route's JSON body may be: one, or each member of a union (through
+    ``Annotated``, ``Optional`` and discriminated unions)."""
     body_field = getattr(route, "body_field", None)
     annotation = getattr(getattr(body_field, "field_info", None), "annotation", None)
-    for candidate in (annotation, *getattr(annotation, "__args__", ())):
-        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
-            return candidate
-    return None
+    found: list[type[BaseModel]] = []
+
+    def walk(tp: Any) -> None:
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            found.append(tp)
+            return
+        for arg in get_args(tp):
+            walk(arg)
+
+    walk(annotation)
+    return tuple(found)
+
+
+def _literal_values(annotation: Any) -> tuple[Any, ...]:
+    return get_args(annotation) if get_origin(annotation) is Literal else ()
+
+
+def _member_for(
+    models: Sequence[type[BaseModel]], loc: list[Any]
+) -> tuple[type[BaseModel] | None, list[Any]]:
+    """The model an error's location lies in, and the location within it: a discriminated
+    union's errors are located under the tag (``["body", "align", "duration_s"]``)."""
+    inner = [p for p in loc if p != "body"]
+    for model in models:
+        if inner and inner[0] in model.model_fields:
+            return model, inner
+    for model in models:
+        tags = [a for f in model.model_fields.values() for a in _literal_values(f.annotation)]
+        if len(inner) > 1 and inner[0] in tags and inner[1] in model.model_fields:
+            return model, inner[1:]
+    return (models[0] if models else None), inner
 
 
 def range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) -> str:
@@ -74,8 +103,12 @@ def range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) 
     return f" (allowed: {low}{parts[-1]}{high})"
 
 
-def validation_message(errors: list[dict[str, Any]], model: type[BaseModel] | None = None) -> str:
+def validation_message(
+    errors: list[dict[str, Any]], models: Sequence[type[BaseModel]] | type[BaseModel] = ()
+) -> str:
     """One line naming each invalid field, its problem and its allowed range."""
+    if isinstance(models, type):
+        models = (models,)
     parts = []
     for error in errors:
         loc = list(error.get("loc", ()))
@@ -91,8 +124,9 @@ def validation_message(errors: list[dict[str, Any]], model: type[BaseModel] | No
         if loc == ["body"] and kind == "value_error":
             parts.append(msg)  # a cross-field check: its message starts with the field name
             continue
-        name = _field_name(loc)
-        extra = range_text(model, loc) if kind in RANGE_ERROR_TYPES else _allowed(error)
+        model, inner = _member_for(models, loc)
+        name = _field_name(inner)
+        extra = range_text(model, inner) if kind in RANGE_ERROR_TYPES else _allowed(error)
         parts.append(f"{name}: {msg}{extra}")
     return "; ".join(parts)
 

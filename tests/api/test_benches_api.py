@@ -194,3 +194,13 @@ def test_seed_is_optional_and_drawn_by_the_server(client: TestClient, tech: dict
         assert r.status_code == 201, r.text
         seeds.add(r.json()["seed"])
     assert len(seeds) == 3 and all(0 <= s < 2**31 for s in seeds)
+
+
+def test_action_errors_name_the_field_and_its_range(
+    client: TestClient, tech: dict[str, str], bench_id: int
+) -> None:
+    """A typed action body's 422 names the parameter and its allowed range, as a flat body's."""
+    r = _act(client, tech, bench_id, action="align", duration_s=-5)
+    assert r.status_code == 422
+    message = r.json()["message"]
+    assert message.startswith("duration_s: ") and "(allowed: 1 ≤ duration_s ≤" in message
