@@ -10,12 +10,14 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 
 WORKDIR /app
 RUN groupadd --system surveyless && useradd --system --gid surveyless --home /app surveyless
+COPY requirements-app.lock ./
+RUN pip install -r requirements-app.lock
 COPY pyproject.toml README.md alembic.ini ./
 COPY app ./app
 COPY migrations ./migrations
 COPY templates ./templates
 COPY static ./static
-RUN pip install -e . && mkdir -p /app/var && chown -R surveyless:surveyless /app/var
+RUN pip install --no-deps -e . && mkdir -p /app/var && chown -R surveyless:surveyless /app/var
 
 USER surveyless
 VOLUME ["/app/var"]

@@ -8,6 +8,8 @@ PORT ?= 8000
 # Every dependency (the app's and the test and bench extras') is pinned, with hashes, in
 # requirements.lock; the app itself is installed on top without resolving again.
 LOCK ?= requirements.lock
+# The app's own dependencies alone, at the same versions (the container image installs these).
+APP_LOCK ?= requirements-app.lock
 
 .PHONY: run test install install-test lint bench docs lock clean
 
@@ -48,7 +50,10 @@ lock:
 	$(PYTHON) -m venv "$$tools" && "$$tools/bin/pip" install --quiet uv && \
 	"$$tools/bin/uv" pip compile pyproject.toml --extra test --extra bench --generate-hashes \
 		--universal --python-version 3.11 --custom-compile-command "make lock" \
-		--annotation-style line --quiet -o $(LOCK)
+		--annotation-style line --quiet -o $(LOCK) && \
+	"$$tools/bin/uv" pip compile pyproject.toml -c $(LOCK) --generate-hashes \
+		--universal --python-version 3.11 --custom-compile-command "make lock" \
+		--annotation-style line --quiet -o $(APP_LOCK)
 
 clean:
 	rm -rf $(VENV) var test-artifacts .pytest_cache .mypy_cache .ruff_cache
