@@ -23,7 +23,11 @@ class SiteCreate(RequestModel):
     latitude_uncertainty_arcmin: float = Field(
         default=1.0, ge=0, le=60, description="how well the latitude is known (1′ ≈ 1 mile)"
     )
-    readout_device: ReadoutDevice = ReadoutDevice.synchro_bridge
+    readout_device: ReadoutDevice = Field(
+        default=ReadoutDevice.synchro_bridge,
+        strict=False,  # JSON carries the value: "synchro_bridge" or "angle_indicator"
+        description="synchro_bridge (10″) or angle_indicator (6′), thesis VI.C",
+    )
     table_model: str = Field(default="Société Genevoise PI-2", max_length=200)
     platform_model: str = Field(default="", max_length=200)
 
