@@ -164,14 +164,24 @@ def register_platform(
 
 
 def list_events(
-    session: Session, bench_id: int, *, after: int = 0, limit: int | None = None
+    session: Session,
+    bench_id: int,
+    *,
+    after: int = 0,
+    up_to: int | None = None,
+    limit: int | None = None,
 ) -> list[BenchEvent]:
-    """Events after sequence ``after``, oldest first, at most ``limit`` of them."""
+    """Events with ``after < sequence ≤ up_to``, oldest first, at most ``limit`` of them.
+
+    ``up_to`` pins a rebuild to the history its caller read (PostgreSQL's READ COMMITTED shows
+    each statement the events committed meanwhile)."""
     query = (
         select(BenchEvent)
         .where(BenchEvent.bench_id == bench_id, BenchEvent.sequence > after)
         .order_by(BenchEvent.sequence)
     )
+    if up_to is not None:
+        query = query.where(BenchEvent.sequence <= up_to)
     if limit is not None:
         query = query.limit(limit)
     return list(session.execute(query).scalars())

@@ -19,6 +19,7 @@ database gets a 503 with ``Retry-After`` (see :func:`is_database_busy` and ``app
 
 from __future__ import annotations
 
+import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -38,7 +39,6 @@ __all__ = [
     "is_database_busy",
     "make_engine",
     "make_session_factory",
-    "session_scope",
     "writing",
 ]
 
@@ -96,26 +96,20 @@ def _configure_sqlite(engine: Engine) -> None:
 
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Any) -> None:
-        write = connection.get_execution_options().get(_WRITE_OPTION, False)
+        statement = (
+            "BEGIN IMMEDIATE" if connection.get_execution_options().get(_WRITE_OPTION) else "BEGIN"
+        )
         # Straight to the driver: BEGIN is not a statement worth SQLAlchemy's execution
-        # pipeline, which would cost more than the rest of a token check.
-        connection.connection.driver_connection.execute("BEGIN IMMEDIATE" if write else "BEGIN")
+        # pipeline, which would cost more than the rest of a token check. SQLAlchemy does not
+        # wrap errors raised in this event, so a busy database is wrapped here, as it would be.
+        try:
+            connection.connection.driver_connection.execute(statement)
+        except sqlite3.Error as exc:
+            raise OperationalError(statement, None, exc) from exc
 
 
 def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(bind=engine, expire_on_commit=False)
-
-
-def session_scope(factory: sessionmaker[Session]) -> Iterator[Session]:
-    """Yield a session; roll back on error, always close."""
-    session = factory()
-    try:
-        yield session
-    except BaseException:
-        session.rollback()
-        raise
-    finally:
-        session.close()
 
 
 def end_read(session: Session) -> None:

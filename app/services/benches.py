@@ -193,7 +193,9 @@ def _read_rows(session: Session, record: BenchRecord, *, use_snapshots: bool) ->
         )
         if snapshot is not None and snapshot_chain is not None:
             start, state, chain = snapshot.sequence, snapshot.state, snapshot_chain
-    events = store.list_events(session, record.id, after=start) if start < target else []
+    events = (
+        store.list_events(session, record.id, after=start, up_to=target) if start < target else []
+    )
     return _Rows(start=start, state=state, chain_hash=chain, events=events)
 
 
@@ -435,7 +437,11 @@ def act(
                         raise _Overtaken()
                     event = _append(session, record, action, params, computed, actor)
             except (_Overtaken, IntegrityError):
-                _check_expected(expected_sequence, computed.sequence)
+                if expected_sequence is not None:  # another action landed after it was read
+                    raise Stale(
+                        f"expected_sequence {expected_sequence} is stale: another action was "
+                        "stored on this bench meanwhile; reload the bench and try again"
+                    ) from None
                 time.sleep(random.uniform(0, _BACKOFF_S * 2**attempt))
                 continue
             return _applied(record, event, computed)

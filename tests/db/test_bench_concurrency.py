@@ -136,3 +136,38 @@ def test_same_expected_sequence_one_wins(factory: sessionmaker[Session], bench_i
             .all()
         )
         assert count == 1
+
+
+def test_expected_sequence_holds_when_another_action_lands_mid_read(
+    factory: sessionmaker[Session],
+    bench_id: int,
+    monkeypatch: pytest.MonkeyPatch,
+    processes: str,
+) -> None:
+    """Another process stores an event after this action read the bench's sequence but before
+    it read the events (PostgreSQL's READ COMMITTED shows each statement what was committed
+    meanwhile): the action, sent with the sequence it saw, must get 409, not be stored on top."""
+    from app.db import benches as store
+
+    if processes == "one_process":
+        pytest.skip("the rival is another process: within one, the bench lock serialises them")
+
+    with factory() as session:
+        act(session, bench_id, action="read_compass", params={}, actor="a")
+    state_cache.clear()  # make the action read the events
+    real = store.list_events
+    interfered = []
+
+    def list_events_after_a_rival(*args: object, **kwargs: object) -> object:
+        if not interfered:
+            interfered.append(True)
+            with factory() as rival:
+                act(rival, bench_id, action="tap_barrel", params={"direction": "cw"}, actor="b")
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(store, "list_events", list_events_after_a_rival)
+    with factory() as session, pytest.raises(Stale):
+        act(session, bench_id, action="read_compass", params={}, actor="a", expected_sequence=1)
+    assert interfered
+    with factory() as session:
+        assert [e.sequence for e in real(session, bench_id)] == [1, 2]
