@@ -25,9 +25,12 @@ install-test: install
 run: install
 	$(BIN)/surveyless serve --demo --host $(HOST) --port $(PORT)
 
-## Install and run every test (browser tests skip without Chromium, except in CI).
+## Install and run every test (browser tests skip without Chromium, except in CI), in parallel
+## on up to 4 cores (pytest-xdist; each worker has its own databases, the browser tests share
+## one worker). TEST_ARGS= runs them in one process.
+TEST_ARGS ?= -n auto --maxprocesses 4 --dist loadgroup
 test: install-test
-	$(BIN)/pytest
+	$(BIN)/pytest $(TEST_ARGS)
 
 lint: install-test
 	$(BIN)/ruff check .

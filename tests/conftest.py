@@ -8,6 +8,10 @@ which test computations and use the database only to log in; they run on SQLite 
 test runs inside its own transaction, rolled back at the end
 (``join_transaction_mode="create_savepoint"``).
 
+``make test`` runs the suite in parallel with pytest-xdist (``-n auto --dist loadgroup``): each
+worker has its own temporary directory (SQLite files) and its own PostgreSQL database
+(:func:`postgres_url`), and the browser tests share one worker and one Chromium.
+
 Also set here, for the whole suite: cheap argon2 parameters (tests only; production keeps
 argon2-cffi's defaults) and the Hypothesis profiles — ``ci`` (no deadline, derandomised; loaded
 when ``CI`` is set) and ``dev`` (no deadline: this machine is shared and noisy). Set
@@ -25,7 +29,7 @@ import pytest
 from argon2 import PasswordHasher
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
-from sqlalchemy import Engine, text
+from sqlalchemy import Engine, create_engine, make_url, text
 from sqlalchemy.orm import Session
 
 from app.config import Settings
@@ -59,6 +63,13 @@ hypothesis.settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if IN
 use_password_hasher(PasswordHasher(time_cost=1, memory_cost=8, parallelism=1))
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under ``--dist loadgroup``, keep the browser tests on one worker (one Chromium)."""
+    for item in items:
+        if item.get_closest_marker("browser"):
+            item.add_marker(pytest.mark.xdist_group("browser"))
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """Run storage tests on SQLite and PostgreSQL; the others once, on SQLite."""
     if "database_url" not in metafunc.fixturenames:
@@ -76,18 +87,54 @@ def _reset_postgres(url: str) -> None:
     engine.dispose()
 
 
+def _admin_engine(url: str) -> Engine:
+    base = make_url(url)
+    if base.drivername == "postgresql":
+        base = base.set(drivername="postgresql+psycopg")
+    return create_engine(base, isolation_level="AUTOCOMMIT")
+
+
+@pytest.fixture(scope="session")
+def postgres_url() -> Iterator[str]:
+    """The PostgreSQL database of this test process, with an empty schema.
+
+    Run alone, the suite uses the database ``SURVEYLESS_TEST_POSTGRES_URL`` names (its schema
+    reset). Under pytest-xdist each worker gets its own database beside it,
+    ``<name>_<worker id>`` (e.g. ``surveyless_test_gw0``), created here and dropped at the end.
+    """
+    pg = os.environ.get(PG_URL_ENV)
+    if not pg:
+        if IN_CI:
+            pytest.fail(f"{PG_URL_ENV} must be set in CI: PostgreSQL tests may not skip")
+        pytest.skip(f"PostgreSQL tests skipped: set {PG_URL_ENV} to run them")
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if not worker:
+        _reset_postgres(pg)
+        yield pg
+        return
+    base = make_url(pg)
+    name = f"{base.database or 'surveyless'}_{worker}".lower()
+    drop = text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+    admin = _admin_engine(pg)
+    try:
+        with admin.connect() as conn:
+            conn.execute(drop)  # left over from an interrupted run
+            conn.execute(text(f'CREATE DATABASE "{name}"'))
+        try:
+            yield base.set(database=name).render_as_string(hide_password=False)
+        finally:
+            with admin.connect() as conn:
+                conn.execute(drop)
+    finally:
+        admin.dispose()
+
+
 @pytest.fixture(scope="session")
 def database_url(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> str:
     if request.param == "sqlite":
         url = f"sqlite:///{tmp_path_factory.mktemp('db') / 'test.db'}"
     else:
-        pg = os.environ.get(PG_URL_ENV)
-        if not pg:
-            if IN_CI:
-                pytest.fail(f"{PG_URL_ENV} must be set in CI: PostgreSQL tests may not skip")
-            pytest.skip(f"PostgreSQL tests skipped: set {PG_URL_ENV} to run them")
-        url = pg
-        _reset_postgres(url)
+        url = request.getfixturevalue("postgres_url")
     upgrade(url)
     return url
 
