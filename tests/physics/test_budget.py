@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from app.physics.budget import BIAS_AND_DRIFT_TERMS, TERM_EQUATIONS, ErrorBudget, error_budget
 from app.physics.earth import earth_model
@@ -103,37 +103,34 @@ def test_lambda_n_split_between_east_and_azimuth_gyro(lat, ln, gains) -> None:
     assert abs(via_east[1]) <= 1e-9 * abs(via_east[2]) + 1e-300  # 5.39
 
 
+def _flow(a: np.ndarray, bu: np.ndarray, x0: np.ndarray, t: float) -> np.ndarray:
+    """x(t) of ẋ = A x + B u from x0, exactly: the augmented matrix exponential (Van Loan).
+
+    exp(t [[A, Bu], [0, 0]]) [x0; 1] = [x(t); 1] (Padé with scaling and squaring, no linear
+    solve of A x + B u = 0). The gyrocompass loop has a triple (defective) pole at −1/τ, which
+    made a Radau integration at rtol 1e-12 take seconds per latitude; this is exact.
+    """
+    n = a.shape[0]
+    m = np.zeros((n + 1, n + 1))
+    m[:n, :n], m[:n, n] = a, bu
+    return (expm(m * t) @ np.append(x0, 1.0))[:n]
+
+
 @pytest.mark.parametrize("lat", [-63.0, -12.5, 0.0, 40.0, 84.0])
-def test_steady_state_is_the_end_of_a_numerical_integration(lat: float) -> None:
-    """Independent of the linear solve: integrate ẋ = A x + B u for 60 gyrocompass τ."""
+def test_steady_state_is_the_end_of_the_response(lat: float) -> None:
+    """Independent of the linear solve: ẋ = A x + B u from the initial errors for 60 τ."""
     gains = design_loop_gains(earth_model(), 10.0, 300.0)
     sources = ErrorSources.from_api_units(initial_azimuth_error_deg=2.0, initial_tilt_arcmin=10.0)
     b = error_budget(lat, sources, gains)
     u = loop_inputs(lat, sources, gains.earth)
     m = east_west_gyrocompass_model(lat, gains)
     x0 = np.array([0.0, sources.initial_tilt_east_west_rad, sources.initial_azimuth_rad])
-    sol = solve_ivp(
-        lambda t, x: m.a @ x + u.east_west,
-        (0.0, 18000.0),
-        x0,
-        method="Radau",
-        rtol=1e-12,
-        atol=1e-16,
-        jac=m.a,
-    )
-    assert sol.y[2, -1] / ARCMIN_RAD == pytest.approx(_sums(b)[2], rel=1e-6)
-    assert sol.y[1, -1] / ARCSEC_RAD == pytest.approx(_sums(b)[1], rel=1e-6)
+    x = _flow(m.a, u.east_west, x0, 18000.0)
+    assert x[2] / ARCMIN_RAD == pytest.approx(_sums(b)[2], rel=1e-6)
+    assert x[1] / ARCSEC_RAD == pytest.approx(_sums(b)[1], rel=1e-6)
     mn = north_south_level_model(gains)
-    sol = solve_ivp(
-        lambda t, x: mn.a @ x + u.north_south,
-        (0.0, 1000.0),
-        np.array([0.0, sources.initial_tilt_north_south_rad]),
-        method="Radau",
-        rtol=1e-12,
-        atol=1e-16,
-        jac=mn.a,
-    )
-    assert sol.y[1, -1] / ARCSEC_RAD == pytest.approx(_sums(b)[0], rel=1e-6)
+    x = _flow(mn.a, u.north_south, np.array([0.0, sources.initial_tilt_north_south_rad]), 1000.0)
+    assert x[1] / ARCSEC_RAD == pytest.approx(_sums(b)[0], rel=1e-6)
 
 
 @settings(max_examples=60)
