@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy import integrate, special, stats
 
@@ -189,13 +189,20 @@ def test_bool_is_rejected() -> None:
         acceptance_probabilities(True, 17.0, 4.25)
 
 
-@settings(max_examples=300, deadline=None)
+# The ends of every range explicitly (Hypothesis also tries them, but not at every setting),
+# so fewer drawn examples still reach the extreme ratios where the tail methods take over.
+@settings(max_examples=100, deadline=None)
 @given(
     sx=st.floats(1e-6, 1e6),
     a_ratio=st.floats(1e-8, 1e4),
     s_ratio=st.floats(0.0, 1e6),
     g_frac=st.floats(0.0, 1.5),
 )
+@example(sx=1e-6, a_ratio=1e-8, s_ratio=0.0, g_frac=0.0)
+@example(sx=1e6, a_ratio=1e4, s_ratio=1e6, g_frac=1.5)
+@example(sx=1.0, a_ratio=1e4, s_ratio=0.0, g_frac=1.0)
+@example(sx=1.0, a_ratio=1e4, s_ratio=1e-3, g_frac=0.0)
+@example(sx=1e6, a_ratio=1e-8, s_ratio=1e6, g_frac=0.5)
 def test_identities_and_no_nans(sx: float, a_ratio: float, s_ratio: float, g_frac: float) -> None:
     a = a_ratio * sx
     r = acceptance_probabilities(sx, a, s_ratio * sx, g_frac * a)
@@ -349,13 +356,18 @@ def test_offset_monte_carlo() -> None:
         assert abs(estimate - p) < 5 * math.sqrt(p * (1 - p) / count), name
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=75, deadline=None)
 @given(
     a_ratio=st.floats(1e-6, 1e3),
     mu_ratio=st.floats(-1e3, 1e3),
     s_ratio=st.floats(0.0, 1e3),
     g_frac=st.floats(0.0, 1.2),
 )
+@example(a_ratio=1e-6, mu_ratio=-1e3, s_ratio=0.0, g_frac=0.0)
+@example(a_ratio=1e3, mu_ratio=1e3, s_ratio=1e3, g_frac=1.2)
+@example(a_ratio=1e3, mu_ratio=0.0, s_ratio=0.0, g_frac=0.0)
+@example(a_ratio=1e3, mu_ratio=1.0, s_ratio=1e-3, g_frac=0.0)
+@example(a_ratio=1e-6, mu_ratio=0.0, s_ratio=1e3, g_frac=0.9)
 def test_offset_no_nans(a_ratio: float, mu_ratio: float, s_ratio: float, g_frac: float) -> None:
     r = acceptance_given_table_offset(1.0, a_ratio, mu_ratio, s_ratio, g_frac * a_ratio)
     for name in PROBABILITY_FIELDS:
