@@ -103,15 +103,19 @@ def test_power_orbit_equals_repeated_products(n: int, d: int) -> None:
 
 @given(st.integers(1, 3000), st.floats(0.01, 2.0), st.floats(-0.5, -0.01))
 def test_constant_input_response_against_expm_per_sample(n: int, dt: float, lam: float) -> None:
-    """A defective (Jordan block) matrix: compare with expm(A t_k) evaluated sample by sample."""
+    """A defective (Jordan block) matrix: compare with e^(A t_k) evaluated sample by sample."""
     a = np.array([[lam, 1.0, 0.0], [0.0, lam, 1.0], [0.0, 0.0, lam]])
     b = np.array([0.3, -0.2, 1.0])
     x0 = np.array([1.0, 2.0, -1.0])
     x = constant_input_response(a, b, x0, dt, n)
     xss = -np.linalg.solve(a, b)
+    nilpotent = a - lam * np.eye(3)
     for k in sorted({0, min(1, n - 1), n // 3, n // 2, n - 1}):
         # x(t) = x_ss + e^(At)(x0 − x_ss); x_ss ~ 1/λ³ is large, so allow its rounding.
-        ref = xss + expm(a * k * dt) @ (x0 - xss)
+        # e^(At) of the Jordan block λI + N in closed form: e^(λt) (I + N t + N² t²/2).
+        t = k * dt
+        exp_at = math.exp(lam * t) * (np.eye(3) + nilpotent * t + nilpotent @ nilpotent * t**2 / 2)
+        ref = xss + exp_at @ (x0 - xss)
         np.testing.assert_allclose(x[k], ref, rtol=0, atol=1e-12 * max(1.0, np.max(np.abs(xss))))
         # The augmented exponential evaluated once at t_k (no doubling).
         m = np.zeros((4, 4))
