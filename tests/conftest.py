@@ -50,6 +50,7 @@ PASSWORD = "correct-horse-battery"
 SQLITE_ONLY_MODULES = frozenset(
     {
         "tests/api/test_analysis_api.py",
+        "tests/api/test_analysis_docs.py",
         "tests/web/test_analysis_pages.py",
     }
 )
