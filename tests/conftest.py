@@ -32,7 +32,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import Engine, create_engine, make_url, text
 from sqlalchemy.orm import Session
 
-from app.config import Settings
+from app.config import Settings, resolve_secret_key
 from app.db.migrate import downgrade, upgrade
 from app.db.models import Role, User
 from app.db.session import make_engine
@@ -172,15 +172,37 @@ def settings(database_url: str, tmp_path: Path) -> Settings:
     )
 
 
+@pytest.fixture(scope="session")
+def _apps() -> dict[str, FastAPI]:
+    """One app per database for the whole session (see :func:`app`)."""
+    return {}
+
+
 @pytest.fixture
-def app(settings: Settings, engine: Engine, db: Session) -> FastAPI:
-    application = create_app(settings, engine=engine)
+def app(
+    settings: Settings, engine: Engine, db: Session, _apps: dict[str, FastAPI]
+) -> Iterator[FastAPI]:
+    """The app on this test's database session, with this test's settings.
+
+    Built once per database and reused, as a server reuses it for every request: FastAPI
+    compiles its routes on an app's first request (~0.2 s, which per test was a large part of
+    the suite). Its whole state is set here for each test (settings, secret key, the session
+    override), and the override is removed afterwards. Each test still has its own client
+    (cookies), transaction and settings.
+    """
+    application = _apps.get(settings.database_url)
+    if application is None:
+        application = _apps[settings.database_url] = create_app(settings, engine=engine)
+    assert application.state.engine is engine
+    application.state.settings = settings
+    application.state.secret_key = resolve_secret_key(settings)
 
     def _db() -> Iterator[Session]:
         yield db
 
-    application.dependency_overrides[get_db] = _db
-    return application
+    application.dependency_overrides = {get_db: _db}
+    yield application
+    application.dependency_overrides = {}
 
 
 @pytest.fixture
