@@ -12,12 +12,14 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.db.audit import append_audit
 from app.db.bench_models import BenchRecord
 from app.db.benches import insert_bench, register_platform
 from app.db.models import ReadoutDevice, Role, Site
-from app.db.session import writing
+from app.db.session import end_read, writing
 from app.db.sites import insert_site
-from app.db.users import create_user, get_user_by_username
+from app.db.users import get_user_by_username
+from app.services.accounts import add_user
 from app.sim import SIMULATION_VERSION
 
 __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
@@ -49,17 +51,16 @@ DEMO_USERS = (
 def seed_demo(session: Session) -> list[DemoLogin]:
     """Create whatever of the demo data is missing (idempotent); return the demo logins.
 
-    One write transaction, at start-up: the demo's own fixed values need no validation.
+    The users through the accounts service (their passwords hashed outside any transaction);
+    the site, bench and shelf in one write transaction (the demo's fixed values need no
+    validation). A demo bench stored by another simulation version, which this server cannot
+    replay, is renamed aside and a new one made.
     """
-    with writing(session):
-        _seed(session)
-    return list(DEMO_USERS)
-
-
-def _seed(session: Session) -> None:
     for login in DEMO_USERS:
-        if get_user_by_username(session, login.username) is None:
-            create_user(
+        exists = get_user_by_username(session, login.username) is not None
+        end_read(session)
+        if not exists:
+            add_user(
                 session,
                 username=login.username,
                 password=login.password,
@@ -67,6 +68,12 @@ def _seed(session: Session) -> None:
                 full_name=login.full_name,
                 actor="demo",
             )
+    with writing(session):
+        _seed(session)
+    return list(DEMO_USERS)
+
+
+def _seed(session: Session) -> None:
     if (
         session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one_or_none()
         is None
@@ -84,6 +91,19 @@ def _seed(session: Session) -> None:
     bench = session.execute(
         select(BenchRecord).where(BenchRecord.name == DEMO_BENCH_NAME)
     ).scalar_one_or_none()
+    if bench is not None and bench.simulation_version != SIMULATION_VERSION:
+        old_name = f"{DEMO_BENCH_NAME} (simulation version {bench.simulation_version})"
+        bench.name = old_name
+        session.flush()
+        append_audit(
+            session,
+            actor="demo",
+            action="bench.rename",
+            entity="benches",
+            entity_id=bench.id,
+            content={"name": old_name, "reason": "stored by another simulation version"},
+        )
+        bench = None
     if bench is None:
         bench = insert_bench(
             session,

@@ -13,6 +13,7 @@ from urllib.parse import quote
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
@@ -45,11 +46,11 @@ UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 
 
 async def get_db(request: Request) -> AsyncIterator[Session]:
-    """The request's database session.
+    """The request's database session (no connection is taken until it is first used).
 
-    The dependencies of this module are ``async``: FastAPI runs a synchronous dependency in a
-    worker thread, and each such hop costs more than the work these do (create a session, one
-    indexed lookup); the handler itself still runs in a worker thread when it is synchronous.
+    The dependencies of this module are ``async``, so FastAPI does not hop to a worker thread
+    for each of them; the one database lookup they make (the token or the session cookie) runs
+    in a worker thread, so the event loop never waits on the database or the pool.
     """
     session: Session = request.app.state.session_factory()
     try:
@@ -99,12 +100,23 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = resolve_token(session, token.strip())
+    user = await run_in_threadpool(_token_user, session, token.strip())
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
-    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
     request.state.user = user
     return user
+
+
+def _token_user(session: Session, token: str) -> Principal | None:
+    user = resolve_token(session, token)
+    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
+    return user
+
+
+def _live_session(session: Session, cookie: str) -> WebSession | None:
+    record = resolve_session(session, cookie)
+    end_read(session)  # never hold the database while the page computes
+    return record
 
 
 ApiUser = Annotated[Principal, Depends(api_user)]
@@ -147,12 +159,11 @@ class PageAuthInfo:
 
 async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
     cookie = request.cookies.get(SESSION_COOKIE)
-    record = resolve_session(session, cookie) if cookie else None
+    record = await run_in_threadpool(_live_session, session, cookie) if cookie else None
     if record is None:
         target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
         raise LoginRequired(quote(target, safe="/?=&"))
     info = PageAuthInfo(user=record.user, web_session=record)
-    end_read(session)  # see api_user: never hold the database while the page computes
     request.state.user = Principal.of(record.user)
     request.state.csrf_token = record.csrf_token
     return info
@@ -211,7 +222,7 @@ async def csrf_guard(request: Request, session: SessionDep) -> None:
     session_cookie = request.cookies.get(SESSION_COOKIE)
     expected: str | None = None
     if session_cookie:
-        record = resolve_session(session, session_cookie)
+        record = await run_in_threadpool(_live_session, session, session_cookie)
         if record is not None:
             expected = record.csrf_token
     if expected is None:

@@ -1,5 +1,5 @@
 """Error responses, in one place: every client mistake gets a clear message and the right
-status, never a 500.
+status (a 500 means a server fault, logged).
 
 - Validation errors keep FastAPI's ``detail`` list (``loc``, ``msg``, ``type``) and add a
   one-line ``message`` naming each field and what is allowed (``app/schemas/messages.py``).
@@ -27,7 +27,6 @@ from app.db.session import is_database_busy
 from app.deps import CsrfError, LoginRequired, PageForbidden
 from app.schemas.messages import body_models_of, jsonable_errors, validation_message
 from app.services.errors import (
-    Busy,
     Conflict,
     DomainError,
     Forbidden,
@@ -63,8 +62,6 @@ def status_for(exc: DomainError) -> int:
         return 403
     if isinstance(exc, Conflict):
         return 409
-    if isinstance(exc, Busy):
-        return 503
     if isinstance(exc, Unauthenticated):
         return 401
     if isinstance(exc, Throttled):
@@ -123,11 +120,7 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(DomainError)
     async def _domain(request: Request, exc: DomainError) -> Response:
-        headers = None
-        if isinstance(exc, Busy):
-            headers = {"Retry-After": str(exc.retry_after_s)}
-        elif isinstance(exc, Throttled):
-            headers = {"Retry-After": str(exc.wait_s)}
+        headers = {"Retry-After": str(exc.wait_s)} if isinstance(exc, Throttled) else None
         return _respond(request, status_for(exc), exc.message, headers=headers)
 
     @app.exception_handler(ValueError)

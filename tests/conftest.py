@@ -36,10 +36,11 @@ from app.config import Settings, resolve_secret_key
 from app.db.migrate import downgrade, upgrade
 from app.db.models import Role, User
 from app.db.session import make_engine
-from app.db.users import create_token, create_user
+from app.db.users import create_token
 from app.deps import get_db
 from app.main import create_app
 from app.security import use_password_hasher
+from app.services.accounts import add_user
 
 IN_CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
 PG_URL_ENV = "SURVEYLESS_TEST_POSTGRES_URL"
@@ -212,9 +213,7 @@ def client(app: FastAPI) -> Iterator[TestClient]:
 
 
 def make_user(db: Session, username: str, role: Role = Role.technician) -> User:
-    user = create_user(db, username=username, password=PASSWORD, role=role)
-    db.commit()
-    return user
+    return add_user(db, username=username, password=PASSWORD, role=role)
 
 
 @pytest.fixture

@@ -9,11 +9,15 @@ from app.db.audit import append_audit
 from app.db.models import ReadoutDevice, Site
 from app.db.users import Identity
 
-__all__ = ["get_site_by_name", "insert_site", "list_sites"]
+__all__ = ["get_site", "get_site_by_name", "insert_site", "list_sites"]
 
 
 def list_sites(session: Session) -> list[Site]:
     return list(session.execute(select(Site).order_by(Site.name)).scalars())
+
+
+def get_site(session: Session, site_id: int) -> Site | None:
+    return session.get(Site, site_id)
 
 
 def get_site_by_name(session: Session, name: str) -> Site | None:

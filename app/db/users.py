@@ -16,19 +16,17 @@ from sqlalchemy.orm import Session, contains_eager
 from app.db.audit import append_audit
 from app.db.base import utcnow
 from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
-from app.security import hash_password, hash_token, new_token, verify_password
+from app.security import hash_token, new_token
 
 __all__ = [
     "USERNAME_PATTERN",
     "Identity",
     "Principal",
-    "UserExistsError",
-    "authenticate",
     "count_users",
     "create_session",
     "create_token",
-    "create_user",
     "get_user_by_username",
+    "insert_user",
     "login_wait_s",
     "record_login_attempt",
     "resolve_session",
@@ -41,10 +39,6 @@ USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
 MIN_PASSWORD_LENGTH = 8
 
 
-class UserExistsError(ValueError):
-    pass
-
-
 def count_users(session: Session) -> int:
     return int(session.execute(select(func.count()).select_from(User)).scalar_one())
 
@@ -53,31 +47,18 @@ def get_user_by_username(session: Session, username: str) -> User | None:
     return session.execute(select(User).where(User.username == username)).scalar_one_or_none()
 
 
-def create_user(
+def insert_user(
     session: Session,
     *,
     username: str,
-    password: str,
+    password_hash: str,
     role: Role,
     full_name: str = "",
     actor: str | None = None,
 ) -> User:
-    """Create a user with an argon2 password hash.
-
-    Raises
-    ------
-    UserExistsError
-        When the username is taken.
-    ValueError
-        When the password is shorter than 8 characters.
-    """
-    if len(password) < MIN_PASSWORD_LENGTH:
-        raise ValueError(f"password must have at least {MIN_PASSWORD_LENGTH} characters")
-    if get_user_by_username(session, username) is not None:
-        raise UserExistsError(f"user {username!r} already exists")
-    user = User(
-        username=username, full_name=full_name, password_hash=hash_password(password), role=role
-    )
+    """Insert a user row (with its audit entry). The service has checked the name and hashed
+    the password (argon2 is slow: never inside a write transaction)."""
+    user = User(username=username, full_name=full_name, password_hash=password_hash, role=role)
     session.add(user)
     session.flush()
     append_audit(
@@ -88,14 +69,6 @@ def create_user(
         entity_id=user.id,
         content={"username": username, "role": role.value, "full_name": full_name},
     )
-    return user
-
-
-def authenticate(session: Session, username: str, password: str) -> User | None:
-    user = get_user_by_username(session, username)
-    ok = verify_password(user.password_hash if user else None, password)
-    if not ok or user is None or not user.is_active:
-        return None
     return user
 
 

@@ -19,6 +19,7 @@ from app.db.base import utcnow
 from app.db.models import ApiToken, Role, User
 from app.db.session import end_read, writing
 from app.db.users import Identity
+from app.security import hash_password, verify_password
 from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthenticated
 
 __all__ = [
@@ -48,9 +49,11 @@ def user_count(session: Session) -> int:
 
 def _check_new_user(username: str, password: str) -> None:
     if not re.fullmatch(USERNAME_PATTERN, username):
-        raise Invalid("username: 1 to 64 letters, digits, dots, dashes or underscores")
+        raise Invalid(
+            "username: 1 to 64 letters, digits, dots, dashes or underscores", field="username"
+        )
     if len(password) < MIN_PASSWORD_LENGTH:
-        raise Invalid(f"password: at least {MIN_PASSWORD_LENGTH} characters")
+        raise Invalid(f"password: at least {MIN_PASSWORD_LENGTH} characters", field="password")
 
 
 def add_user(
@@ -72,13 +75,14 @@ def add_user(
         The username is taken.
     """
     _check_new_user(username, password)
+    password_hash = hash_password(password)  # argon2: slow, so before the write lock
     with writing(session):
         if store.get_user_by_username(session, username) is not None:
             raise Conflict(f"username: user {username!r} already exists")
-        return store.create_user(
+        return store.insert_user(
             session,
             username=username,
-            password=password,
+            password_hash=password_hash,
             role=role,
             full_name=full_name,
             actor=actor,
@@ -94,11 +98,16 @@ def setup_first_admin(session: Session, *, username: str, full_name: str, passwo
         Users exist already: the first run is over.
     """
     _check_new_user(username, password)
+    password_hash = hash_password(password)  # argon2: slow, so before the write lock
     with writing(session):
         if store.count_users(session) > 0:
             raise Conflict("the first administrator exists already; log in instead")
-        return store.create_user(
-            session, username=username, password=password, role=Role.admin, full_name=full_name
+        return store.insert_user(
+            session,
+            username=username,
+            password_hash=password_hash,
+            role=Role.admin,
+            full_name=full_name,
         )
 
 
@@ -139,8 +148,10 @@ def log_in(
             f"Too many failed logins for {username!r} from this address. Try again in {wait_text}.",
             wait_s=wait,
         )
-    user = store.authenticate(session, username, password)  # argon2: outside the write lock
-    end_read(session)
+    candidate = store.get_user_by_username(session, username)
+    end_read(session)  # argon2 is slow: no transaction is open while it runs
+    ok = verify_password(candidate.password_hash if candidate else None, password)
+    user = candidate if ok and candidate is not None and candidate.is_active else None
     with writing(session):
         store.record_login_attempt(
             session, username=username, address=address, succeeded=user is not None
@@ -189,7 +200,9 @@ def issue_token(
 ) -> store.IssuedToken:
     """Issue an API token; the plain token is in the result, once."""
     if expires_in_days is not None and not 1 <= expires_in_days <= 3650:
-        raise Invalid("expires_in_days: a whole number of days from 1 to 3650")
+        raise Invalid(
+            "expires_in_days: a whole number of days from 1 to 3650", field="expires_in_days"
+        )
     expires = utcnow() + timedelta(days=expires_in_days) if expires_in_days else None
     with writing(session):
         return store.create_token(session, user=user, label=label, expires_at=expires, actor=actor)

@@ -30,8 +30,8 @@ from sqlalchemy.orm import Session
 from sqlalchemy.orm.attributes import set_committed_value
 
 from app.db import benches as store
+from app.db import sites as site_store
 from app.db.bench_models import BenchEvent, BenchRecord
-from app.db.models import Site
 from app.db.session import end_read, writing
 from app.schemas.benches import (
     MAX_SEED,
@@ -130,17 +130,16 @@ class _StateCache:
 
 state_cache = _StateCache(_CACHE_SIZE)
 
-_bench_locks: dict[int, threading.Lock] = {}
-_bench_locks_guard = threading.Lock()
+#: A fixed set of locks, a bench's chosen by its id: memory does not grow with the number of
+#: benches; two benches sharing a lock only wait for each other's (short) actions.
+_BENCH_LOCKS = tuple(threading.Lock() for _ in range(64))
 
 
 @contextmanager
 def _serialised(bench_id: int) -> Iterator[None]:
     """Actions on one bench from this process one at a time (no wasted recomputation); other
     processes are serialised by the compare-and-set on the bench's sequence."""
-    with _bench_locks_guard:
-        lock = _bench_locks.setdefault(bench_id, threading.Lock())
-    with lock:
+    with _BENCH_LOCKS[bench_id % len(_BENCH_LOCKS)]:
         yield
 
 
@@ -321,8 +320,8 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
     Invalid
         The site does not exist, or the configuration cannot be simulated.
     """
-    if body.site_id is not None and session.get(Site, body.site_id) is None:
-        raise Invalid(f"site_id: no site with id {body.site_id}")
+    if body.site_id is not None and site_store.get_site(session, body.site_id) is None:
+        raise Invalid(f"site_id: no site with id {body.site_id}", field="site_id")
     seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
     record = BenchRecord(
         name=body.name,
@@ -334,7 +333,7 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
     try:
         Bench.new(store.bench_config(record))
     except ValueError as exc:
-        raise Invalid(str(exc)) from None
+        raise Invalid(str(exc), field="latitude_deg") from None
     with writing(session):
         created = store.insert_bench(
             session,

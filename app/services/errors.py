@@ -8,7 +8,6 @@ to show by the error's type, never by its text.
 from __future__ import annotations
 
 __all__ = [
-    "Busy",
     "Conflict",
     "DomainError",
     "Forbidden",
@@ -34,7 +33,15 @@ class NotFound(DomainError):
 
 
 class Invalid(DomainError):
-    """The input cannot be accepted; the message names the field and what is allowed (→ 422)."""
+    """The input cannot be accepted; the message names the field and what is allowed (→ 422).
+
+    ``field`` names the input at fault, when one is, so that a form can show the message beside
+    it without reading the message's text.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 class Forbidden(DomainError):
@@ -55,14 +62,6 @@ class Stale(Conflict):
     def __init__(self, message: str, *, current: int | None = None) -> None:
         super().__init__(message)
         self.current = current
-
-
-class Busy(DomainError):
-    """The database could not be had in time; the same request may succeed shortly (→ 503)."""
-
-    def __init__(self, message: str, *, retry_after_s: int = 1) -> None:
-        super().__init__(message)
-        self.retry_after_s = retry_after_s
 
 
 class Unauthenticated(DomainError):

@@ -15,8 +15,8 @@ Limits
   azimuth also the ±1′ floor the latitude error sets on any alignment by the platforms
   (thesis V.D, VI.E).
 
-Every limit taken from :mod:`app.sim` is read in :func:`spec_limits` only (one place to re-point
-when the constants are consolidated there).
+Every limit comes from :mod:`app.sim.limits` (:data:`app.sim.SPEC_LIMITS` and
+:data:`app.sim.FACILITY_SPEC`), the one source of the thesis's tables.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ from app.sim import FACILITY_SPEC, SPEC_LIMITS
 
 __all__ = [
     "TABLE_AZIMUTH_FLOOR_ARCMIN",
-    "TABLE_SPEC_ARCSEC",
+    "TABLE_AZIMUTH_SPEC_ARCSEC",
+    "TABLE_LEVEL_SPEC_ARCSEC",
     "GradeRow",
     "SpecLimits",
     "Verdict",
@@ -40,9 +41,10 @@ __all__ = [
 
 Verdict = Literal["pass", "fail", "not_measurable"]
 
-#: The tilt-table facility specification, level and azimuth, arcsec (thesis I: "aligned to
-#: within ± 30 arc seconds in both level and azimuth").
-TABLE_SPEC_ARCSEC = FACILITY_SPEC["table_azimuth_arcsec"].value
+#: The tilt-table facility specification, arcsec (thesis I: "aligned to within ± 30 arc seconds
+#: in both level and azimuth").
+TABLE_AZIMUTH_SPEC_ARCSEC = FACILITY_SPEC["table_azimuth_arcsec"].value
+TABLE_LEVEL_SPEC_ARCSEC = FACILITY_SPEC["table_level_arcsec"].value
 #: The azimuth floor of an alignment by the platforms: latitude known to about 1 mile ≈ 1′
 #: (thesis V.D, VI.E).
 TABLE_AZIMUTH_FLOOR_ARCMIN = FACILITY_SPEC["table_azimuth_floor_arcmin"].value
@@ -57,9 +59,9 @@ class SpecLimits:
     gyro_drift_azimuth_deg_per_h: float
 
 
-def spec_limits(model: str | None = None) -> SpecLimits:
+def spec_limits() -> SpecLimits:
     """The Table I/II limits a platform is graded against (:data:`app.sim.SPEC_LIMITS`, the one
-    source). Every simulated model is built to those tables, so ``model`` selects nothing yet.
+    source; every simulated model is built to those tables).
 
     Examples
     --------
@@ -67,7 +69,6 @@ def spec_limits(model: str | None = None) -> SpecLimits:
     >>> round(limits.accel_bias_g, 12), round(limits.gyro_drift_level_deg_per_h, 12)
     (1e-05, 0.02)
     """
-    del model
     return SpecLimits(
         accel_bias_g=SPEC_LIMITS["accel_bias_g"].value,
         gyro_drift_level_deg_per_h=SPEC_LIMITS["gyro_drift_level_deg_per_h"].value,
@@ -156,15 +157,14 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
     truth
         ``accel_bias_g`` ({axis: g or None}), ``gyro_drift_deg_per_h`` ({gyro: °/h or None}),
         ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` ({axis: ″}) and
-        ``platform`` (its ``model`` selects the spec sheet), as :meth:`app.sim.Bench.truth`.
+        ``platform``, as :meth:`app.sim.Bench.truth`.
 
     Returns
     -------
     list of GradeRow
         Accelerometer biases, gyro drifts, the table azimuth (spec and floor), the table level.
     """
-    platform = truth.get("platform") or {}
-    limits = spec_limits(platform.get("model") if isinstance(platform, Mapping) else None)
+    limits = spec_limits()
     items: list[_Item] = []
     for axis, value in (truth.get("accel_bias_g") or {}).items():
         items.append(
@@ -203,7 +203,7 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
             "Table azimuth misalignment",
             azimuth_error,
             "′",
-            TABLE_SPEC_ARCSEC / 60.0,
+            TABLE_AZIMUTH_SPEC_ARCSEC / 60.0,
             "facility spec (thesis I)",
             "Meets the facility spec in azimuth.",
             "Realign the table in azimuth (thesis VI.B).",
@@ -226,7 +226,7 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
                 f"Table level {_level_label(axis)}",
                 value,
                 "″",
-                TABLE_SPEC_ARCSEC,
+                TABLE_LEVEL_SPEC_ARCSEC,
                 "facility spec (thesis I)",
                 "Meets the facility spec in level.",
                 "Relevel by spirit-level reversal (thesis VI.B).",

@@ -10,13 +10,20 @@ from app.db.users import Identity
 from app.schemas.sites import SiteCreate, SitePublic
 from app.services.errors import Conflict
 
-__all__ = ["create_site", "list_sites"]
+__all__ = ["create_site", "get_site", "list_sites"]
 
 
 def list_sites(session: Session) -> list[SitePublic]:
     data = [SitePublic.model_validate(s) for s in store.list_sites(session)]
     end_read(session)
     return data
+
+
+def get_site(session: Session, site_id: int) -> SitePublic | None:
+    """The site, or None when there is none with that id."""
+    site = store.get_site(session, site_id)
+    end_read(session)
+    return SitePublic.model_validate(site) if site is not None else None
 
 
 def create_site(session: Session, body: SiteCreate, *, actor: Identity) -> SitePublic:
@@ -29,7 +36,7 @@ def create_site(session: Session, body: SiteCreate, *, actor: Identity) -> SiteP
     """
     with writing(session):
         if store.get_site_by_name(session, body.name) is not None:
-            raise Conflict(f"name: a site named {body.name!r} already exists")
+            raise Conflict(f"a site named {body.name!r} already exists")
         site = store.insert_site(
             session,
             name=body.name,

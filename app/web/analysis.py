@@ -18,6 +18,7 @@ from typing import Any
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
+from starlette.concurrency import run_in_threadpool
 
 from app.deps import PageUser, csrf_guard
 from app.physics import defaults
@@ -612,23 +613,25 @@ async def calculator_result(request: Request, slug: str, user: PageUser) -> Resp
         raw = form.get(key)
         if isinstance(raw, str):
             values[key] = raw[:100]
-    from starlette.concurrency import run_in_threadpool
+    def compute_and_render() -> Response:
+        context = _evaluate(calc, values)
+        return render(
+            request,
+            f"analysis/{calc.slug}.html",
+            {
+                "title": calc.title,
+                "calc": calc,
+                "values": values,
+                **context,
+                "plots": _plots(context),
+            },
+            status_code=200 if context["result"] is not None else 422,
+            hx_block="result",
+        )
 
-    context = await run_in_threadpool(_evaluate, calc, values)
-    status = 200 if context["result"] is not None else 422
-    return render(
-        request,
-        f"analysis/{calc.slug}.html",
-        {
-            "title": calc.title,
-            "calc": calc,
-            "values": values,
-            **context,
-            "plots": _plots(context),
-        },
-        status_code=status,
-        hx_block="result",
-    )
+    # The computation and the render (a long time response is megabytes of plot data) run in
+    # a worker thread, never on the event loop.
+    return await run_in_threadpool(compute_and_render)
 
 
 def _plots(context: dict[str, Any]) -> dict[str, dict[str, Any]]:

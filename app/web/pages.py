@@ -127,8 +127,10 @@ def sites_create(
             )
             sites.create_site(session, body, actor=user)
             return RedirectResponse("/sites", status_code=303)
-        except (Conflict, Invalid) as exc:
-            errors["name"] = exc.message.removeprefix("name: ")
+        except Conflict as exc:  # the one conflict: the name is taken
+            errors["name"] = exc.message
+        except Invalid as exc:
+            errors[exc.field or "name"] = exc.message
     return _sites_page(request, session, errors=errors, values=values, status_code=422)
 
 

@@ -30,11 +30,10 @@ def _row(rows: list[GradeRow], quantity: str, limit: float | None = None) -> Gra
 
 def test_limits_are_the_thesis_tables() -> None:
     # Table I zero stability 0.00001 g; Table II short-term drift 0.02 °/h level, 0.03 °/h azimuth
-    limits = spec_limits("LN-12")
+    limits = spec_limits()
     assert limits.accel_bias_g == pytest.approx(1e-5, rel=1e-9)
     assert limits.gyro_drift_level_deg_per_h == pytest.approx(0.02, rel=1e-9)
     assert limits.gyro_drift_azimuth_deg_per_h == pytest.approx(0.03, rel=1e-9)
-    assert spec_limits("no-such-model") == spec_limits(None) == limits
 
 
 @pytest.mark.parametrize(

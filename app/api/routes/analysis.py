@@ -32,10 +32,10 @@ from app.services import analysis as svc
 
 router = APIRouter(prefix="/analysis", tags=["analysis"])
 
-# Calculators that answer in well under a millisecond run on the event loop: a worker-thread
-# hop (and a second one for serialising a synchronous handler's response) costs more than they
-# do. The longer ones (time responses, the small-angle comparison, the acceptance curve) run in
-# the thread pool so that they never hold up other requests.
+# Calculators whose work is bounded at about a millisecond whatever their input run on the
+# event loop: a worker-thread hop (and a second one for serialising a synchronous handler's
+# response) costs more than they do. Those whose cost grows with their input (time responses,
+# the small-angle comparison, the curves) run in the thread pool, never holding up others.
 
 
 @router.post("/loop-gains", response_model=LoopGainsOut, summary="Loop gains (5.65–5.70)")
@@ -113,7 +113,7 @@ def acceptance_curve(_user: ApiUser, body: AcceptanceCurveIn | None = None) -> A
     response_model=PlatformsRequiredCurveOut,
     summary="Half-interval of the mean against n per confidence (Figures 19–20)",
 )
-async def platforms_required_curve(
+def platforms_required_curve(
     _user: ApiUser, body: PlatformsRequiredCurveIn | None = None
 ) -> PlatformsRequiredCurveOut:
     return svc.compute_platforms_required_curve(body or PlatformsRequiredCurveIn())

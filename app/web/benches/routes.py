@@ -24,11 +24,12 @@ from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
 from app.csvout import csv_response
-from app.db.models import Role, Site, User
+from app.db.models import Role, User
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
 from app.physics.earth import PRESETS
 from app.schemas.benches import MAX_SEED, BenchCreate
+from app.schemas.sites import SitePublic
 from app.services import bench_views
 from app.services import benches as svc
 from app.services import sites as site_service
@@ -312,11 +313,13 @@ def benches_create(
         "site_id": site_id,
     }
     errors: dict[str, str] = {}
-    site: Site | None = None
+    site: SitePublic | None = None
     if site_id.strip():
         raw_site = site_id.strip()
         site = (
-            session.get(Site, int(raw_site)) if raw_site.isdigit() and len(raw_site) < 10 else None
+            site_service.get_site(session, int(raw_site))
+            if raw_site.isdigit() and len(raw_site) < 10
+            else None
         )
         if site is None:
             errors["site_id"] = "Choose a site from the list, or none."
@@ -344,6 +347,5 @@ def benches_create(
             record = svc.create_bench(session, body, actor=user.username)
             return RedirectResponse(f"/benches/{record.id}", status_code=303)
         except Invalid as exc:
-            key = exc.message.split(":", 1)[0] if ":" in exc.message else "latitude_deg"
-            errors[key if key in values else "latitude_deg"] = exc.message
+            errors[exc.field if exc.field in values else "latitude_deg"] = exc.message
     return _benches_page(request, session, errors=errors, values=values, status_code=422)
