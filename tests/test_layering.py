@@ -85,6 +85,8 @@ def _imports(module: str, path: Path) -> list[str]:
                 names.append(".".join([*base, node.module] if node.module else base))
             elif node.module:
                 names.append(node.module)
+                # ``from app import web`` imports the module app.web
+                names += [f"{node.module}.{alias.name}" for alias in node.names]
     return names
 
 
@@ -118,10 +120,19 @@ def test_module_respects_its_layer(module: str, path: Path) -> None:
     assert not bad, f"{module} ({layer}) imports {bad}: DESIGN.md §2 forbids it"
 
 
-def test_rules_catch_a_violation(tmp_path: Path) -> None:
-    """The checker itself: a services module importing fastapi is caught."""
+@pytest.mark.parametrize(
+    "source",
+    [
+        "from fastapi import HTTPException\n",
+        "from app.web import templating\n",
+        "from app import web\n",
+        "import starlette.responses\n",
+        "from ..api import routes\n",
+    ],
+)
+def test_rules_catch_a_violation(tmp_path: Path, source: str) -> None:
+    """The checker itself: each of these in a services module is a violation."""
     fake = tmp_path / "x.py"
-    fake.write_text("from fastapi import HTTPException\nfrom app.web import templating\n")
-    names = _imports("app.services.x", fake)
-    assert "fastapi" in names and "app.web" in names
-    assert _layer("app.services.x") == "app.services"
+    fake.write_text(source)
+    with pytest.raises(AssertionError, match="DESIGN.md"):
+        test_module_respects_its_layer("app.services.x", fake)

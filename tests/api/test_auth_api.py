@@ -76,3 +76,19 @@ def test_audit_verify_endpoint(client: TestClient, db: Session, technician: User
     assert body["ok"] is True
     assert body["entries"] >= 2  # the user and the token
     assert body["first_bad_entry"] is None
+
+
+def test_a_deactivated_users_token_and_session_are_refused_at_once(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    from tests.conftest import login
+
+    headers = bearer(db, technician)
+    login(client, "tech")
+    assert client.get("/api/v1/me", headers=headers).status_code == 200
+    assert client.get("/benches").status_code == 200
+    technician.is_active = False
+    db.commit()
+    assert client.get("/api/v1/me", headers=headers).status_code == 401
+    page = client.get("/benches")
+    assert page.status_code == 303 and page.headers["location"].startswith("/login")
