@@ -134,5 +134,5 @@ def test_rules_catch_a_violation(tmp_path: Path, source: str) -> None:
     """The checker itself: each of these in a services module is a violation."""
     fake = tmp_path / "x.py"
     fake.write_text(source)
-    with pytest.raises(AssertionError, match="DESIGN.md"):
+    with pytest.raises(AssertionError, match=r"DESIGN\.md"):
         test_module_respects_its_layer("app.services.x", fake)
