@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator, Callable, Coroutine
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 from urllib.parse import quote
 
 from fastapi import Depends, HTTPException, Request, status
@@ -38,6 +38,8 @@ __all__ = [
     "require_page_role",
 ]
 
+_T = TypeVar("_T")
+
 SESSION_COOKIE = "surveyless_session"
 CSRF_COOKIE = "surveyless_csrf"
 CSRF_FIELD = "csrf_token"
@@ -49,8 +51,8 @@ async def get_db(request: Request) -> AsyncIterator[Session]:
     """The request's database session (no connection is taken until it is first used).
 
     The dependencies of this module are ``async``, so FastAPI does not hop to a worker thread
-    for each of them; the one database lookup they make (the token or the session cookie) runs
-    in a worker thread, so the event loop never waits on the database or the pool.
+    for each of them; their one database lookup (the token or the session cookie) runs where
+    it cannot hold up the event loop (:func:`_on_loop_if_local`).
     """
     session: Session = request.app.state.session_factory()
     try:
@@ -100,11 +102,24 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = await run_in_threadpool(_token_user, session, token.strip())
+    user = await _on_loop_if_local(session, _token_user, session, token.strip())
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
     request.state.user = user
     return user
+
+
+async def _on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) -> _T:
+    """Run one short indexed lookup: on the event loop for SQLite, in a worker thread otherwise.
+
+    A SQLite read is a local read that never waits for a writer (WAL), and the pool holds a
+    connection for every worker thread and the loop (``app.db.session.POOL_CAPACITY``), so the
+    loop never waits there; a worker-thread hop would cost more than the lookup. A PostgreSQL
+    lookup is a network round trip (and the server may be unreachable): never on the loop.
+    """
+    if session.get_bind().dialect.name == "sqlite":
+        return fn(*args)
+    return await run_in_threadpool(fn, *args)
 
 
 def _token_user(session: Session, token: str) -> Principal | None:
@@ -159,7 +174,7 @@ class PageAuthInfo:
 
 async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
     cookie = request.cookies.get(SESSION_COOKIE)
-    record = await run_in_threadpool(_live_session, session, cookie) if cookie else None
+    record = await _on_loop_if_local(session, _live_session, session, cookie) if cookie else None
     if record is None:
         target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
         raise LoginRequired(quote(target, safe="/?=&"))
@@ -222,7 +237,7 @@ async def csrf_guard(request: Request, session: SessionDep) -> None:
     session_cookie = request.cookies.get(SESSION_COOKIE)
     expected: str | None = None
     if session_cookie:
-        record = await run_in_threadpool(_live_session, session, session_cookie)
+        record = await _on_loop_if_local(session, _live_session, session, session_cookie)
         if record is not None:
             expected = record.csrf_token
     if expected is None:

@@ -4,8 +4,11 @@ offline API docs (Swagger UI served from ``static/vendor``, never a CDN).
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from typing import Any
 
+import anyio.to_thread
 from fastapi import Depends, FastAPI, Request
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
@@ -14,7 +17,7 @@ from sqlalchemy import Engine
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings, resolve_secret_key
-from app.db.session import make_engine, make_session_factory
+from app.db.session import WORKER_THREADS, make_engine, make_session_factory
 from app.deps import SessionDep, page_auth
 from app.errors import install_error_handlers
 
@@ -117,6 +120,13 @@ async def _empty_receive() -> Message:
     return {"type": "http.disconnect"}
 
 
+@asynccontextmanager
+async def _lifespan(_app: FastAPI) -> AsyncIterator[None]:
+    # The pool is sized for exactly these threads and the event loop (app.db.session).
+    anyio.to_thread.current_default_thread_limiter().total_tokens = WORKER_THREADS
+    yield
+
+
 def create_app(settings: Settings | None = None, *, engine: Engine | None = None) -> FastAPI:
     """Build the ASGI app for ``settings`` (default: from the environment).
 
@@ -126,6 +136,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     settings = settings or get_settings()
     secret_key = resolve_secret_key(settings)
     app = FastAPI(
+        lifespan=_lifespan,
         title="Surveyless",
         version="0.1.0",
         description=DESCRIPTION,

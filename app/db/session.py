@@ -32,9 +32,11 @@ from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.orm import Session, sessionmaker
 
 __all__ = [
+    "POOL_CAPACITY",
     "POOL_SIZE",
     "POOL_TIMEOUT_S",
     "SQLITE_BUSY_TIMEOUT_S",
+    "WORKER_THREADS",
     "end_read",
     "is_database_busy",
     "make_engine",
@@ -42,11 +44,16 @@ __all__ = [
     "writing",
 ]
 
-#: Connections kept open: one per server worker thread that may hold one at a time (AnyIO's
-#: thread pool runs 40 synchronous handlers at once; transactions are short, so fewer suffice).
+#: Connections kept open between bursts (transactions are short, so fewer than the threads).
 POOL_SIZE = 20
+#: Every thread that can hold a connection at once: AnyIO's 40 worker threads (a request holds
+#: at most one) and the event loop (SQLite token and session lookups), so under a burst no
+#: request waits for a connection and the loop never does.
+POOL_CAPACITY = 40 + 1  # WORKER_THREADS + the loop
+#: Worker threads for synchronous handlers (AnyIO's default, set explicitly by the app).
+WORKER_THREADS = POOL_CAPACITY - 1
 #: Extra connections opened under a burst, closed again when it has passed.
-POOL_MAX_OVERFLOW = 20
+POOL_MAX_OVERFLOW = POOL_CAPACITY - POOL_SIZE
 #: How long a request waits for a free connection before it gets a 503.
 POOL_TIMEOUT_S = 10.0
 #: How long a SQLite writer waits for another writer's lock before it gets a 503.

@@ -613,6 +613,7 @@ async def calculator_result(request: Request, slug: str, user: PageUser) -> Resp
         raw = form.get(key)
         if isinstance(raw, str):
             values[key] = raw[:100]
+
     def compute_and_render() -> Response:
         context = _evaluate(calc, values)
         return render(
