@@ -25,8 +25,11 @@ __all__ = [
     "count_users",
     "create_session",
     "create_token",
+    "get_token",
     "get_user_by_username",
     "insert_user",
+    "list_tokens",
+    "list_users",
     "login_wait_s",
     "record_login_attempt",
     "resolve_session",
@@ -37,6 +40,23 @@ __all__ = [
 
 USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
 MIN_PASSWORD_LENGTH = 8
+
+
+def list_users(session: Session) -> list[User]:
+    return list(session.execute(select(User).order_by(User.username)).scalars())
+
+
+def list_tokens(session: Session, user_id: int) -> list[ApiToken]:
+    """A user's tokens, newest first."""
+    return list(
+        session.execute(
+            select(ApiToken).where(ApiToken.user_id == user_id).order_by(ApiToken.id.desc())
+        ).scalars()
+    )
+
+
+def get_token(session: Session, token_id: int) -> ApiToken | None:
+    return session.get(ApiToken, token_id)
 
 
 def count_users(session: Session) -> int:

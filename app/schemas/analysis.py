@@ -168,6 +168,14 @@ class ErrorBudgetOut(ApiModel):
     azimuth: AzimuthBudgetOut
 
 
+def _checked_samples(duration_s: float, sample_interval_s: float) -> int:
+    """The number of samples of a time response (a ValueError naming the field when the
+    interval exceeds the duration)."""
+    if sample_interval_s > duration_s:
+        raise ValueError(f"sample_interval_s: must not exceed duration_s ({duration_s:g} s)")
+    return sample_count(duration_s, sample_interval_s)
+
+
 class AlignmentResponseIn(ErrorBudgetIn):
     initial_tilt_arcmin: float = Field(default=defaults.INITIAL_TILT_ARCMIN, ge=-600, le=600)
     duration_s: float = Field(default=7200.0, ge=1, le=864000)
@@ -176,11 +184,7 @@ class AlignmentResponseIn(ErrorBudgetIn):
 
     @model_validator(mode="after")
     def _sample_limit(self) -> Self:
-        if self.sample_interval_s > self.duration_s:
-            raise ValueError(
-                f"sample_interval_s: must not exceed duration_s ({self.duration_s:g} s)"
-            )
-        samples = sample_count(self.duration_s, self.sample_interval_s)
+        samples = _checked_samples(self.duration_s, self.sample_interval_s)
         if samples > MAX_RESPONSE_SAMPLES:
             raise ValueError(
                 f"sample_interval_s: duration_s / sample_interval_s gives {samples} samples; "
@@ -370,11 +374,7 @@ class SmallAngleIn(SitePlatformIn):
 
     @model_validator(mode="after")
     def _sample_limit(self) -> Self:
-        if self.sample_interval_s > self.duration_s:
-            raise ValueError(
-                f"sample_interval_s: must not exceed duration_s ({self.duration_s:g} s)"
-            )
-        samples = sample_count(self.duration_s, self.sample_interval_s)
+        samples = _checked_samples(self.duration_s, self.sample_interval_s)
         if samples > MAX_NONLINEAR_SAMPLES:
             raise ValueError(
                 f"sample_interval_s: the nonlinear model returns at most "

@@ -11,7 +11,6 @@ import re
 from dataclasses import dataclass
 from datetime import timedelta
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.db import users as store
@@ -181,11 +180,8 @@ def log_out(session: Session, cookie: str | None) -> None:
 
 
 def list_tokens(session: Session, user: Identity) -> list[ApiToken]:
-    rows = list(
-        session.execute(
-            select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
-        ).scalars()
-    )
+    """The user's tokens, newest first."""
+    rows = store.list_tokens(session, user.id)
     end_read(session)
     return rows
 
@@ -226,7 +222,7 @@ def revoke_own_token(session: Session, user: Identity, token_id: int) -> ApiToke
         ``user`` has no token with that id.
     """
     with writing(session):
-        record = session.get(ApiToken, token_id)
+        record = store.get_token(session, token_id)
         if record is None or record.user_id != user.id:
             raise NotFound(f"you have no token with id {token_id}")
         store.revoke_token(session, record, actor=user.username)
@@ -234,6 +230,6 @@ def revoke_own_token(session: Session, user: Identity, token_id: int) -> ApiToke
 
 
 def list_users(session: Session) -> list[User]:
-    rows = list(session.execute(select(User).order_by(User.username)).scalars())
+    rows = store.list_users(session)
     end_read(session)
     return rows

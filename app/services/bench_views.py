@@ -17,6 +17,7 @@ from typing import Any
 from sqlalchemy.orm import Session
 
 from app.db import benches as store
+from app.db import sites as site_store
 from app.db.bench_models import BenchRecord
 from app.db.models import Site
 from app.db.session import end_read
@@ -87,7 +88,7 @@ def bench_page_data(
     count = store.count_events(session, record.id)
     drift_run = store.last_event(session, record.id, "drift_run", sequence=drift_run_sequence)
     newest = store.latest_events_of(session, record.id, INSTRUMENT_ACTIONS.values())
-    site = session.get(Site, record.site_id) if record.site_id else None
+    site = site_store.get_site(session, record.site_id) if record.site_id else None
     public = bench_service.bench_public(session, record)  # ends the read transaction
     truth = bench_service.truth(session, record) if with_truth else None
     end_read(session)
