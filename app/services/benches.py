@@ -177,7 +177,9 @@ class _Rows:
 
 def _read_rows(session: Session, record: BenchRecord, *, use_snapshots: bool) -> _Rows:
     target = record.last_sequence
-    start, state, chain = 0, None, store.genesis_hash(store.bench_config(record))
+    start: int = 0
+    state: str | None = None
+    chain: str | None = None  # the genesis hash, computed only when the rebuild starts there
     cached = state_cache.get(record.id) if use_snapshots else None
     if (
         cached is not None
@@ -195,6 +197,8 @@ def _read_rows(session: Session, record: BenchRecord, *, use_snapshots: bool) ->
     events = (
         store.list_events(session, record.id, after=start, up_to=target) if start < target else []
     )
+    if chain is None:
+        chain = store.genesis_hash(store.bench_config(record))
     return _Rows(start=start, state=state, chain_hash=chain, events=events)
 
 
