@@ -13,8 +13,9 @@ from app.web.benches.formatting import format_hms, key_readings, params_text
 
 __all__ = ["LOG_ROWS", "LogRow", "instruments", "log_rows", "strip_chart"]
 
-#: Events shown on the page (the CSV has them all).
-LOG_ROWS = 100
+#: Events shown on the page, newest first (the CSV link has them all): enough to see the last
+#: few procedures' steps; each row costs its formatting and rendering on every page view.
+LOG_ROWS = 30
 
 
 @dataclass(frozen=True)
