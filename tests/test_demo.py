@@ -1,0 +1,44 @@
+"""The demo data: idempotent, and a demo bench stored by another simulation version (which the
+server cannot replay) is renamed aside and made anew, so `make run` always opens a usable bench."""
+
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.bench_models import BenchRecord
+from app.db.models import User
+from app.demo import DEMO_BENCH_NAME, DEMO_PLATFORM_SERIALS, DEMO_USERS, seed_demo
+from app.services import benches as bench_service
+from app.sim import SIMULATION_VERSION
+
+
+def _benches(db: Session) -> list[BenchRecord]:
+    return list(db.execute(select(BenchRecord).order_by(BenchRecord.id)).scalars())
+
+
+def test_seed_is_idempotent(db: Session) -> None:
+    seed_demo(db)
+    seed_demo(db)
+    benches = _benches(db)
+    assert [b.name for b in benches] == [DEMO_BENCH_NAME]
+    assert benches[0].simulation_version == SIMULATION_VERSION
+    users = {u.username for u in db.execute(select(User)).scalars()}
+    assert users == {login.username for login in DEMO_USERS}
+    view = bench_service.bench_public(db, benches[0])
+    assert sorted(p.serial for p in view.platforms_on_hand) == sorted(DEMO_PLATFORM_SERIALS)
+
+
+def test_a_demo_bench_of_another_simulation_version_is_made_anew(db: Session) -> None:
+    seed_demo(db)
+    old = _benches(db)[0]
+    old.simulation_version = 0  # as migration 0003 marks a bench stored before versions
+    db.commit()
+    seed_demo(db)
+    benches = _benches(db)
+    assert [b.name for b in benches] == [
+        f"{DEMO_BENCH_NAME} (simulation version 0)",
+        DEMO_BENCH_NAME,
+    ]
+    assert benches[1].simulation_version == SIMULATION_VERSION
+    bench_service.bench_public(db, benches[1])  # the new one can be replayed
