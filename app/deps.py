@@ -32,6 +32,7 @@ __all__ = [
     "PageUser",
     "SessionDep",
     "SettingsDep",
+    "cookie_session",
     "csrf_guard",
     "get_db",
     "require_api_role",
@@ -172,9 +173,16 @@ class PageAuthInfo:
     web_session: WebSession
 
 
-async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
+async def cookie_session(request: Request, session: Session) -> WebSession | None:
+    """The live browser session of the request's cookie (with its user), or None."""
     cookie = request.cookies.get(SESSION_COOKIE)
-    record = await _on_loop_if_local(session, _live_session, session, cookie) if cookie else None
+    if not cookie:
+        return None
+    return await _on_loop_if_local(session, _live_session, session, cookie)
+
+
+async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:
+    record = await cookie_session(request, session)
     if record is None:
         target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
         raise LoginRequired(quote(target, safe="/?=&"))
@@ -234,12 +242,8 @@ async def csrf_guard(request: Request, session: SessionDep) -> None:
     submitted = await _submitted_csrf(request)
     if not submitted:
         raise CsrfError()
-    session_cookie = request.cookies.get(SESSION_COOKIE)
-    expected: str | None = None
-    if session_cookie:
-        record = await _on_loop_if_local(session, _live_session, session, session_cookie)
-        if record is not None:
-            expected = record.csrf_token
+    record = await cookie_session(request, session)
+    expected: str | None = record.csrf_token if record is not None else None
     if expected is None:
         expected = request.cookies.get(CSRF_COOKIE)
     if not expected or not constant_time_equal(expected, submitted):

@@ -192,11 +192,9 @@ async def _require_any_auth(request: Request, session: Any) -> None:
     """The schema is for logged-in users and token holders alike."""
     from fastapi import HTTPException
 
-    from app.db.users import resolve_session
-    from app.deps import SESSION_COOKIE, api_user
+    from app.deps import api_user, cookie_session
 
-    cookie = request.cookies.get(SESSION_COOKIE)
-    if cookie and resolve_session(session, cookie) is not None:
+    if await cookie_session(request, session) is not None:
         return
     if request.headers.get("authorization"):
         await api_user(request, session, None)

@@ -6,10 +6,10 @@ Thin: converts the interface schemas to the physics/stats core's SI inputs and b
 from __future__ import annotations
 
 from app.physics import defaults
-from app.physics.budget import AzimuthBudget, ErrorBudget, LevelBudget, error_budget
+from app.physics.budget import ErrorBudget, error_budget
 from app.physics.earth import EarthModel, earth_model
 from app.physics.loops import ErrorSources, LoopGains, design_loop_gains, loop_roots
-from app.physics.readout import AxisReadoutError, readout_error_budget
+from app.physics.readout import readout_error_budget
 from app.physics.response import EndState, alignment_response, compare_rough_alignment
 from app.schemas.analysis import (
     AcceptanceCurveIn,
@@ -44,7 +44,6 @@ from app.schemas.analysis import (
     SmallAngleRowOut,
 )
 from app.stats.acceptance import (
-    AcceptanceResult,
     acceptance_curve,
     acceptance_given_table_offset,
     acceptance_probabilities,
@@ -145,30 +144,13 @@ def sources_for(
     )
 
 
-def _level_out(level: LevelBudget) -> LevelBudgetOut:
-    return LevelBudgetOut(
-        terms_arcsec=level.terms_arcsec,
-        rss_arcsec=level.rss_arcsec,
-        steady_state_arcsec=level.steady_state_arcsec,
-        variance_percent=level.variance_percent,
-    )
-
-
-def _azimuth_out(azimuth: AzimuthBudget) -> AzimuthBudgetOut:
-    return AzimuthBudgetOut(
-        terms_arcmin=azimuth.terms_arcmin,
-        rss_arcmin=azimuth.rss_arcmin,
-        steady_state_arcmin=azimuth.steady_state_arcmin,
-        variance_percent=azimuth.variance_percent,
-    )
-
-
 def budget_out(budget: ErrorBudget) -> ErrorBudgetOut:
     """The API shape of an error budget."""
+    # The response models read the budget's fields and properties by name (from_attributes).
     return ErrorBudgetOut(
-        level_north_south=_level_out(budget.level_north_south),
-        level_east_west=_level_out(budget.level_east_west),
-        azimuth=_azimuth_out(budget.azimuth),
+        level_north_south=LevelBudgetOut.model_validate(budget.level_north_south),
+        level_east_west=LevelBudgetOut.model_validate(budget.level_east_west),
+        azimuth=AzimuthBudgetOut.model_validate(budget.azimuth),
     )
 
 
@@ -202,18 +184,6 @@ def compute_alignment_response(params: AlignmentResponseIn) -> AlignmentResponse
         azimuth_arcmin=response.azimuth_arcmin.tolist(),
         samples=int(response.time_s.size),
         steady_state=budget_out(error_budget(params.latitude_deg, sources, gains)),
-    )
-
-
-def _risks(result: AcceptanceResult) -> AcceptanceRisks:
-    return AcceptanceRisks(
-        p_good=result.p_good,
-        p_accept=result.p_accept,
-        p_accept_and_good=result.p_accept_and_good,
-        p_accept_given_good=result.p_accept_given_good,
-        p_accept_given_bad=result.p_accept_given_bad,
-        false_accept=result.false_accept,
-        false_reject=result.false_reject,
     )
 
 
@@ -254,7 +224,7 @@ def compute_acceptance(params: AcceptanceIn) -> AcceptanceOut:
             if params.table_offset_sigma_arcmin is not None
             else table_sigma
         )
-        given = _risks(
+        given = AcceptanceRisks.model_validate(
             acceptance_given_table_offset(
                 params.platform_sigma_arcmin,
                 params.acceptance_limit_arcmin,
@@ -264,7 +234,7 @@ def compute_acceptance(params: AcceptanceIn) -> AcceptanceOut:
             )
         )
     return AcceptanceOut(
-        **_risks(result).model_dump(),
+        **AcceptanceRisks.model_validate(result).model_dump(),
         table_sigma_arcmin=result.table_sigma_arcmin,
         total_sigma_arcmin=result.total_sigma_arcmin,
         platforms_averaged=n,
@@ -290,19 +260,6 @@ def compute_platforms_required(params: PlatformsRequiredIn) -> PlatformsRequired
     )
 
 
-def _axis_out(axis: AxisReadoutError) -> AxisReadoutOut:
-    return AxisReadoutOut(
-        platform_alignment_arcmin=axis.platform_alignment_arcmin,
-        latitude_error_arcmin=axis.latitude_error_arcmin,
-        pickoff_synchro_arcmin=axis.pickoff_synchro_arcmin,
-        readout_device_arcmin=axis.readout_device_arcmin,
-        mounting_arcmin=axis.mounting_arcmin,
-        total_arcmin=axis.total_arcmin,
-        random_arcmin=axis.random_arcmin,
-        fixed_floor_arcmin=axis.fixed_floor_arcmin,
-    )
-
-
 def compute_readout_combination(params: ReadoutCombinationIn) -> ReadoutCombinationOut:
     """What a table aligned to one platform inherits, per readout device (thesis 6.3–6.4)."""
     budget = error_budget_for(params)
@@ -319,9 +276,9 @@ def compute_readout_combination(params: ReadoutCombinationIn) -> ReadoutCombinat
                 readout_device=r.readout_device,
                 readout_device_arcmin=r.azimuth.readout_device_arcmin,
                 level_arcmin=r.level_arcmin,
-                level_north_south=_axis_out(r.level_north_south),
-                level_east_west=_axis_out(r.level_east_west),
-                azimuth=_axis_out(r.azimuth),
+                level_north_south=AxisReadoutOut.model_validate(r.level_north_south),
+                level_east_west=AxisReadoutOut.model_validate(r.level_east_west),
+                azimuth=AxisReadoutOut.model_validate(r.azimuth),
             )
         )
     return ReadoutCombinationOut(devices=devices)

@@ -27,6 +27,7 @@ from app.csvout import csv_response
 from app.db.models import Role, User
 from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
+from app.physics.defaults import MAX_LATITUDE_DEG
 from app.physics.earth import PRESETS
 from app.schemas.benches import MAX_SEED, BenchCreate
 from app.schemas.sites import SitePublic
@@ -287,7 +288,10 @@ def _create_errors(exc: ValidationError) -> dict[str, str]:
             "greater_than_equal",
             "less_than_equal",
         ):
-            message = "Must be from -85 to 85: nearer the poles a platform cannot gyrocompass."
+            message = (
+                f"Must be from {-MAX_LATITUDE_DEG:g} to {MAX_LATITUDE_DEG:g}: nearer the poles "
+                "a platform cannot gyrocompass."
+            )
         errors.setdefault(name, message)
     return errors
 
