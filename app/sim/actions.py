@@ -354,6 +354,15 @@ _SPECS: tuple[ActionSpec, ...] = (
         "IV",
         subsystem="instruments",
     ),
+    ActionSpec(
+        "wait",
+        "Let time pass with nothing touched: the clock advances, the loops keep running and "
+        "the drifts keep acting (let a trim age or a loop settle).",
+        (ParamSpec("duration_s", "number", "Time to wait", "s", 1.0, 172800.0),),
+        None,
+        "VI.A.2",
+        subsystem="platform",
+    ),
 )
 
 ACTIONS: Mapping[str, ActionSpec] = MappingProxyType({s.name: s for s in _SPECS})

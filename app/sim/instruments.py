@@ -90,9 +90,23 @@ class DvmSpec:
 
     def read(self, true_v: float, rng: np.random.Generator) -> float:
         """One reading of a true voltage: noise, clipping to range, rounding to the resolution."""
+        return self.read_flagged(true_v, rng)[0]
+
+    def read_flagged(self, true_v: float, rng: np.random.Generator) -> tuple[float, bool]:
+        """One reading as :meth:`read` (the same draw) and whether the input was over range.
+
+        Beyond ±``range_v`` the display shows full scale with the over-range sign, as a DVM
+        does; the flag says the number shown is not the input.
+
+        Examples
+        --------
+        >>> DVM.read_flagged(-13.0, np.random.default_rng(0))
+        (-12.0, True)
+        """
         v = true_v + self.noise_sigma_v * float(rng.standard_normal())
+        over = abs(v) > self.range_v
         v = max(-self.range_v, min(self.range_v, v))
-        return quantize(v, self.resolution_v)
+        return quantize(v, self.resolution_v), over
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,12 @@ Spec values (thesis III.A, VI.B, VI.E)
 * three leveling screws at 0°, 120°, 240° (world; the leveling plate is installed with screw 1
   toward north, under the base's 0° line), on a 5.5 in radius, inside the 12⅝ in depth with
   0.8 in to spare; 0.5 mm per turn (one turn of screw 1 ≈ 8.2′ of tilt), ±10 turns;
+  backlash 0.02 turn (the play between the screw and its nut: after a reversal the first
+  0.02 turn does nothing, ≈ 10″ of tilt for screw 1, two vial divisions) and a resolution of
+  0.005 turn (the smallest turn a hand gives a knurled screw; a turn by less does nothing,
+  ≈ 2.5″ for screw 1, half a vial division). The plate is installed with every screw last
+  turned up (raised to take the plate's weight), so a first raise moves at once and a first
+  lowering first takes up the play (:func:`screw_rise_turns`);
 * barrel turned by hand: error σ = 1 % of the turn + 3′; a lead-hammer tap moves it by a
   random 0.3′–1.5′ in the tapped direction;
 * mounting repeatability ≤ 20″ (VI.E): uniform ±20″ about each axis, drawn at each mount.
@@ -59,6 +65,7 @@ __all__ = [
     "case_dcm",
     "draw_site",
     "level_dcm",
+    "screw_rise_turns",
     "screw_tilt_rad",
 ]
 
@@ -162,6 +169,11 @@ class TableSpec:
         Dimensions and the leveling screws' positions and lead.
     screw_range_turns : float
         Each screw moves ± this many turns.
+    screw_backlash_turns : float
+        Play between each leveling screw and its nut, turns: after a reversal of the direction
+        of turning, this much turn of the knob moves nothing (:func:`screw_rise_turns`).
+    screw_resolution_turns : float
+        Smallest turn a leveling screw can be given, turns: a turn by less does nothing.
     barrel_error_fraction : float
         1σ hand-rotation error as a fraction of the rotation.
     barrel_error_floor_rad : float
@@ -184,6 +196,8 @@ class TableSpec:
     installation_tilt_sigma_rad: float = 1.0 * ARCMIN_RAD
     geometry: TableGeometry = PI2_GEOMETRY
     screw_range_turns: float = 10.0
+    screw_backlash_turns: float = 0.02
+    screw_resolution_turns: float = 0.005
     barrel_error_fraction: float = 0.01
     barrel_error_floor_rad: float = 3.0 * ARCMIN_RAD
     tap_min_rad: float = 0.3 * ARCMIN_RAD
@@ -285,6 +299,44 @@ def screw_tilt_rad(
     h = np.asarray(turns, dtype=np.float64) * table.geometry.screw_pitch_m_per_turn
     _, gx, gy = inv @ h
     return float(-gy), float(gx)
+
+
+def screw_rise_turns(rise_turns: float, knob_turns: float, backlash_turns: float) -> float:
+    """Rise of a leveling screw after its knob moved to ``knob_turns`` (a play operator).
+
+    The screw's rise (turns of lead from installation, what tilts the plate) follows the knob
+    count within the play ``b``: rise ∈ [knob, knob + b] (installed last turned up: rise =
+    knob = 0, the thread bearing on the raising flank). Turning up past the bearing flank
+    raises the screw with the knob; reversing first crosses the play, then lowers it.
+
+    Parameters
+    ----------
+    rise_turns : float
+        Rise before the move, turns.
+    knob_turns : float
+        Knob count after the move, turns.
+    backlash_turns : float
+        Play, turns.
+
+    Returns
+    -------
+    float
+        Rise after the move, turns.
+
+    Examples
+    --------
+    >>> screw_rise_turns(0.0, 1.0, 0.02)  # raised: moves with the knob
+    1.0
+    >>> screw_rise_turns(1.0, 0.99, 0.02)  # reversed by less than the play: no move
+    1.0
+    >>> round(screw_rise_turns(1.0, 0.5, 0.02), 6)  # reversed by 0.5: 0.02 lost to the play
+    0.52
+    """
+    if rise_turns < knob_turns:
+        return float(knob_turns)
+    if rise_turns > knob_turns + backlash_turns:
+        return float(knob_turns + backlash_turns)
+    return float(rise_turns)
 
 
 def level_dcm(tilt_north_south_rad: float, tilt_east_west_rad: float) -> FloatArray:

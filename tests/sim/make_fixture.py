@@ -2,9 +2,10 @@
 
 The fixture (``tests/sim/fixtures/replay_bench.json``) is a stored bench: its configuration
 and seed, a realistic session of actions touching every subsystem (spirit-level reversal and
-leveling, compass and barrel, bias nulling, tilted reading, alignment, drift runs with the
-east-gyro slew, control transformer, synchros, unmount), the simulation version it was made
-with and the SHA-256 of the canonical JSON of every reading. ``tests/sim/test_fixture.py``
+leveling, a leveling-screw reversal and a turn below the screw's resolution, compass and
+barrel, bias nulling, tilted reading, alignment, waits while aligning and navigating, drift
+runs with the east-gyro slew, control transformer, synchros, unmount), the simulation version
+it was made with and the SHA-256 of the canonical JSON of every reading. ``tests/sim/test_fixture.py``
 replays the stored actions and fails when the readings change while
 :data:`app.sim.SIMULATION_VERSION` has not: bump the version, then run this script.
 
@@ -82,6 +83,12 @@ def _session() -> list[dict[str, Any]]:
     d("turn_leveling_screw", screw=1, turns=round(-rise_0 / arcsec_per_turn, 3))
     d("turn_leveling_screw", screw="b", turns=round(-rise_90 / arcsec_per_turn / 1.15, 3))
     d("read_spirit_level", azimuth_deg=0)
+    # Screw 3 up and back down (the reversal takes up the backlash), then a turn finer than
+    # the screw's resolution (does nothing).
+    d("turn_leveling_screw", screw=3, turns=0.25)
+    d("turn_leveling_screw", screw=3, turns=-0.25)
+    d("turn_leveling_screw", screw=3, turns=0.002)
+    d("read_spirit_level", azimuth_deg=0)
     # Rough azimuth by compass (IV), then a tap.
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=round(-((heading + 180.0) % 360.0 - 180.0), 1))
@@ -100,10 +107,12 @@ def _session() -> list[dict[str, Any]]:
     d("set_table", tilt_deg=0, azimuth_deg=0)
     # Align, navigate, drift runs and trims (VI.A.2), the east gyro slewed (6.1-6.2).
     d("align", duration_s=3 * 3600)
+    d("wait", duration_s=600)  # the loops keep aligning
     d("read_synchros")
     d("navigate")
     est = d("drift_run", gyro="north", duration_s=600)["drift_estimate_deg_per_h"]
     d("adjust_drift_pot", gyro="north", turns=round(-est / 0.1, 3))
+    d("wait", duration_s=900)  # let the trim age, navigating
     d("slew_azimuth", degrees=90)
     d("drift_run", gyro="east", duration_s=300)
     d("slew_azimuth", degrees=-90)

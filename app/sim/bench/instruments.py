@@ -143,7 +143,12 @@ def read_synchros(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generato
 
 
 def read_spirit_level(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
-    """Set the platen to an azimuth and read the spirit level along its 0° line (VII.A.2)."""
+    """Set the platen to an azimuth and read the spirit level along its 0° line (VII.A.2).
+
+    The platen stays where this sets it: the readings say its rotation before
+    (``platen_azimuth_before_deg``) and now (``platen_azimuth_deg``, also ``azimuth_deg``) and
+    whether it moved (``platen_moved``).
+    """
     s = rig.state
     if s.platform_serial is not None:
         raise ActionNotAllowed("read_spirit_level needs a clear platen: unmount_platform first")
@@ -151,12 +156,19 @@ def read_spirit_level(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Gene
         raise ActionNotAllowed(
             "read_spirit_level needs the platen at 0° tilt: set_table tilt_deg=0 first"
         )
+    before = s.platen_azimuth_set_deg
     az = set_platen_azimuth(rig, p["azimuth_deg"], rng)
     rig.advance(spec.time_s or 0.0)
     d = rig.case_dcm(mounted=False) @ np.array([1.0, 0.0, 0.0])
     rise = math.asin(max(-1.0, min(1.0, -float(d[2]))))
     div, off = SPIRIT_LEVEL.read(rise, rig.site.vial_zero_div, rng)
-    out: dict[str, Any] = {"azimuth_deg": az, "divisions": div}
+    out: dict[str, Any] = {
+        "azimuth_deg": az,
+        "divisions": div,
+        "platen_azimuth_deg": az,
+        "platen_azimuth_before_deg": before,
+        "platen_moved": az != before,
+    }
     if off is not None:
         out["off_scale"] = off
     return out

@@ -25,11 +25,14 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.physics.readiness import READY_FRACTION, alignment_ready_after_s
 from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed, ActionSpec
 from app.sim.bench.rig import LOOP_MODES, Rig
@@ -50,6 +53,7 @@ __all__ = [
     "adjust_bias_pot",
     "adjust_drift_pot",
     "align",
+    "alignment_readiness",
     "drift_run",
     "mount_platform",
     "navigate",
@@ -57,6 +61,7 @@ __all__ = [
     "set_mode",
     "slew_azimuth",
     "unmount_platform",
+    "wait",
 ]
 
 MAX_ROUGH_AZIMUTH_DEG: float = 10.0
@@ -136,6 +141,48 @@ def _switch_mode(rig: Rig, mode: str, action: str) -> None:
         s.mode = "navigate"
 
 
+# -- the platform's ready indication -------------------------------------------------------------
+
+
+@lru_cache(maxsize=8)
+def _ready_after_s(level_tau_s: float, gyrocompass_tau_s: float) -> float:
+    return float(math.ceil(alignment_ready_after_s(level_tau_s, gyrocompass_tau_s, READY_FRACTION)))
+
+
+def alignment_readiness(rig: Rig) -> dict[str, Any]:
+    """The platform's own "ready" indication: time in align against the design's settling time.
+
+    ``ready_after_s`` is the alignment time after which the designed transients of the level and
+    gyrocompass loops have decayed to :data:`~app.physics.readiness.READY_FRACTION` of the
+    rough alignment (:func:`app.physics.readiness.alignment_ready_after_s`, thesis IV, V.D,
+    5.65–5.70), rounded up to the second; ``time_in_align_s`` the time this run has spent in
+    align (0 outside a run); ``ready`` whether it is at least ``ready_after_s``. It depends only
+    on what the platform knows (its clock and its design), never on its true errors.
+    """
+    s = rig.state
+    g = rig.gains  # designed by design_loop_gains: both time constants are set
+    after = _ready_after_s(g.level_time_constant_s, g.gyrocompass_time_constant_s)
+    t = float(s.aligned_time_s) if s.mode in LOOP_MODES else 0.0
+    return {
+        "ready": s.mode in LOOP_MODES and t >= after,
+        "time_in_align_s": t,
+        "ready_after_s": after,
+    }
+
+
+def _navigate_readings(rig: Rig) -> Readings:
+    """Readiness when navigate is entered, with a warning when it is entered early."""
+    r = alignment_readiness(rig)
+    if not r["ready"]:
+        r["warning"] = (
+            f"navigating before the platform's ready indication: aligned "
+            f"{r['time_in_align_s']:.0f} s of the {r['ready_after_s']:.0f} s its loops need to "
+            "settle; the alignment errors have not settled (at the technician's risk: align "
+            "longer for a full alignment)"
+        )
+    return r
+
+
 # -- handlers -------------------------------------------------------------------------------------
 
 
@@ -175,15 +222,23 @@ def unmount_platform(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Gener
 def set_mode(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
     """Switch the platform mode (thesis IV, VI.A)."""
     _switch_mode(rig, p["mode"], spec.name)
+    out: Readings = {"mode": rig.state.mode}
+    if p["mode"] == "navigate":
+        out.update(_navigate_readings(rig))
     rig.advance(spec.time_s or 0.0)
-    return {"mode": rig.state.mode}
+    return out
 
 
 def navigate(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
-    """Switch an aligned platform to navigate (gyrocompass input removed)."""
+    """Switch an aligned platform to navigate (gyrocompass input removed).
+
+    Allowed before the platform's ready indication (at the technician's risk): the readings
+    then say ``ready: false`` and carry a ``warning`` (:func:`alignment_readiness`).
+    """
     _switch_mode(rig, "navigate", spec.name)
+    out: Readings = {"mode": "navigate", **_navigate_readings(rig)}
     rig.advance(spec.time_s or 0.0)
-    return {"mode": "navigate"}
+    return out
 
 
 def align(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
@@ -197,6 +252,7 @@ def align(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Re
         "duration_s": p["duration_s"],
         "aligned_time_s": s.aligned_time_s,
         "control_transformer_nulled": True,
+        **alignment_readiness(rig),
     }
 
 
@@ -352,7 +408,11 @@ def slew_azimuth(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
 def read_control_transformer(
     rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
 ) -> Readings:
-    """Read the azimuth control transformer output with the DVM (VI.A.2.c, Fig 18)."""
+    """Read the azimuth control transformer output with the DVM (VI.A.2.c, Fig 18).
+
+    ``over_range`` is True when the output is beyond the DVM's ±range (the reading then
+    shows full scale with the output's sign, not the output).
+    """
     rig.need_loops(spec.name)
     s = rig.state
     if s.ct_null_yaw_rad is None:
@@ -363,7 +423,27 @@ def read_control_transformer(
     k = rig.spec().control_transformer_v_per_rad
     volts = k * wrap_pi(s.ct_null_yaw_rad - rig.gimbal_angles()[0])
     volts += STRIP_CHART.noise_sigma_v * float(rng.standard_normal())
-    return {"volts": DVM.read(volts, rng), "v_per_deg": k * DEG_RAD}
+    shown, over = DVM.read_flagged(volts, rng)
+    return {
+        "volts": shown,
+        "v_per_deg": k * DEG_RAD,
+        "over_range": over,
+        "range_v": DVM.range_v,
+    }
+
+
+def wait(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Let ``duration_s`` pass with nothing touched: the clock advances, the loops keep running.
+
+    Whatever acts with time keeps acting (an aligning platform keeps aligning and its time in
+    align grows; a navigating one drifts); nothing is read or set.
+    """
+    rig.advance(float(p["duration_s"]))
+    s = rig.state
+    out: Readings = {"duration_s": float(p["duration_s"]), "mode": s.mode}
+    if s.mode in LOOP_MODES:
+        out.update(alignment_readiness(rig))
+    return out
 
 
 HANDLERS: Mapping[str, Handler] = {
@@ -377,5 +457,6 @@ HANDLERS: Mapping[str, Handler] = {
     "drift_run": drift_run,
     "slew_azimuth": slew_azimuth,
     "read_control_transformer": read_control_transformer,
+    "wait": wait,
 }
 """This subsystem's handlers by action name (bound to the specs in :mod:`app.sim.bench.handlers`)."""

@@ -146,7 +146,7 @@ class Rig:
 
     def tilt_rad(self) -> tuple[float, float]:
         """True leveling-plate tilt (θ_N, θ_E): installation plus the screws, rad."""
-        sn, se = screw_tilt_rad(self.state.screw_turns, self.table_spec)
+        sn, se = screw_tilt_rad(self.state.screw_rise_turns, self.table_spec)
         return (
             self.site.base_tilt_north_south_rad + sn,
             self.site.base_tilt_east_west_rad + se,

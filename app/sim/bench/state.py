@@ -177,7 +177,10 @@ class BenchState:
     barrel_scale_deg : float
         Barrel rotation ring reading, degrees.
     screw_turns : list of float
-        Leveling-screw positions, turns.
+        Leveling-screw knob counts (the turns given, summed, within the stops), turns.
+    screw_rise_turns : list of float
+        Leveling-screw rises since installation (what tilts the plate: the knob counts less
+        the play taken up, :func:`app.sim.table.screw_rise_turns`), turns.
     last_action, last_sequence, last_readings
         The last action applied and what it returned.
     """
@@ -201,6 +204,7 @@ class BenchState:
     barrel_turned_rad: float = 0.0
     barrel_scale_deg: float = 0.0
     screw_turns: list[float] = field(default_factory=zeros3)
+    screw_rise_turns: list[float] = field(default_factory=zeros3)
     last_action: str | None = None
     last_sequence: int | None = None
     last_readings: dict[str, Any] = field(default_factory=dict)
@@ -220,7 +224,7 @@ def copy_json(value: Any) -> Any:
 def copy_state(state: BenchState) -> BenchState:
     """Copy of the state for rollback (``last_readings`` is replaced, never mutated)."""
     out = copy.copy(state)
-    for name in ("mount_error_rad", "x_ns", "x_ew", "screw_turns"):
+    for name in ("mount_error_rad", "x_ns", "x_ew", "screw_turns", "screw_rise_turns"):
         setattr(out, name, list(getattr(state, name)))
     out.units = {
         k: UnitSettings(

@@ -12,8 +12,9 @@ Examples
 >>> from app.sim.bench.state import BenchConfig
 >>> rig = Rig(BenchConfig(latitude_deg=40.0, seed=1))
 >>> spec = ACTIONS["turn_leveling_screw"]
->>> turn_leveling_screw(rig, spec, {"screw": 2, "turns": 0.5}, np.random.default_rng(0))
-{'screw': 2, 'turns': 0.5, 'screw_turns': 0.5, 'at_stop': False}
+>>> r = turn_leveling_screw(rig, spec, {"screw": 2, "turns": 0.5}, np.random.default_rng(0))
+>>> r["screw_turns"], r["at_stop"], r["below_resolution"]
+(0.5, False, False)
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from app.sim.actions import ActionSpec, InvalidAction
 from app.sim.bench.rig import Rig
 from app.sim.geometry import wrap_pi
 from app.sim.instruments import quantize
+from app.sim.table import screw_rise_turns
 
 if TYPE_CHECKING:
     from app.sim.bench.handlers import Handler
@@ -108,18 +110,31 @@ def tap_barrel(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) 
 def turn_leveling_screw(
     rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
 ) -> Readings:
-    """Turn a leveling screw of the leveling plate (positive raises it; stops at the range)."""
+    """Turn a leveling screw of the leveling plate (positive raises it; stops at the range).
+
+    A turn smaller than the screw's resolution does nothing (``below_resolution``); the knob
+    count moves by the turn (within the stops) and the screw's rise follows it through the
+    play: after a reversal the first :attr:`~app.sim.table.TableSpec.screw_backlash_turns`
+    move nothing (:func:`app.sim.table.screw_rise_turns`; thesis VI.B, VII.A).
+    """
     s = rig.state
+    ts = rig.table_spec
     i = int(p["screw"]) - 1
-    lim = rig.table_spec.screw_range_turns
-    target = s.screw_turns[i] + float(p["turns"])
+    lim = ts.screw_range_turns
+    turns = float(p["turns"])
+    below = abs(turns) < ts.screw_resolution_turns
+    target = s.screw_turns[i] + (0.0 if below else turns)
     s.screw_turns[i] = float(max(-lim, min(lim, target)))
+    s.screw_rise_turns[i] = screw_rise_turns(
+        s.screw_rise_turns[i], s.screw_turns[i], ts.screw_backlash_turns
+    )
     rig.advance(spec.time_s or 0.0)
     return {
         "screw": i + 1,
-        "turns": float(p["turns"]),
+        "turns": turns,
         "screw_turns": s.screw_turns[i],
         "at_stop": s.screw_turns[i] != target,
+        "below_resolution": below,
     }
 
 

@@ -24,6 +24,7 @@ from app.physics.units import (
     DEG_RAD,
     STANDARD_GRAVITY_M_S2,
 )
+from app.sim.bench.platform import alignment_readiness
 from app.sim.bench.rig import LOOP_MODES, Rig
 from app.sim.bench.state import copy_json
 from app.sim.dynamics import world_inputs
@@ -63,6 +64,7 @@ def public_state(rig: Rig) -> dict[str, Any]:
             "serial": s.platform_serial,
             "mode": s.mode,
             "aligned_time_s": s.aligned_time_s,
+            **alignment_readiness(rig),
             "slewed_deg": s.slew_deg,
             "bias_pot_turns": dict(zip(ACCEL_AXES, st.bias_knob, strict=True)),
             "drift_pot_turns": dict(zip(GYRO_AXES, st.drift_knob, strict=True)),
@@ -79,6 +81,8 @@ def public_state(rig: Rig) -> dict[str, Any]:
             "tilt_deg": s.platen_tilt_set_deg,
             "barrel_scale_deg": s.barrel_scale_deg,
             "leveling_screw_turns": {str(i + 1): t for i, t in enumerate(s.screw_turns)},
+            "leveling_screw_backlash_turns": rig.table_spec.screw_backlash_turns,
+            "leveling_screw_resolution_turns": rig.table_spec.screw_resolution_turns,
         },
         "last_action": s.last_action,
         "last_sequence": s.last_sequence,
@@ -122,6 +126,7 @@ def truth(rig: Rig) -> dict[str, Any]:
             wrap_pi(s.platen_azimuth_rad - s.platen_azimuth_set_deg * DEG_RAD)
         ),
         "platen_tilt_error_arcsec": _arcsec(s.platen_tilt_rad - s.platen_tilt_set_deg * DEG_RAD),
+        "leveling_screw_rise_turns": {str(i + 1): t for i, t in enumerate(s.screw_rise_turns)},
         "platform": None,
     }
     if s.platform_serial is None:
