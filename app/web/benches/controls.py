@@ -41,6 +41,7 @@ ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "read_compass",
         ),
     ),
+    ("Clock", ("wait",)),
 )
 
 #: Input step and starting value of number parameters, by (action, parameter); others get
@@ -55,7 +56,8 @@ _PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
     ("read_spirit_level", "azimuth_deg"): {"step": 0.0001, "value": 0},
     ("adjust_bias_pot", "turns"): {"value": 0},
     ("adjust_drift_pot", "turns"): {"value": 0},
-    ("turn_leveling_screw", "turns"): {"value": 0},
+    ("turn_leveling_screw", "turns"): {"value": 0, "step": 0.001},
+    ("wait", "duration_s"): {"value": 600},
 }
 #: Parameters prefilled from the bench's state (its table settings): refreshed after every
 #: action (out of band), so they show the bench as it now is.
