@@ -177,8 +177,7 @@ def _navigate_readings(rig: Rig) -> Readings:
         r["warning"] = (
             f"navigating before the platform's ready indication: aligned "
             f"{r['time_in_align_s']:.0f} s of the {r['ready_after_s']:.0f} s its loops need to "
-            "settle; the alignment errors have not settled (at the technician's risk: align "
-            "longer for a full alignment)"
+            "settle (at the technician's risk: align longer for a full alignment)"
         )
     return r
 

@@ -45,7 +45,13 @@ _SUFFIX_UNITS = (  # longest first: "_v_per_s" is not "_s"
     ("_s", " s"),
     ("_turns", " turn"),
 )
-_KEY_UNITS = {"volts": " V", "divisions": " div", "turns": " turn", "v_per_deg": " V/°"}
+_KEY_UNITS = {
+    "volts": " V",
+    "divisions": " div",
+    "turns": " turn",
+    "v_per_deg": " V/°",
+    "range_v": " V",
+}
 _HIDDEN_READINGS = {"samples", "action_time_s"}
 
 
