@@ -12,5 +12,7 @@ Pure Python/numpy/scipy, SI units and radians inside. Modules:
 * :mod:`app.physics.response` — exact linear and nonlinear alignment time responses (and
   ``power_orbit``, the propagation the simulated bench uses too);
 * :mod:`app.physics.readout` — readout error combination (6.3–6.4, VI.E);
+* :mod:`app.physics.readiness` — the designed loops' transients in closed form and the
+  alignment time after which they have settled (a platform's "ready" indication, IV, V.D);
 * :mod:`app.physics.thesis` — printed-versus-computed values of V.D and VI.
 """

@@ -7,8 +7,8 @@ or the event sequence. Its mutable state is a small JSON-serialisable record
 (:meth:`Bench.to_snapshot`); a unit's true errors and the site's truth are redrawn from the
 seed when a bench is restored (:meth:`Bench.from_snapshot`).
 
-Simulated time advances only with actions: ``align`` and ``drift_run`` by their duration,
-every other action by the fixed time in :data:`app.sim.actions.ACTIONS`. While the loops run
+Simulated time advances only with actions: ``align``, ``drift_run`` and ``wait`` by their
+duration, every other action by the fixed time in :data:`app.sim.actions.ACTIONS`. While the loops run
 (align, navigate) the platform's errors evolve through every action
 (:mod:`app.sim.dynamics`, exact solutions of the physics loop models).
 
