@@ -354,6 +354,60 @@ _SPECS: tuple[ActionSpec, ...] = (
         "IV",
         subsystem="instruments",
     ),
+    # -- acceptance tests of a repaired platform (thesis VII.A) ------------------------------
+    ActionSpec(
+        "accel_scale_factor_test",
+        "Accelerometer scale factor test: with the platform caged to the case, set the table "
+        "(tilt lowers the 0° side; rotation clockwise) and read all three accelerometers with "
+        "the DVM. At 30° tilt, 0° rotation the north one is pitched down: −g sin 30° = −0.5 g.",
+        (
+            ParamSpec("tilt_deg", "number", "Table tilt (30° and 60° in VII.A.2)", "deg", 0.0, 90.0),
+            ParamSpec(
+                "azimuth_deg",
+                "number",
+                "Platen rotation, clockwise (0, 90, 180, 270 in VII.A.2)",
+                "deg",
+                -360.0,
+                360.0,
+            ),
+        ),
+        90.0,
+        "VII.A.2",
+        subsystem="instruments",
+    ),
+    ActionSpec(
+        "synchro_null_test",
+        "Synchro null test: with the platform aligned at north, set the table to zero azimuth "
+        "and level and read each gimbal pickoff synchro on the site's readout device.",
+        (),
+        70.0,
+        "VII.A.4",
+        subsystem="instruments",
+    ),
+    ActionSpec(
+        "synchro_linearity_test",
+        "Synchro linearity test: with the platform aligned at north, set the table to an angle "
+        "and read the gimbal pickoff synchros against the table's rotation and tilt scales.",
+        (
+            ParamSpec("tilt_deg", "number", "Table tilt", "deg", 0.0, 60.0),
+            ParamSpec("azimuth_deg", "number", "Platen rotation, clockwise", "deg", -360.0, 360.0),
+        ),
+        70.0,
+        "VII.A.5",
+        subsystem="instruments",
+    ),
+    ActionSpec(
+        "gyro_drift_test",
+        "Gyro drift test: read the azimuth pickoff against the table (the platform's heading), "
+        "record a drift run, read the pickoff again, so Earth rate is not taken for drift.",
+        (
+            _GYRO,
+            ParamSpec("duration_s", "number", "Run length", "s", 60.0, 14400.0),
+        ),
+        None,
+        "VII.A.3, VI.A.2, eqs 6.1–6.2",
+        subsystem="platform",
+    ),
 )
 
 ACTIONS: Mapping[str, ActionSpec] = MappingProxyType({s.name: s for s in _SPECS})

@@ -7,7 +7,9 @@ One place for every limit a grade or a spec value of the simulation uses:
 * :data:`FACILITY_SPEC` — the test facility's ±30″ table alignment requirement (thesis II) and
   the ±1′ floor a site's latitude error puts under the azimuth (VI.E);
 * :data:`SPEC_LIMITS` — the limits the supervisor's grade compares the hidden residual errors
-  with, keyed as the truth's quantities are (``accel_bias_g`` …).
+  with, keyed as the truth's quantities are (``accel_bias_g`` …);
+* :data:`ACCEPTANCE_TEST_LIMITS` — the limits of the acceptance tests of a repaired platform
+  (thesis VII.A): accelerometer scale factor, synchro null and linearity, gyro drift.
 
 Each limit is a :class:`SpecLimit` ``(value, unit, source)``, a named tuple, so
 ``value, unit, source = SPEC_LIMITS["accel_bias_g"]`` works. The platform's spec sheet
@@ -28,7 +30,16 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import NamedTuple
 
-__all__ = ["FACILITY_SPEC", "SPEC_LIMITS", "TABLE_I", "TABLE_II", "SpecLimit"]
+from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN, LEVEL_SIGMA_ARCMIN, PLATFORM_SIGMA_ARCMIN
+
+__all__ = [
+    "ACCEPTANCE_TEST_LIMITS",
+    "FACILITY_SPEC",
+    "SPEC_LIMITS",
+    "TABLE_I",
+    "TABLE_II",
+    "SpecLimit",
+]
 
 
 class SpecLimit(NamedTuple):
@@ -113,3 +124,47 @@ SPEC_LIMITS: Mapping[str, SpecLimit] = MappingProxyType(
 )
 """The supervisor's grade: each hidden residual error against its limit (same keys and values as
 ``app.web.benches.GRADE_LIMITS``, which this replaces)."""
+
+ACCEPTANCE_TEST_LIMITS: Mapping[str, SpecLimit] = MappingProxyType(
+    {
+        # VII.A.2: "the level angle must be known well enough to provide 0.0003 g
+        # sensitivity ... 0.5 ± 0.0003 g for the north accelerometer and 0.866 ± 0.0003 g for
+        # the vertical": the 0.03 %/year scale factor variation of Table I at 1 g.
+        "accel_scale_factor_g": SpecLimit(
+            TABLE_I["scale_factor_variation_per_year"].value * 1.0,
+            "g",
+            "±0.0003 g: scale factor variation 0.03 % per year of 1 g (VII.A.2, Table I)",
+        ),
+        # VII.A.4–5: "the acceptance criteria is the same as for the gyrocompass test": the
+        # gyrocompass test's ±a, a = 2σ (VII.B: 17′ for σx = 8.5′; 12′ for the 6′ level σ).
+        "synchro_azimuth_arcmin": SpecLimit(
+            ACCEPTANCE_LIMIT_ARCMIN,
+            "′",
+            "gyrocompass test acceptance ±2σx = ±17′ (VII.A.1, VII.A.4–5, VII.B)",
+        ),
+        "synchro_level_arcmin": SpecLimit(
+            2.0 * LEVEL_SIGMA_ARCMIN,
+            "′",
+            "gyrocompass test acceptance ±2σ of the 6′ level σ = ±12′ (6.3, VII.A.1, VII.A.4–5)",
+        ),
+        # VII.A.3: drift against Table II; the heading compared with the table is known to the
+        # gyrocompass test's accuracy, σx = 8.5′ (6.4), which the thesis calls sufficient.
+        "gyro_drift_level_deg_per_h": SpecLimit(
+            TABLE_II["short_term_drift_level_deg_per_h"].value,
+            "°/h",
+            "short-term drift (level gyros), Table II (VII.A.3)",
+        ),
+        "gyro_drift_azimuth_deg_per_h": SpecLimit(
+            TABLE_II["short_term_drift_azimuth_deg_per_h"].value,
+            "°/h",
+            "short-term drift (azimuth gyro), Table II (VII.A.3)",
+        ),
+        "drift_test_heading_sigma_arcmin": SpecLimit(
+            PLATFORM_SIGMA_ARCMIN,
+            "′",
+            "1σ of the heading compared with the table: the gyrocompass test's σx (VII.A.3, 6.4)",
+        ),
+    }
+)
+"""The acceptance tests of a repaired platform (thesis VII.A): each test's ± limit (the stats
+functions of :mod:`app.stats.platform_tests` take them as arguments; the services pass these)."""

@@ -9,9 +9,29 @@ reads 0°). On the barrel the cradle tilts the platen by ``T`` about the base's 
 (0°…90°, one direction), and the platen turns by ``A`` on the cradle. The platform case sits on
 the adapter plate with a small mounting rotation. The case → world rotation is::
 
-    C_case = R_level · R_z(m) · R_y(T) · R_z(A) · R_mount
+    C_case = R_level · R_z(m) · R_y(−T) · R_z(A) · R_mount
 
 with R_level the small rotation (τ_N about north, τ_E about east) of the leveling plate.
+
+Senses (the one place they are defined; :func:`case_dcm`). Rotations are right-handed in the
+NED frame of :mod:`app.sim.geometry`: ``m`` and ``A`` turn clockwise seen from above (the
+platen scale reads clockwise), and the tilt **lowers the base's 0° side**: R_y(−T) about the
+base's 90° line, applied before the platen rotation, so at A = 0° a platform whose north
+axis lies on the platen's 0° line is pitched nose down by T (thesis VII.A.2: "tilted to
+30° 00′ which puts the north accelerometer in a 30° pitch down position"). The
+accelerometers sense specific force along their input axes (a level platform's vertical
+accelerometer reads +1 g, :func:`app.sim.bench.instruments.specific_force`), so caged to the
+case at platen rotation A and tilt T a level, aligned table gives::
+
+    north = −g sin T cos A,   east = +g sin T sin A,   vertical = +g cos T
+
+— at A = 0° the north accelerometer reads −g sin 30° = −0.5 g and the vertical +g cos 30° =
++0.866 g; at 90° the east one is pitched *up* (+g sin T), at 180° the north one is, and at
+270° the east one is pitched down (−g sin T). The gimbal pickoffs then read the case against
+the stable element (:meth:`app.sim.bench.rig.Rig.gimbal_angles`): azimuth +A (case clockwise
+of the stable element), and for the tilt a rotation −T about the tilt axis, i.e. level E/W
+−T at A = 0° (the case's north side down), level N/S −T at A = 90° (the case's east side,
+over the base's 180° side, up), and +T at 180° and 270° respectively.
 
 Spec values (thesis III.A, VI.B, VI.E)
 --------------------------------------
@@ -299,7 +319,9 @@ def case_dcm(
     platen_rad: float,
     mount: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> FloatArray:
-    """Case → world rotation C_case = R_level R_z(m) R_y(T) R_z(A) R_mount.
+    """Case → world rotation C_case = R_level R_z(m) R_y(−T) R_z(A) R_mount.
+
+    The tilt lowers the base's 0° side (module docstring, thesis VII.A.2).
 
     Parameters
     ----------
@@ -308,7 +330,7 @@ def case_dcm(
     heading_rad : float
         Barrel heading m of the table's 0° line, rad.
     tilt_rad : float
-        Platen tilt T, rad.
+        Platen tilt T, rad (positive lowers the base's 0° side).
     platen_rad : float
         Platen rotation A, rad.
     mount : tuple of float, optional
@@ -323,7 +345,7 @@ def case_dcm(
     return (
         level
         @ rot_z(heading_rad)
-        @ rot_y(tilt_rad)
+        @ rot_y(-tilt_rad)
         @ rot_z(platen_rad)
         @ rot_z(m_az)
         @ rot_y(m_pitch)

@@ -3,7 +3,7 @@
 The fixture (``tests/sim/fixtures/replay_bench.json``) is a stored bench: its configuration
 and seed, a realistic session of actions touching every subsystem (spirit-level reversal and
 leveling, compass and barrel, bias nulling, tilted reading, alignment, drift runs with the
-east-gyro slew, control transformer, synchros, unmount), the simulation version it was made
+east-gyro slew, control transformer, synchros, the acceptance tests of VII.A, unmount), the simulation version it was made
 with and the SHA-256 of the canonical JSON of every reading. ``tests/sim/test_fixture.py``
 replays the stored actions and fails when the readings change while
 :data:`app.sim.SIMULATION_VERSION` has not: bump the version, then run this script.
@@ -97,15 +97,24 @@ def _session() -> list[dict[str, Any]]:
     d("set_mode", mode="caged")
     d("set_table", tilt_deg=30, azimuth_deg=90)
     d("read_accelerometer", axis="north")
+    # The accelerometer scale factor test at opposite senses (VII.A.2).
+    d("accel_scale_factor_test", tilt_deg=30, azimuth_deg=0)
+    d("accel_scale_factor_test", tilt_deg=30, azimuth_deg=180)
     d("set_table", tilt_deg=0, azimuth_deg=0)
     # Align, navigate, drift runs and trims (VI.A.2), the east gyro slewed (6.1-6.2).
     d("align", duration_s=3 * 3600)
     d("read_synchros")
+    # Synchro null and linearity tests against the table (VII.A.4-5).
+    d("synchro_null_test")
+    d("synchro_linearity_test", tilt_deg=20, azimuth_deg=90)
+    d("set_table", tilt_deg=0, azimuth_deg=0)
     d("navigate")
     est = d("drift_run", gyro="north", duration_s=600)["drift_estimate_deg_per_h"]
     d("adjust_drift_pot", gyro="north", turns=round(-est / 0.1, 3))
     d("slew_azimuth", degrees=90)
     d("drift_run", gyro="east", duration_s=300)
+    # The gyro drift test: heading read against the table around the run (VII.A.3).
+    d("gyro_drift_test", gyro="east", duration_s=300)
     d("slew_azimuth", degrees=-90)
     d("drift_run", gyro="azimuth", duration_s=300)
     d("read_control_transformer")

@@ -32,6 +32,7 @@ import numpy as np
 
 from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed, ActionSpec
+from app.sim.bench.instruments import synchro_readings
 from app.sim.bench.rig import LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
 from app.sim.dynamics import trajectory, world_inputs
@@ -51,6 +52,7 @@ __all__ = [
     "adjust_drift_pot",
     "align",
     "drift_run",
+    "gyro_drift_test",
     "mount_platform",
     "navigate",
     "read_control_transformer",
@@ -366,6 +368,37 @@ def read_control_transformer(
     return {"volts": DVM.read(volts, rng), "v_per_deg": k * DEG_RAD}
 
 
+def gyro_drift_test(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Gyro drift test: the drift run with the platform's heading read against the table (VII.A.3).
+
+    "The heading of the inertial platform must be compared to the rotary tilt table to assure
+    that a component of earth rate is not identified as gyro drift." The azimuth pickoff is
+    read on the site's readout device before and after a :func:`drift_run` (same strip chart,
+    same opened loop); with the table's platen rotation they give the platform's heading, from
+    which :func:`app.stats.platform_tests.gyro_drift_test` removes the Earth-rate part
+    (6.1–6.2) and judges the drift.
+    """
+    rig.need_mounted(spec.name)
+    s = rig.state
+    if s.mode != "navigate":
+        raise ActionNotAllowed(
+            f"{spec.name} needs an aligned platform in navigate mode (thesis VI.A.2, VII.A.3): "
+            "run align, then navigate first"
+        )
+    if p["gyro"] == "north" and s.slew_deg != 0.0:
+        raise ActionNotAllowed(
+            f"{spec.name} north needs the platform at its north heading: slew_azimuth -90 first"
+        )
+    start = synchro_readings(rig, rng)["azimuth_arcmin"]
+    out: dict[str, Any] = {
+        "table_azimuth_deg": s.platen_azimuth_set_deg,
+        "azimuth_synchro_start_arcmin": start,
+    }
+    out.update(drift_run(rig, spec, p, rng))
+    out["azimuth_synchro_end_arcmin"] = synchro_readings(rig, rng)["azimuth_arcmin"]
+    return out
+
+
 HANDLERS: Mapping[str, Handler] = {
     "mount_platform": mount_platform,
     "unmount_platform": unmount_platform,
@@ -377,5 +410,6 @@ HANDLERS: Mapping[str, Handler] = {
     "drift_run": drift_run,
     "slew_azimuth": slew_azimuth,
     "read_control_transformer": read_control_transformer,
+    "gyro_drift_test": gyro_drift_test,
 }
 """This subsystem's handlers by action name (bound to the specs in :mod:`app.sim.bench.handlers`)."""

@@ -37,6 +37,7 @@ __all__ = [
     "HANDLERS",
     "rotate_barrel",
     "set_platen_azimuth",
+    "set_platen_tilt",
     "set_table",
     "tap_barrel",
     "turn_leveling_screw",
@@ -57,6 +58,24 @@ def set_platen_azimuth(rig: Rig, azimuth_deg: float, rng: np.random.Generator) -
     return az
 
 
+def set_platen_tilt(rig: Rig, tilt_deg: float, rng: np.random.Generator) -> float:
+    """Set the platen tilt (scale setting error drawn from ``rng``; exact at the 0° stop).
+
+    The tilt lowers the base's 0° side (:mod:`app.sim.table`); returns the tilt as set.
+    """
+    s = rig.state
+    ts = rig.table_spec
+    tilt = float(tilt_deg)
+    err = float(rng.uniform(-ts.tilt_setting_error_rad, ts.tilt_setting_error_rad))
+    if tilt == 0.0:
+        err = 0.0  # the 0° reference stop
+    if tilt == 90.0:
+        err = min(err, 0.0)
+    s.platen_tilt_set_deg = tilt
+    s.platen_tilt_rad = tilt * DEG_RAD + err
+    return tilt
+
+
 def set_table(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
     """Set the platen rotation (read to 5″) and/or tilt (0–90°, read to 15″)."""
     if "azimuth_deg" not in p and "tilt_deg" not in p:
@@ -65,18 +84,10 @@ def set_table(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
             "(a number in [0, 90] deg)"
         )
     s = rig.state
-    ts = rig.table_spec
     if "azimuth_deg" in p:
         set_platen_azimuth(rig, p["azimuth_deg"], rng)
     if "tilt_deg" in p:
-        tilt = float(p["tilt_deg"])
-        err = float(rng.uniform(-ts.tilt_setting_error_rad, ts.tilt_setting_error_rad))
-        if tilt == 0.0:
-            err = 0.0  # the 0° reference stop
-        if tilt == 90.0:
-            err = min(err, 0.0)
-        s.platen_tilt_set_deg = tilt
-        s.platen_tilt_rad = tilt * DEG_RAD + err
+        set_platen_tilt(rig, p["tilt_deg"], rng)
     rig.advance(spec.time_s or 0.0)
     return {"azimuth_deg": s.platen_azimuth_set_deg, "tilt_deg": s.platen_tilt_set_deg}
 

@@ -1,0 +1,776 @@
+"""The acceptance tests of a repaired platform on the tilt table (thesis VII.A): pure analyses.
+
+Each function takes the readings a bench action (or a technician copying a real instrument)
+gives and the test's ± limit, and returns the errors and a verdict; the limits come from
+:data:`app.sim.limits.ACCEPTANCE_TEST_LIMITS` through the services (this layer never imports
+the simulation).
+
+Geometry of the table (the convention is defined in :mod:`app.sim.table`): the platen turns by
+A clockwise seen from above, and the cradle tilts it by T lowering the base's 0° side. A level,
+aligned table with the platform caged to it then puts the specific force
+
+    north = −g sin T cos A,   east = +g sin T sin A,   vertical = +g cos T
+
+on the accelerometers (VII.A.2: at T = 30°, A = 0° the north accelerometer reads
+−g sin 30° = −0.5 g and the vertical g cos 30° = 0.866 g), and the gimbal pickoffs read the
+case against the stable element: the Z-Y-X angles (azimuth, level E/W, level N/S) of
+R_y(−T) R_z(A), e.g. azimuth A at T = 0, level E/W −T at A = 0.
+
+* :func:`accel_scale_factor_test` — VII.A.2: each reading against its expected value (±0.0003 g)
+  and, from the readings at opposite senses (0°/180°, 90°/270°, the 30° and 60° tilts), each
+  accelerometer's scale factor error and bias by least squares;
+* :func:`synchro_null_test` — VII.A.4: each pickoff at the table's zero against ±a;
+* :func:`synchro_linearity_test` — VII.A.5: the platform's readout against the table's angles;
+* :func:`gyro_drift_test` — VII.A.3: a drift run's rate with the Earth-rate part that the
+  platform's heading (compared with the table) lets in, removed and its uncertainty carried.
+
+Examples
+--------
+>>> r = accel_scale_factor_test(
+...     [
+...         AccelReading("north", 30.0, 0.0, -0.50010),
+...         AccelReading("north", 30.0, 180.0, 0.50010),
+...     ],
+...     limit_g=3e-4,
+... )
+>>> a = r.axes[0]
+>>> a.axis, round(a.scale_factor_error, 6), a.verdict
+('north', 0.0002, 'pass')
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from app.physics.earth import PRESETS
+from app.physics.units import ARCMIN_RAD, DEG_PER_H_RAD_S, DEG_RAD
+from app.stats._validation import check_finite, check_nonnegative, check_positive
+
+__all__ = [
+    "ACCEL_AXES",
+    "AccelAxisResult",
+    "AccelReading",
+    "AccelReadingResult",
+    "AccelScaleFactorResult",
+    "GyroDriftTestResult",
+    "SYNCHRO_CHANNELS",
+    "SynchroChannelResult",
+    "SynchroLinearityResult",
+    "SynchroNullResult",
+    "SynchroPoint",
+    "accel_scale_factor_test",
+    "expected_gimbal_angles_deg",
+    "expected_specific_force_g",
+    "gyro_drift_test",
+    "synchro_linearity_test",
+    "synchro_null_test",
+]
+
+Verdict = Literal["pass", "fail"]
+
+ACCEL_AXES: tuple[str, str, str] = ("north", "east", "vertical")
+"""Accelerometer axes, in the order of :func:`expected_specific_force_g`."""
+SYNCHRO_CHANNELS: tuple[str, str, str] = ("azimuth", "level_north_south", "level_east_west")
+"""Gimbal pickoff channels, in the order of :func:`expected_gimbal_angles_deg`."""
+
+_WGS84_EARTH_RATE = PRESETS["wgs84"].earth_rate_rad_s
+
+
+def _verdict(ok: bool) -> Verdict:
+    return "pass" if ok else "fail"
+
+
+def _wrap_arcmin(x: float) -> float:
+    """Wrap an angle in arc minutes to [−10800′, 10800′)."""
+    return (x + 10800.0) % 21600.0 - 10800.0
+
+
+def expected_specific_force_g(
+    tilt_deg: float, azimuth_deg: float, local_gravity_g: float = 1.0
+) -> tuple[float, float, float]:
+    """What the caged accelerometers should read at a table setting (VII.A.2).
+
+    Parameters
+    ----------
+    tilt_deg : float
+        Platen tilt T, degrees (lowering the base's 0° side).
+    azimuth_deg : float
+        Platen rotation A, degrees clockwise seen from above.
+    local_gravity_g : float, optional
+        Local gravity in the g of the scale factor (default 1: the bench's gravity is
+        standard gravity; a real site's normal gravity differs by up to 0.3 %, ten times the
+        test's ±0.0003 g, so a real shop must enter its own).
+
+    Returns
+    -------
+    tuple of float
+        (north, east, vertical) = g (−sin T cos A, sin T sin A, cos T), g.
+
+    Examples
+    --------
+    >>> [round(x, 4) for x in expected_specific_force_g(30.0, 0.0)]
+    [-0.5, 0.0, 0.866]
+    >>> [round(x, 4) for x in expected_specific_force_g(30.0, 270.0)]
+    [0.0, -0.5, 0.866]
+    """
+    t = check_finite("tilt_deg", tilt_deg) * DEG_RAD
+    a = check_finite("azimuth_deg", azimuth_deg) * DEG_RAD
+    g = check_positive("local_gravity_g", local_gravity_g)
+    return (-g * math.sin(t) * math.cos(a), g * math.sin(t) * math.sin(a), g * math.cos(t))
+
+
+def expected_gimbal_angles_deg(tilt_deg: float, azimuth_deg: float) -> tuple[float, float, float]:
+    """What the gimbal pickoffs of an aligned platform should read at a table setting (VII.A.5).
+
+    The Z-Y-X angles of the case against the stable element, R_y(−T) R_z(A) on a level table
+    whose 0° line is on north (:mod:`app.sim.table`): azimuth (case clockwise of the stable
+    element), level about north (case east side down positive) and level about east (case
+    north side up positive).
+
+    Parameters
+    ----------
+    tilt_deg : float
+        Platen tilt T, degrees.
+    azimuth_deg : float
+        Platen rotation A, degrees clockwise.
+
+    Returns
+    -------
+    tuple of float
+        (azimuth, level_north_south, level_east_west), degrees; azimuth in (−180, 180].
+
+    Examples
+    --------
+    >>> [round(x, 9) + 0.0 for x in expected_gimbal_angles_deg(20.0, 0.0)]
+    [0.0, 0.0, -20.0]
+    >>> [round(x, 9) + 0.0 for x in expected_gimbal_angles_deg(20.0, 90.0)]
+    [90.0, -20.0, 0.0]
+    """
+    t = check_finite("tilt_deg", tilt_deg) * DEG_RAD
+    a = check_finite("azimuth_deg", azimuth_deg) * DEG_RAD
+    st, ct, sa, ca = math.sin(t), math.cos(t), math.sin(a), math.cos(a)
+    # R_y(−T) R_z(A): rows [[ct ca, −ct sa, −st], [sa, ca, 0], [st ca, −st sa, ct]]
+    yaw = math.atan2(sa, ct * ca)
+    pitch = math.asin(max(-1.0, min(1.0, -st * ca)))
+    roll = math.atan2(-st * sa, ct)
+    return yaw / DEG_RAD, roll / DEG_RAD, pitch / DEG_RAD
+
+
+# -- accelerometer scale factor test (VII.A.2) ----------------------------------------------
+
+
+@dataclass(frozen=True)
+class AccelReading:
+    """One accelerometer reading of the scale factor test.
+
+    Parameters
+    ----------
+    axis : {"north", "east", "vertical"}
+        The accelerometer.
+    tilt_deg : float
+        Table tilt T when read, degrees.
+    azimuth_deg : float
+        Table (platen) rotation A when read, degrees clockwise.
+    accel_g : float
+        The reading (DVM volts over the nominal scale factor), g.
+    """
+
+    axis: str
+    tilt_deg: float
+    azimuth_deg: float
+    accel_g: float
+
+
+@dataclass(frozen=True)
+class AccelReadingResult:
+    """One reading against its expected value.
+
+    Parameters
+    ----------
+    axis, tilt_deg, azimuth_deg, accel_g
+        The reading (:class:`AccelReading`).
+    expected_g : float
+        The expected reading, g (:func:`expected_specific_force_g`).
+    deviation_g : float
+        Reading minus expected, g.
+    verdict : {"pass", "fail"}
+        ``|deviation_g| ≤ limit_g``.
+    """
+
+    axis: str
+    tilt_deg: float
+    azimuth_deg: float
+    accel_g: float
+    expected_g: float
+    deviation_g: float
+    verdict: Verdict
+
+
+@dataclass(frozen=True)
+class AccelAxisResult:
+    """One accelerometer's result.
+
+    Parameters
+    ----------
+    axis : str
+        The accelerometer.
+    readings : int
+        Number of its readings.
+    max_abs_deviation_g : float
+        Largest |reading − expected|, g.
+    scale_factor_error : float or None
+        Least-squares slope of the readings on the expected values, minus 1 (None unless
+        the readings span at least two different inputs, e.g. 0° and 180°).
+    bias_g : float or None
+        The fit's intercept over its slope: the accelerometer's bias, g.
+    scale_factor_error_g : float or None
+        ``scale_factor_error`` × 1 g: what it does to a 1 g input, compared with the limit.
+    verdict : {"pass", "fail"}
+        Every reading within ±limit and, when estimated, ``|scale_factor_error_g| ≤ limit``.
+    """
+
+    axis: str
+    readings: int
+    max_abs_deviation_g: float
+    scale_factor_error: float | None
+    bias_g: float | None
+    scale_factor_error_g: float | None
+    verdict: Verdict
+
+
+@dataclass(frozen=True)
+class AccelScaleFactorResult:
+    """The accelerometer scale factor test (VII.A.2).
+
+    Parameters
+    ----------
+    readings : tuple of AccelReadingResult
+        Each reading against its expected value, in the order given.
+    axes : tuple of AccelAxisResult
+        Each tested accelerometer (in :data:`ACCEL_AXES` order).
+    limit_g : float
+        The ± limit, g.
+    local_gravity_g : float
+        Local gravity used for the expected values, g.
+    verdict : {"pass", "fail"}
+        Every tested accelerometer passes.
+    """
+
+    readings: tuple[AccelReadingResult, ...]
+    axes: tuple[AccelAxisResult, ...]
+    limit_g: float
+    local_gravity_g: float
+    verdict: Verdict
+
+
+def accel_scale_factor_test(
+    readings: Sequence[AccelReading], limit_g: float, local_gravity_g: float = 1.0
+) -> AccelScaleFactorResult:
+    """Accelerometer scale factor test: readings at known gravity components (thesis VII.A.2).
+
+    The thesis compares each reading with its gravity component ("−g sin 30° = −0.5 g for the
+    north accelerometer ... 0.5 ± 0.0003 g") at tilts of 30° and 60° and rotations of 0°, 90°,
+    180° and 270° ("opposite sense acceleration inputs"). A reading is (1 + k)(f + b) for a
+    scale factor error k and a bias b, so the readings of one accelerometer at different
+    inputs f lie on a line: its least-squares slope is 1 + k and its intercept (1 + k) b.
+    Two opposite senses at one tilt give k = (r₊ − r₋)/(f₊ − f₋) − 1 exactly, free of the
+    bias and, to first order, of the platform's mounting error (it reverses with the case).
+
+    Parameters
+    ----------
+    readings : sequence of AccelReading
+        At least one reading.
+    limit_g : float
+        The ± limit, g (> 0; 0.0003 g in the thesis).
+    local_gravity_g : float, optional
+        Local gravity in the g of the scale factor (:func:`expected_specific_force_g`).
+
+    Returns
+    -------
+    AccelScaleFactorResult
+        Per reading and per accelerometer, with verdicts.
+
+    Raises
+    ------
+    ValueError
+        No readings, an unknown axis, a non-finite value or a non-positive limit.
+
+    Examples
+    --------
+    A unit whose north accelerometer is 0.05 % high and biased +2e-5 g:
+
+    >>> k, b = 5e-4, 2e-5
+    >>> rs = [AccelReading("north", 30.0, a, (1 + k) * (f + b))
+    ...       for a, f in ((0.0, -0.5), (180.0, 0.5))]
+    >>> r = accel_scale_factor_test(rs, 3e-4)
+    >>> round(r.axes[0].scale_factor_error, 9), round(r.axes[0].bias_g, 9), r.verdict
+    (0.0005, 2e-05, 'fail')
+    """
+    limit = check_positive("limit_g", limit_g)
+    g = check_positive("local_gravity_g", local_gravity_g)
+    if len(readings) == 0:
+        raise ValueError("readings must hold at least one reading")
+    results: list[AccelReadingResult] = []
+    for i, r in enumerate(readings):
+        if r.axis not in ACCEL_AXES:
+            allowed = ", ".join(repr(a) for a in ACCEL_AXES)
+            raise ValueError(f"readings[{i}].axis must be one of {allowed}, got {r.axis!r}")
+        value = check_finite(f"readings[{i}].accel_g", r.accel_g)
+        expected = expected_specific_force_g(r.tilt_deg, r.azimuth_deg, g)[
+            ACCEL_AXES.index(r.axis)
+        ]
+        dev = value - expected
+        results.append(
+            AccelReadingResult(
+                axis=r.axis,
+                tilt_deg=float(r.tilt_deg),
+                azimuth_deg=float(r.azimuth_deg),
+                accel_g=value,
+                expected_g=expected,
+                deviation_g=dev,
+                verdict=_verdict(abs(dev) <= limit),
+            )
+        )
+    axes: list[AccelAxisResult] = []
+    for axis in ACCEL_AXES:
+        mine = [r for r in results if r.axis == axis]
+        if not mine:
+            continue
+        f = np.array([r.expected_g for r in mine])
+        y = np.array([r.accel_g for r in mine])
+        k: float | None = None
+        bias: float | None = None
+        k_g: float | None = None
+        # The spread of inputs must exceed rounding: two readings at one setting give no slope.
+        if float(np.ptp(f)) > 1e-6 * g:
+            slope, intercept = (float(c) for c in np.polyfit(f, y, 1))
+            k = slope - 1.0
+            bias = intercept / slope
+            k_g = k * g
+        max_dev = max(abs(r.deviation_g) for r in mine)
+        ok = all(r.verdict == "pass" for r in mine) and (k_g is None or abs(k_g) <= limit)
+        axes.append(
+            AccelAxisResult(
+                axis=axis,
+                readings=len(mine),
+                max_abs_deviation_g=max_dev,
+                scale_factor_error=k,
+                bias_g=bias,
+                scale_factor_error_g=k_g,
+                verdict=_verdict(ok),
+            )
+        )
+    return AccelScaleFactorResult(
+        readings=tuple(results),
+        axes=tuple(axes),
+        limit_g=limit,
+        local_gravity_g=g,
+        verdict=_verdict(all(a.verdict == "pass" for a in axes)),
+    )
+
+
+# -- synchro null and linearity tests (VII.A.4–5) -------------------------------------------
+
+
+@dataclass(frozen=True)
+class SynchroChannelResult:
+    """One pickoff channel's result.
+
+    Parameters
+    ----------
+    channel : {"azimuth", "level_north_south", "level_east_west"}
+        The channel.
+    errors_arcmin : tuple of float
+        Reading minus expected at each point, arc minutes (the null test has one point).
+    max_abs_error_arcmin : float
+        Largest |error|, arc minutes.
+    spread_arcmin : float
+        Largest minus smallest error, arc minutes: the part that changes with the angle,
+        free of a constant offset (0 for one point).
+    limit_arcmin : float
+        The ± limit, arc minutes.
+    verdict : {"pass", "fail"}
+        Every |error| ≤ limit.
+    """
+
+    channel: str
+    errors_arcmin: tuple[float, ...]
+    max_abs_error_arcmin: float
+    spread_arcmin: float
+    limit_arcmin: float
+    verdict: Verdict
+
+
+def _channel(channel: str, errors: list[float], limit: float) -> SynchroChannelResult:
+    worst = max(abs(e) for e in errors)
+    return SynchroChannelResult(
+        channel=channel,
+        errors_arcmin=tuple(errors),
+        max_abs_error_arcmin=worst,
+        spread_arcmin=max(errors) - min(errors),
+        limit_arcmin=limit,
+        verdict=_verdict(worst <= limit),
+    )
+
+
+@dataclass(frozen=True)
+class SynchroNullResult:
+    """The synchro null test (VII.A.4).
+
+    Parameters
+    ----------
+    channels : tuple of SynchroChannelResult
+        Azimuth, level N/S, level E/W (their one error is the null error: the reading).
+    verdict : {"pass", "fail"}
+        Every channel passes.
+    """
+
+    channels: tuple[SynchroChannelResult, ...]
+    verdict: Verdict
+
+
+def synchro_null_test(
+    azimuth_arcmin: float,
+    level_north_south_arcmin: float,
+    level_east_west_arcmin: float,
+    azimuth_limit_arcmin: float,
+    level_limit_arcmin: float,
+) -> SynchroNullResult:
+    """Synchro null test: each pickoff with the table at zero azimuth and level (VII.A.4).
+
+    "The rotary tilt table is adjusted to zero azimuth and level, and each of the gyro pickoff
+    synchro angles is measured. The acceptance criteria is the same as for the gyrocompass
+    test." With the platform aligned, each pickoff should read zero; its reading is its null
+    error together with the platform's alignment error and the table's (the gyrocompass test's
+    sum of errors, VI.C).
+
+    Parameters
+    ----------
+    azimuth_arcmin, level_north_south_arcmin, level_east_west_arcmin : float
+        The three pickoff readings, arc minutes (senses of :func:`expected_gimbal_angles_deg`).
+    azimuth_limit_arcmin, level_limit_arcmin : float
+        The ± limits, arc minutes (> 0).
+
+    Returns
+    -------
+    SynchroNullResult
+        Each channel's null error and verdict.
+
+    Raises
+    ------
+    ValueError
+        A non-finite reading or a non-positive limit.
+
+    Examples
+    --------
+    >>> r = synchro_null_test(-3.2, 14.0, 1.5, 17.0, 12.0)
+    >>> [c.verdict for c in r.channels], r.verdict
+    (['pass', 'fail', 'pass'], 'fail')
+    """
+    az_lim = check_positive("azimuth_limit_arcmin", azimuth_limit_arcmin)
+    lv_lim = check_positive("level_limit_arcmin", level_limit_arcmin)
+    values = (
+        _wrap_arcmin(check_finite("azimuth_arcmin", azimuth_arcmin)),
+        check_finite("level_north_south_arcmin", level_north_south_arcmin),
+        check_finite("level_east_west_arcmin", level_east_west_arcmin),
+    )
+    channels = tuple(
+        _channel(name, [v], az_lim if name == "azimuth" else lv_lim)
+        for name, v in zip(SYNCHRO_CHANNELS, values, strict=True)
+    )
+    return SynchroNullResult(
+        channels=channels, verdict=_verdict(all(c.verdict == "pass" for c in channels))
+    )
+
+
+@dataclass(frozen=True)
+class SynchroPoint:
+    """One point of the synchro linearity test: the table's angles and the platform's readout.
+
+    Parameters
+    ----------
+    table_tilt_deg : float
+        Table tilt as set and read on its scale, degrees.
+    table_azimuth_deg : float
+        Platen rotation as set and read on its vernier, degrees clockwise.
+    azimuth_arcmin, level_north_south_arcmin, level_east_west_arcmin : float
+        The pickoff readings, arc minutes.
+    """
+
+    table_tilt_deg: float
+    table_azimuth_deg: float
+    azimuth_arcmin: float
+    level_north_south_arcmin: float
+    level_east_west_arcmin: float
+
+
+@dataclass(frozen=True)
+class SynchroLinearityResult:
+    """The synchro linearity test (VII.A.5).
+
+    Parameters
+    ----------
+    expected_arcmin : tuple of tuple of float
+        Per point, the expected (azimuth, level N/S, level E/W), arc minutes.
+    channels : tuple of SynchroChannelResult
+        Per channel, the error at each point (reading − expected), its worst and its spread.
+    verdict : {"pass", "fail"}
+        Every channel passes.
+    """
+
+    expected_arcmin: tuple[tuple[float, float, float], ...]
+    channels: tuple[SynchroChannelResult, ...]
+    verdict: Verdict
+
+
+def synchro_linearity_test(
+    points: Sequence[SynchroPoint], azimuth_limit_arcmin: float, level_limit_arcmin: float
+) -> SynchroLinearityResult:
+    """Synchro linearity test: platform readout against the table's angles (VII.A.5).
+
+    "The rotary tilt table is adjusted to various angles and the external readout of tilt table
+    and inertial platform should agree. The acceptance criteria is the same as for the
+    gyrocompass test." The expected readout at each point is
+    :func:`expected_gimbal_angles_deg`; each channel's error is reading − expected, judged
+    against ±limit. The spread of a channel's errors (largest − smallest) is the part that
+    varies with the angle, free of the channel's null offset and of the table's misalignment.
+
+    Parameters
+    ----------
+    points : sequence of SynchroPoint
+        At least one point.
+    azimuth_limit_arcmin, level_limit_arcmin : float
+        The ± limits, arc minutes (> 0).
+
+    Returns
+    -------
+    SynchroLinearityResult
+        Expected readouts, per-channel errors and the verdict.
+
+    Raises
+    ------
+    ValueError
+        No points, a non-finite value or a non-positive limit.
+
+    Examples
+    --------
+    >>> pts = [SynchroPoint(0.0, a, a * 60 + 2.0, 0.5, -0.5) for a in (0.0, 90.0, 180.0)]
+    >>> r = synchro_linearity_test(pts, 17.0, 12.0)
+    >>> [round(e, 6) for e in r.channels[0].errors_arcmin], r.verdict
+    ([2.0, 2.0, 2.0], 'pass')
+    """
+    az_lim = check_positive("azimuth_limit_arcmin", azimuth_limit_arcmin)
+    lv_lim = check_positive("level_limit_arcmin", level_limit_arcmin)
+    if len(points) == 0:
+        raise ValueError("points must hold at least one point")
+    expected: list[tuple[float, float, float]] = []
+    errors: list[list[float]] = [[], [], []]
+    for i, p in enumerate(points):
+        exp_deg = expected_gimbal_angles_deg(p.table_tilt_deg, p.table_azimuth_deg)
+        exp = (exp_deg[0] * 60.0, exp_deg[1] * 60.0, exp_deg[2] * 60.0)
+        expected.append(exp)
+        read = (
+            check_finite(f"points[{i}].azimuth_arcmin", p.azimuth_arcmin),
+            check_finite(f"points[{i}].level_north_south_arcmin", p.level_north_south_arcmin),
+            check_finite(f"points[{i}].level_east_west_arcmin", p.level_east_west_arcmin),
+        )
+        for j in range(3):
+            errors[j].append(_wrap_arcmin(read[j] - exp[j]))
+    channels = tuple(
+        _channel(name, errors[j], az_lim if name == "azimuth" else lv_lim)
+        for j, name in enumerate(SYNCHRO_CHANNELS)
+    )
+    return SynchroLinearityResult(
+        expected_arcmin=tuple(expected),
+        channels=channels,
+        verdict=_verdict(all(c.verdict == "pass" for c in channels)),
+    )
+
+
+# -- gyro drift test (VII.A.3) ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GyroDriftTestResult:
+    """The gyro drift test (VII.A.3).
+
+    Parameters
+    ----------
+    gyro : {"north", "east", "azimuth"}
+        The gyro.
+    slewed_deg : float
+        The platform's slew during the run (0, or 90 for the east gyro, VI.A.2.b).
+    heading_error_arcmin : float
+        The platform's heading east of its nominal heading (north, or east when slewed), from
+        the table's rotation, the slew and the azimuth pickoff, arc minutes.
+    earth_rate_deg_per_h : float
+        The Earth-rate part that heading lets into the gyro's measured rate, °/h.
+    earth_rate_uncertainty_deg_per_h : float
+        Its 1σ uncertainty from the heading's (``heading_sigma_arcmin``), °/h.
+    measured_drift_deg_per_h : float
+        The drift run's rate, °/h.
+    drift_deg_per_h : float
+        Measured minus the Earth-rate part: the gyro's drift, °/h.
+    drift_std_error_deg_per_h : float
+        Root-sum-square of the run's standard error and the Earth-rate uncertainty, °/h.
+    earth_rate_negligible : bool
+        The Earth-rate uncertainty is at most a tenth of the limit ("an order of magnitude
+        less", VI.A.2); otherwise the test's geometry lets Earth rate pass for drift (an east
+        gyro tested without the 90° slew, 6.1–6.2).
+    limit_deg_per_h : float
+        The ± limit, °/h.
+    verdict : {"pass", "fail"}
+        ``|drift_deg_per_h| ≤ limit`` and the Earth-rate part negligible.
+    """
+
+    gyro: str
+    slewed_deg: float
+    heading_error_arcmin: float
+    earth_rate_deg_per_h: float
+    earth_rate_uncertainty_deg_per_h: float
+    measured_drift_deg_per_h: float
+    drift_deg_per_h: float
+    drift_std_error_deg_per_h: float
+    earth_rate_negligible: bool
+    limit_deg_per_h: float
+    verdict: Verdict
+
+
+def gyro_drift_test(
+    gyro: str,
+    measured_drift_deg_per_h: float,
+    measured_std_error_deg_per_h: float,
+    slewed_deg: float,
+    table_azimuth_deg: float,
+    azimuth_synchro_start_arcmin: float,
+    azimuth_synchro_end_arcmin: float | None,
+    latitude_deg: float,
+    limit_deg_per_h: float,
+    heading_sigma_arcmin: float,
+    earth_rate_rad_s: float = _WGS84_EARTH_RATE,
+) -> GyroDriftTestResult:
+    """Gyro drift test: the drift run with the platform's heading compared with the table (VII.A.3).
+
+    "The heading of the inertial platform must be compared to the rotary tilt table to assure
+    that a component of earth rate is not identified as gyro drift." The azimuth pickoff reads
+    the case against the stable element, so the platform's heading east of its nominal heading
+    is ψ = A − slew − azimuth pickoff for a table whose 0° line is on north (A the platen
+    rotation); the pickoff read at the start and the end of the run is averaged (the chart's
+    least-squares slope is the rate at mid-run, where a steadily drifting heading has that
+    mean). The computer torques each gyro with the Earth rate along its nominal axis; a
+    heading error ψ lets in, in each gyro's own sense (thesis 5.1–5.2, 6.1–6.2, with the sign
+    convention of :mod:`app.physics.loops`):
+
+    * north gyro: +ψ²/2 Ω cos φ (on the meridian: negligible);
+    * east gyro, not slewed: +ψ Ω cos φ (across the meridian: 0.261 °/h per degree, 6.2);
+    * east gyro slewed 90° (its axis on the meridian, pointing south): −ψ²/2 Ω cos φ;
+    * azimuth gyro: nothing to second order (its Earth rate Ω sin φ does not depend on ψ).
+
+    The part is removed from the measured rate. Its uncertainty follows from the heading's σ
+    (the table's alignment and the pickoff: the gyrocompass test's σx, which the thesis calls
+    sufficient): Ω cos φ σ for the linear term, Ω cos φ √(ψ²σ² + σ⁴/2) for the quadratic one
+    (the standard deviation of (ψ + e)²/2 for e ~ N(0, σ²)).
+
+    Parameters
+    ----------
+    gyro : {"north", "east", "azimuth"}
+        The gyro tested.
+    measured_drift_deg_per_h : float
+        The drift run's rate (:func:`app.stats.drift.fit_drift`), °/h.
+    measured_std_error_deg_per_h : float
+        Its standard error, °/h (≥ 0).
+    slewed_deg : float
+        0, or 90 (the east gyro tested slewed, VI.A.2.b); the north gyro is tested at 0.
+    table_azimuth_deg : float
+        The platen rotation A during the run, degrees clockwise.
+    azimuth_synchro_start_arcmin : float
+        The azimuth pickoff reading at the start of the run, arc minutes.
+    azimuth_synchro_end_arcmin : float or None
+        The reading at its end (None: the start reading alone), arc minutes.
+    latitude_deg : float
+        Site latitude φ, degrees (|φ| < 90).
+    limit_deg_per_h : float
+        The ± drift limit, °/h (> 0; Table II).
+    heading_sigma_arcmin : float
+        1σ of the heading known from the table, arc minutes (≥ 0).
+    earth_rate_rad_s : float, optional
+        Ω, rad/s (default WGS 84).
+
+    Returns
+    -------
+    GyroDriftTestResult
+        The Earth-rate part, the drift and the verdict.
+
+    Raises
+    ------
+    ValueError
+        An unknown gyro, a slew other than 0 or 90 (or a slewed north gyro), a non-finite
+        value, a latitude of ±90° or more, or a non-positive limit.
+
+    Examples
+    --------
+    An east gyro run unslewed with the platform 10′ east of north at 40°: the Earth rate is
+    ten times the drift spec, and the test says so.
+
+    >>> r = gyro_drift_test("east", 0.035, 0.001, 0.0, 0.0, -9.0, -11.0, 40.0, 0.02, 8.5)
+    >>> round(r.earth_rate_deg_per_h, 4), round(r.drift_deg_per_h, 4), r.earth_rate_negligible
+    (0.0335, 0.0015, False)
+    >>> r.verdict
+    'fail'
+    >>> r = gyro_drift_test("east", 0.015, 0.001, 90.0, 0.0, -5410.0, None, 40.0, 0.02, 8.5)
+    >>> r.earth_rate_negligible, r.verdict
+    (True, 'pass')
+    """
+    gyros = ("north", "east", "azimuth")
+    if gyro not in gyros:
+        raise ValueError(f"gyro must be one of {', '.join(map(repr, gyros))}, got {gyro!r}")
+    measured = check_finite("measured_drift_deg_per_h", measured_drift_deg_per_h)
+    measured_se = check_nonnegative("measured_std_error_deg_per_h", measured_std_error_deg_per_h)
+    slew = check_finite("slewed_deg", slewed_deg)
+    if slew not in (0.0, 90.0):
+        raise ValueError(f"slewed_deg must be 0 or 90, got {slew:g}")
+    if gyro == "north" and slew != 0.0:
+        raise ValueError("slewed_deg must be 0 for the north gyro (it is tested at north)")
+    table_az = check_finite("table_azimuth_deg", table_azimuth_deg)
+    synchro = check_finite("azimuth_synchro_start_arcmin", azimuth_synchro_start_arcmin)
+    if azimuth_synchro_end_arcmin is not None:
+        end = check_finite("azimuth_synchro_end_arcmin", azimuth_synchro_end_arcmin)
+        synchro += 0.5 * _wrap_arcmin(end - synchro)
+    lat = check_finite("latitude_deg", latitude_deg)
+    if abs(lat) >= 90.0:
+        raise ValueError(f"latitude_deg must satisfy |latitude_deg| < 90, got {lat:g}")
+    limit = check_positive("limit_deg_per_h", limit_deg_per_h)
+    sigma = check_nonnegative("heading_sigma_arcmin", heading_sigma_arcmin) * ARCMIN_RAD
+    om_c = check_positive("earth_rate_rad_s", earth_rate_rad_s) * math.cos(lat * DEG_RAD)
+    psi_arcmin = _wrap_arcmin((table_az - slew) * 60.0 - synchro)
+    psi = psi_arcmin * ARCMIN_RAD
+    if gyro == "azimuth":
+        part, part_sd = 0.0, 0.0
+    elif gyro == "east" and slew == 0.0:
+        part, part_sd = psi * om_c, sigma * om_c
+    else:
+        sign = 1.0 if gyro == "north" else -1.0
+        part = sign * 0.5 * psi**2 * om_c
+        part_sd = om_c * math.sqrt(psi**2 * sigma**2 + 0.5 * sigma**4)
+    part_deg_h = part / DEG_PER_H_RAD_S
+    part_sd_deg_h = part_sd / DEG_PER_H_RAD_S
+    drift = measured - part_deg_h
+    negligible = part_sd_deg_h <= 0.1 * limit
+    return GyroDriftTestResult(
+        gyro=gyro,
+        slewed_deg=slew,
+        heading_error_arcmin=psi_arcmin,
+        earth_rate_deg_per_h=part_deg_h,
+        earth_rate_uncertainty_deg_per_h=part_sd_deg_h,
+        measured_drift_deg_per_h=measured,
+        drift_deg_per_h=drift,
+        drift_std_error_deg_per_h=math.hypot(measured_se, part_sd_deg_h),
+        earth_rate_negligible=negligible,
+        limit_deg_per_h=limit,
+        verdict=_verdict(abs(drift) <= limit and negligible),
+    )
