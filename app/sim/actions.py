@@ -361,7 +361,9 @@ _SPECS: tuple[ActionSpec, ...] = (
         "(tilt lowers the 0° side; rotation clockwise) and read all three accelerometers with "
         "the DVM. At 30° tilt, 0° rotation the north one is pitched down: −g sin 30° = −0.5 g.",
         (
-            ParamSpec("tilt_deg", "number", "Table tilt (30° and 60° in VII.A.2)", "deg", 0.0, 90.0),
+            ParamSpec(
+                "tilt_deg", "number", "Table tilt (30° and 60° in VII.A.2)", "deg", 0.0, 90.0
+            ),
             ParamSpec(
                 "azimuth_deg",
                 "number",

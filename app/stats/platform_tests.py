@@ -53,12 +53,12 @@ from app.stats._validation import check_finite, check_nonnegative, check_positiv
 
 __all__ = [
     "ACCEL_AXES",
+    "SYNCHRO_CHANNELS",
     "AccelAxisResult",
     "AccelReading",
     "AccelReadingResult",
     "AccelScaleFactorResult",
     "GyroDriftTestResult",
-    "SYNCHRO_CHANNELS",
     "SynchroChannelResult",
     "SynchroLinearityResult",
     "SynchroNullResult",
@@ -321,9 +321,7 @@ def accel_scale_factor_test(
             allowed = ", ".join(repr(a) for a in ACCEL_AXES)
             raise ValueError(f"readings[{i}].axis must be one of {allowed}, got {r.axis!r}")
         value = check_finite(f"readings[{i}].accel_g", r.accel_g)
-        expected = expected_specific_force_g(r.tilt_deg, r.azimuth_deg, g)[
-            ACCEL_AXES.index(r.axis)
-        ]
+        expected = expected_specific_force_g(r.tilt_deg, r.azimuth_deg, g)[ACCEL_AXES.index(r.axis)]
         dev = value - expected
         results.append(
             AccelReadingResult(

@@ -208,7 +208,9 @@ def read_compass(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator
 # -- acceptance tests of a repaired platform (thesis VII.A) -----------------------------------
 
 
-def _set_test_table(rig: Rig, azimuth_deg: float, tilt_deg: float, rng: np.random.Generator) -> None:
+def _set_test_table(
+    rig: Rig, azimuth_deg: float, tilt_deg: float, rng: np.random.Generator
+) -> None:
     """Set the platen as ``set_table`` does (rotation first, then tilt; same setting errors)."""
     set_platen_azimuth(rig, azimuth_deg, rng)
     set_platen_tilt(rig, tilt_deg, rng)
