@@ -7,6 +7,8 @@
 * :mod:`app.stats.drift` — gyro drift from a strip-chart drift run: least-squares slope and its
   standard error (VI.A.2);
 * :mod:`app.stats.control` — CUSUM/EWMA shift detection and the realignment recommendation (VIII);
+* :mod:`app.stats.platform_tests` — the acceptance tests of a repaired platform (VII.A):
+  accelerometer scale factor, synchro null and linearity, gyro drift against the table;
 * :mod:`app.stats.thesis` — the thesis's printed numbers beside the computed ones.
 """
 

@@ -449,10 +449,16 @@ def synchro_null_test(
 
     Parameters
     ----------
-    azimuth_arcmin, level_north_south_arcmin, level_east_west_arcmin : float
-        The three pickoff readings, arc minutes (senses of :func:`expected_gimbal_angles_deg`).
-    azimuth_limit_arcmin, level_limit_arcmin : float
-        The ± limits, arc minutes (> 0).
+    azimuth_arcmin : float
+        The azimuth pickoff, arc minutes (the case clockwise of the stable element).
+    level_north_south_arcmin : float
+        The level pickoff about north, arc minutes (the case's east side down).
+    level_east_west_arcmin : float
+        The level pickoff about east, arc minutes (the case's north side up).
+    azimuth_limit_arcmin : float
+        The azimuth ± limit, arc minutes (> 0).
+    level_limit_arcmin : float
+        The level ± limit, arc minutes (> 0).
 
     Returns
     -------
@@ -542,8 +548,10 @@ def synchro_linearity_test(
     ----------
     points : sequence of SynchroPoint
         At least one point.
-    azimuth_limit_arcmin, level_limit_arcmin : float
-        The ± limits, arc minutes (> 0).
+    azimuth_limit_arcmin : float
+        The azimuth ± limit, arc minutes (> 0).
+    level_limit_arcmin : float
+        The level ± limit, arc minutes (> 0).
 
     Returns
     -------

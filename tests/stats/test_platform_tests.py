@@ -1,0 +1,203 @@
+"""The VII.A acceptance-test analyses against independent computations (scipy rotations,
+exact Gauss–Hermite moments) and the thesis's own numbers (arcsin(0.5003) = 30° 1.2′)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from app.physics.units import ARCMIN_RAD, DEG_PER_H_RAD_S, DEG_RAD
+from app.stats.platform_tests import (
+    AccelReading,
+    SynchroPoint,
+    accel_scale_factor_test,
+    expected_gimbal_angles_deg,
+    expected_specific_force_g,
+    gyro_drift_test,
+    synchro_linearity_test,
+    synchro_null_test,
+)
+
+OMEGA = 7.292115e-5
+
+
+def _table(tilt_deg: float, az_deg: float) -> Rotation:
+    """Case → world (NED) for the documented table: tilt −T about east, then A about down."""
+    return Rotation.from_rotvec([0.0, -tilt_deg * DEG_RAD, 0.0]) * Rotation.from_rotvec(
+        [0.0, 0.0, az_deg * DEG_RAD]
+    )
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_expected_readings_are_gravity_rotated_into_the_case(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for tilt, az in zip(rng.uniform(0, 90, 20), rng.uniform(-360, 360, 20), strict=True):
+        # each accelerometer reads its input axis · up (case north, case east, case up)
+        axes = _table(tilt, az).apply([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
+        direct = axes @ np.array([0.0, 0.0, -1.0])
+        assert expected_specific_force_g(tilt, az) == pytest.approx(direct, abs=1e-14)
+        yaw, pitch, roll = _table(tilt, az).as_euler("ZYX", degrees=True)
+        got = expected_gimbal_angles_deg(tilt, az)
+        assert got == pytest.approx((yaw, roll, pitch), abs=1e-9)
+
+
+def test_thesis_expected_values_and_tolerance_angle() -> None:
+    n, _, v = expected_specific_force_g(30.0, 0.0)
+    assert n == pytest.approx(-math.sin(30 * DEG_RAD)) and v == pytest.approx(
+        math.sin(60 * DEG_RAD)
+    )
+    # VII.A.2: a reading off by the 0.0003 g limit is what a level error of arcsin(0.5003) − 30°
+    # (printed 30° 1.2′) does; the analysis fails a reading taken 1.3′ off and passes 1.1′.
+    limit = 3e-4
+    step = (math.degrees(math.asin(0.5 + limit)) - 30.0) * 60.0
+    assert round(step, 1) == 1.2
+    for off_arcmin, verdict in ((1.1, "pass"), (1.3, "fail")):
+        reading = -math.sin((30.0 + off_arcmin / 60.0) * DEG_RAD)
+        r = accel_scale_factor_test([AccelReading("north", 30.0, 0.0, reading)], limit)
+        assert r.readings[0].verdict == verdict
+        assert r.axes[0].scale_factor_error is None  # one input: no slope
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_scale_factor_and_bias_recovered_from_noiseless_readings(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    k = rng.normal(0, 4e-4, 3)
+    b = rng.normal(0, 1e-5, 3)
+    readings = []
+    for tilt in (30.0, 60.0):
+        for az in (0.0, 90.0, 180.0, 270.0):
+            f = expected_specific_force_g(tilt, az)
+            readings += [
+                AccelReading(a, tilt, az, (1 + k[i]) * (f[i] + b[i]))
+                for i, a in enumerate(("north", "east", "vertical"))
+            ]
+    r = accel_scale_factor_test(readings, 3e-4)
+    for i, axis in enumerate(r.axes):
+        assert axis.scale_factor_error == pytest.approx(k[i], abs=1e-12)
+        assert axis.bias_g == pytest.approx(b[i], abs=1e-12)
+        assert axis.readings == 8
+        worst = max(abs(x.deviation_g) for x in r.readings if x.axis == axis.axis)
+        assert axis.max_abs_deviation_g == worst
+        ok = worst <= 3e-4 and abs(k[i]) <= 3e-4
+        assert axis.verdict == ("pass" if ok else "fail")
+
+
+def test_scale_factor_verdict_catches_what_the_30_degree_readings_alone_pass() -> None:
+    """k = 4e-4: ±0.5 g readings are off by 2e-4 g (< 3e-4) but k × 1 g is not."""
+    k = 4e-4
+    rs = [AccelReading("north", 30.0, a, (1 + k) * s * 0.5) for a, s in ((0.0, -1), (180.0, 1))]
+    r = accel_scale_factor_test(rs, 3e-4)
+    assert all(x.verdict == "pass" for x in r.readings)
+    assert r.axes[0].scale_factor_error_g == pytest.approx(k)
+    assert r.axes[0].verdict == "fail" and r.verdict == "fail"
+
+
+def test_scale_factor_test_rejects_bad_input() -> None:
+    with pytest.raises(ValueError, match="at least one"):
+        accel_scale_factor_test([], 3e-4)
+    with pytest.raises(ValueError, match=r"readings\[0\]\.axis"):
+        accel_scale_factor_test([AccelReading("up", 30.0, 0.0, 0.5)], 3e-4)
+    with pytest.raises(ValueError, match="limit_g"):
+        accel_scale_factor_test([AccelReading("north", 30.0, 0.0, 0.5)], 0.0)
+
+
+def test_synchro_null_wraps_and_judges_each_channel() -> None:
+    r = synchro_null_test(21600.0 - 3.0, -12.0, 12.5, 17.0, 12.0)
+    assert [c.errors_arcmin[0] for c in r.channels] == pytest.approx([-3.0, -12.0, 12.5])
+    assert [c.verdict for c in r.channels] == ["pass", "pass", "fail"]
+    assert [c.limit_arcmin for c in r.channels] == [17.0, 12.0, 12.0]
+    with pytest.raises(ValueError, match="level_limit_arcmin"):
+        synchro_null_test(0.0, 0.0, 0.0, 17.0, -1.0)
+
+
+def test_synchro_linearity_against_a_rotated_case() -> None:
+    """Readings made by scipy for a case carrying a 3′ offset and 1′ first harmonic."""
+    pts = []
+    for tilt, az in (
+        (0.0, 0.0),
+        (0.0, 90.0),
+        (0.0, 180.0),
+        (0.0, 270.0),
+        (30.0, 0.0),
+        (30.0, 90.0),
+    ):
+        yaw, pitch, roll = _table(tilt, az).as_euler("ZYX", degrees=True)
+        err = 3.0 + math.sin(math.radians(yaw))
+        pts.append(SynchroPoint(tilt, az, yaw * 60.0 + err, roll * 60.0, pitch * 60.0 - 0.5))
+    r = synchro_linearity_test(pts, 17.0, 12.0)
+    az, ns, ew = r.channels
+    expected = [
+        3.0 + math.sin(math.radians(_table(t, a).as_euler("ZYX", degrees=True)[0]))
+        for t, a in ((0, 0), (0, 90), (0, 180), (0, 270), (30, 0), (30, 90))
+    ]
+    assert az.errors_arcmin == pytest.approx(expected, abs=1e-9)
+    assert az.spread_arcmin == pytest.approx(2.0, abs=1e-9)
+    assert ns.max_abs_error_arcmin == pytest.approx(0.0, abs=1e-9)
+    assert ew.errors_arcmin == pytest.approx([-0.5] * 6, abs=1e-9)
+    assert r.verdict == "pass"
+    assert synchro_linearity_test(pts, 3.5, 12.0).verdict == "fail"
+
+
+def test_drift_test_earth_rate_terms_match_the_physics() -> None:
+    """6.1–6.2 as app.physics.loops evaluates them (its + sign of 5.2)."""
+    from app.physics.earth import earth_model
+    from app.physics.loops import ErrorSources, earth_rate_errors
+
+    lat, psi_arcmin = 40.0, 25.0
+    e = earth_rate_errors(
+        lat, ErrorSources(initial_azimuth_rad=psi_arcmin * ARCMIN_RAD), earth_model()
+    )
+    # table at 0°, pickoff −ψ: the platform is ψ east of north
+    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5)
+    north = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5)
+    slewed = gyro_drift_test(
+        "east", 0.0, 0.0, 90.0, 0.0, -5400.0 - psi_arcmin, None, lat, 0.02, 8.5
+    )
+    az = gyro_drift_test("azimuth", 0.01, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.03, 8.5)
+    assert east.heading_error_arcmin == pytest.approx(psi_arcmin)
+    assert slewed.heading_error_arcmin == pytest.approx(psi_arcmin)
+    assert east.earth_rate_deg_per_h * DEG_PER_H_RAD_S == pytest.approx(
+        e.east_from_initial_azimuth_rad_s
+    )
+    assert north.earth_rate_deg_per_h * DEG_PER_H_RAD_S == pytest.approx(
+        e.north_from_initial_azimuth_rad_s
+    )
+    assert slewed.earth_rate_deg_per_h == pytest.approx(-north.earth_rate_deg_per_h)
+    assert az.earth_rate_deg_per_h == 0.0 and az.drift_deg_per_h == 0.01
+    # 6.2: one degree of azimuth error gives ψ Ω cos φ into the east gyro
+    one = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -60.0, None, lat, 0.02, 8.5)
+    assert one.earth_rate_deg_per_h == pytest.approx(
+        DEG_RAD * OMEGA * math.cos(lat * DEG_RAD) / DEG_PER_H_RAD_S
+    )
+
+
+@pytest.mark.parametrize("psi_arcmin", [0.0, 10.0, 60.0])
+def test_drift_test_uncertainty_is_the_exact_sd_of_the_quadratic_term(psi_arcmin: float) -> None:
+    """Gauss–Hermite quadrature (exact for a quartic) of (ψ + e)²/2, e ~ N(0, σ²)."""
+    sigma_arcmin, lat = 8.5, 40.0
+    r = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, sigma_arcmin)
+    x, w = np.polynomial.hermite_e.hermegauss(8)
+    w = w / w.sum()
+    psi, sigma = psi_arcmin * ARCMIN_RAD, sigma_arcmin * ARCMIN_RAD
+    vals = 0.5 * (psi + sigma * x) ** 2 * OMEGA * math.cos(lat * DEG_RAD) / DEG_PER_H_RAD_S
+    sd = math.sqrt(float(w @ vals**2) - float(w @ vals) ** 2)
+    assert r.earth_rate_uncertainty_deg_per_h == pytest.approx(sd, rel=1e-9)
+    assert r.drift_std_error_deg_per_h == pytest.approx(sd, rel=1e-9)
+
+
+def test_drift_test_averages_the_pickoff_and_judges() -> None:
+    r = gyro_drift_test("north", -0.015, 0.002, 0.0, 0.0, 21599.0, 1.0, 40.0, 0.02, 8.5)
+    assert r.heading_error_arcmin == pytest.approx(0.0, abs=1e-9)  # −1′ and +1′ across the wrap
+    assert r.verdict == "pass" and r.earth_rate_negligible
+    assert gyro_drift_test("north", 0.025, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5).verdict == (
+        "fail"
+    )
+    with pytest.raises(ValueError, match="north gyro"):
+        gyro_drift_test("north", 0.0, 0.0, 90.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+    with pytest.raises(ValueError, match="gyro must be"):
+        gyro_drift_test("up", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+    with pytest.raises(ValueError, match="slewed_deg must be 0 or 90"):
+        gyro_drift_test("east", 0.0, 0.0, 45.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
