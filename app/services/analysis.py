@@ -43,6 +43,21 @@ from app.schemas.analysis import (
     SmallAngleOut,
     SmallAngleRowOut,
 )
+from app.schemas.platform_tests import (
+    AccelAxisOut,
+    AccelReadingOut,
+    AccelScaleFactorIn,
+    AccelScaleFactorOut,
+    GyroDriftTestIn,
+    GyroDriftTestOut,
+    SynchroAnglesOut,
+    SynchroChannelOut,
+    SynchroLinearityIn,
+    SynchroLinearityOut,
+    SynchroNullIn,
+    SynchroNullOut,
+)
+from app.sim.limits import ACCEPTANCE_TEST_LIMITS
 from app.stats.acceptance import (
     acceptance_curve,
     acceptance_given_table_offset,
@@ -51,19 +66,31 @@ from app.stats.acceptance import (
     table_sigma_from_platforms,
 )
 from app.stats.averaging import confidence_curves, platforms_required
+from app.stats.platform_tests import (
+    AccelReading,
+    SynchroPoint,
+    accel_scale_factor_test,
+    gyro_drift_test,
+    synchro_linearity_test,
+    synchro_null_test,
+)
 
 __all__ = [
     "DEFAULT_PLATFORMS_AVERAGED",
     "budget_out",
+    "compute_accel_scale_factor_test",
     "compute_acceptance",
     "compute_acceptance_curve",
     "compute_alignment_response",
     "compute_error_budget",
+    "compute_gyro_drift_test",
     "compute_loop_gains",
     "compute_platforms_required",
     "compute_platforms_required_curve",
     "compute_readout_combination",
     "compute_small_angle",
+    "compute_synchro_linearity_test",
+    "compute_synchro_null_test",
     "earth_from",
     "error_budget_for",
     "gains_for",
@@ -377,4 +404,92 @@ def compute_platforms_required_curve(params: PlatformsRequiredCurveIn) -> Platfo
                 curves.confidences, curves.c, curves.half_interval_arcmin, strict=True
             )
         ],
+    )
+
+
+# -- the acceptance tests of a repaired platform (thesis VII.A) --------------------------------
+
+
+def compute_accel_scale_factor_test(params: AccelScaleFactorIn) -> AccelScaleFactorOut:
+    """Accelerometer scale factor test: readings against −g sin T …, scale factor errors (VII.A.2)."""
+    result = accel_scale_factor_test(
+        [AccelReading(r.axis, r.tilt_deg, r.azimuth_deg, r.accel_g) for r in params.readings],
+        params.limit_g,
+        params.local_gravity_g,
+    )
+    return AccelScaleFactorOut(
+        readings=[AccelReadingOut.model_validate(r) for r in result.readings],
+        axes=[AccelAxisOut.model_validate(a) for a in result.axes],
+        limit_g=result.limit_g,
+        local_gravity_g=result.local_gravity_g,
+        verdict=result.verdict,
+        limit_source=ACCEPTANCE_TEST_LIMITS["accel_scale_factor_g"].source,
+    )
+
+
+def compute_synchro_null_test(params: SynchroNullIn) -> SynchroNullOut:
+    """Synchro null test: each pickoff at the table's zero against the limits (VII.A.4)."""
+    result = synchro_null_test(
+        params.azimuth_arcmin,
+        params.level_north_south_arcmin,
+        params.level_east_west_arcmin,
+        params.azimuth_limit_arcmin,
+        params.level_limit_arcmin,
+    )
+    return SynchroNullOut(
+        channels=[SynchroChannelOut.model_validate(c) for c in result.channels],
+        verdict=result.verdict,
+    )
+
+
+def compute_synchro_linearity_test(params: SynchroLinearityIn) -> SynchroLinearityOut:
+    """Synchro linearity test: the pickoffs against the table's angles (VII.A.5)."""
+    result = synchro_linearity_test(
+        [
+            SynchroPoint(
+                p.table_tilt_deg,
+                p.table_azimuth_deg,
+                p.azimuth_arcmin,
+                p.level_north_south_arcmin,
+                p.level_east_west_arcmin,
+            )
+            for p in params.points
+        ],
+        params.azimuth_limit_arcmin,
+        params.level_limit_arcmin,
+    )
+    return SynchroLinearityOut(
+        expected=[
+            SynchroAnglesOut(
+                azimuth_arcmin=az, level_north_south_arcmin=ns, level_east_west_arcmin=ew
+            )
+            for az, ns, ew in result.expected_arcmin
+        ],
+        channels=[SynchroChannelOut.model_validate(c) for c in result.channels],
+        verdict=result.verdict,
+    )
+
+
+def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
+    """Gyro drift test: the drift run less the Earth rate the heading lets in (VII.A.3)."""
+    key = (
+        "gyro_drift_azimuth_deg_per_h" if params.gyro == "azimuth" else "gyro_drift_level_deg_per_h"
+    )
+    limit = ACCEPTANCE_TEST_LIMITS[key]
+    result = gyro_drift_test(
+        params.gyro,
+        params.drift_estimate_deg_per_h,
+        params.drift_estimate_std_error_deg_per_h,
+        params.slewed_deg,
+        params.table_azimuth_deg,
+        params.azimuth_synchro_start_arcmin,
+        params.azimuth_synchro_end_arcmin,
+        params.latitude_deg,
+        params.limit_deg_per_h if params.limit_deg_per_h is not None else limit.value,
+        params.heading_sigma_arcmin,
+        earth_from(params.earth).earth_rate_rad_s,
+    )
+    return GyroDriftTestOut(
+        **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},
+        limit_source=limit.source if params.limit_deg_per_h is None else "given",
     )

@@ -28,6 +28,16 @@ from app.schemas.analysis import (
     SmallAngleIn,
     SmallAngleOut,
 )
+from app.schemas.platform_tests import (
+    AccelScaleFactorIn,
+    AccelScaleFactorOut,
+    GyroDriftTestIn,
+    GyroDriftTestOut,
+    SynchroLinearityIn,
+    SynchroLinearityOut,
+    SynchroNullIn,
+    SynchroNullOut,
+)
 from app.services import analysis as svc
 
 router = APIRouter(prefix="/analysis", tags=["analysis"])
@@ -117,3 +127,40 @@ def platforms_required_curve(
     _user: ApiUser, body: PlatformsRequiredCurveIn | None = None
 ) -> PlatformsRequiredCurveOut:
     return svc.compute_platforms_required_curve(body or PlatformsRequiredCurveIn())
+
+
+# The acceptance tests of a repaired platform (thesis VII.A): bounded (≤ 64 points), on the loop.
+
+
+@router.post(
+    "/accel-scale-factor-test",
+    response_model=AccelScaleFactorOut,
+    summary="Accelerometer scale factor test (VII.A.2)",
+)
+async def accel_scale_factor_test(_user: ApiUser, body: AccelScaleFactorIn) -> AccelScaleFactorOut:
+    return svc.compute_accel_scale_factor_test(body)
+
+
+@router.post(
+    "/synchro-null-test", response_model=SynchroNullOut, summary="Synchro null test (VII.A.4)"
+)
+async def synchro_null_test(_user: ApiUser, body: SynchroNullIn) -> SynchroNullOut:
+    return svc.compute_synchro_null_test(body)
+
+
+@router.post(
+    "/synchro-linearity-test",
+    response_model=SynchroLinearityOut,
+    summary="Synchro linearity test (VII.A.5)",
+)
+async def synchro_linearity_test(_user: ApiUser, body: SynchroLinearityIn) -> SynchroLinearityOut:
+    return svc.compute_synchro_linearity_test(body)
+
+
+@router.post(
+    "/gyro-drift-test",
+    response_model=GyroDriftTestOut,
+    summary="Gyro drift test, heading compared with the table (VII.A.3)",
+)
+async def gyro_drift_test(_user: ApiUser, body: GyroDriftTestIn) -> GyroDriftTestOut:
+    return svc.compute_gyro_drift_test(body)
