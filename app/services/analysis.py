@@ -5,6 +5,9 @@ Thin: converts the interface schemas to the physics/stats core's SI inputs and b
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from app.physics import defaults
 from app.physics.budget import ErrorBudget, error_budget
 from app.physics.earth import EarthModel, earth_model
@@ -76,7 +79,9 @@ from app.stats.platform_tests import (
 )
 
 __all__ = [
+    "ACCEPTANCE_TEST_ACTIONS",
     "DEFAULT_PLATFORMS_AVERAGED",
+    "acceptance_results_of_readings",
     "budget_out",
     "compute_accel_scale_factor_test",
     "compute_acceptance",
@@ -493,3 +498,77 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
         **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},
         limit_source=limit.source if params.limit_deg_per_h is None else "given",
     )
+
+
+#: The VII.A test actions whose newest reading the bench page analyses, in page order.
+ACCEPTANCE_TEST_ACTIONS: tuple[str, ...] = (
+    "accel_scale_factor_test",
+    "synchro_null_test",
+    "synchro_linearity_test",
+    "gyro_drift_test",
+)
+
+_SYNCHRO_KEYS = ("azimuth_arcmin", "level_north_south_arcmin", "level_east_west_arcmin")
+
+
+def acceptance_results_of_readings(
+    readings: Mapping[str, Mapping[str, Any]], latitude_deg: float, earth_preset: str = "wgs84"
+) -> dict[str, AccelScaleFactorOut | SynchroNullOut | SynchroLinearityOut | GyroDriftTestOut]:
+    """The analysis of one reading of each VII.A test (the bench page's Acceptance tests card).
+
+    ``readings`` maps an action of :data:`ACCEPTANCE_TEST_ACTIONS` to its newest readings; each
+    is analysed alone by the same service as its analysis endpoint (the scale factor of one
+    table position judges its three readings — the scale factor error itself needs two
+    positions, ``POST /api/v1/analysis/accel-scale-factor-test`` with them all — and the
+    linearity its one point). Defaults are the endpoints' (``ACCEPTANCE_TEST_LIMITS``).
+    """
+    out: dict[str, AccelScaleFactorOut | SynchroNullOut | SynchroLinearityOut | GyroDriftTestOut]
+    out = {}
+    r = readings.get("accel_scale_factor_test")
+    if r is not None:
+        out["accel_scale_factor_test"] = compute_accel_scale_factor_test(
+            AccelScaleFactorIn.model_validate(
+                {
+                    "readings": [
+                        {
+                            "axis": axis,
+                            "tilt_deg": r["tilt_deg"],
+                            "azimuth_deg": r["azimuth_deg"],
+                            "accel_g": r[f"{axis}_accel_g"],
+                        }
+                        for axis in ("north", "east", "vertical")
+                    ]
+                }
+            )
+        )
+    r = readings.get("synchro_null_test")
+    if r is not None:
+        out["synchro_null_test"] = compute_synchro_null_test(
+            SynchroNullIn.model_validate({k: r[k] for k in _SYNCHRO_KEYS})
+        )
+    r = readings.get("synchro_linearity_test")
+    if r is not None:
+        point = {"table_tilt_deg": r["tilt_deg"], "table_azimuth_deg": r["azimuth_deg"]}
+        out["synchro_linearity_test"] = compute_synchro_linearity_test(
+            SynchroLinearityIn.model_validate(
+                {"points": [{**point, **{k: r[k] for k in _SYNCHRO_KEYS}}]}
+            )
+        )
+    r = readings.get("gyro_drift_test")
+    if r is not None:
+        out["gyro_drift_test"] = compute_gyro_drift_test(
+            GyroDriftTestIn.model_validate(
+                {
+                    "gyro": r["gyro"],
+                    "drift_estimate_deg_per_h": r["drift_estimate_deg_per_h"],
+                    "drift_estimate_std_error_deg_per_h": r["drift_estimate_std_error_deg_per_h"],
+                    "slewed_deg": r["slewed_deg"],
+                    "table_azimuth_deg": r["table_azimuth_deg"],
+                    "azimuth_synchro_start_arcmin": r["azimuth_synchro_start_arcmin"],
+                    "azimuth_synchro_end_arcmin": r["azimuth_synchro_end_arcmin"],
+                    "latitude_deg": latitude_deg,
+                    "earth": {"preset": earth_preset},
+                }
+            )
+        )
+    return out

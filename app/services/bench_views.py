@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -22,6 +22,7 @@ from app.db.bench_models import BenchRecord
 from app.db.models import Site
 from app.db.session import end_read
 from app.schemas.benches import BenchEventPublic, BenchPublic, BenchSummary
+from app.services import analysis
 from app.services import benches as bench_service
 from app.services.grading import GradeRow, grade
 
@@ -42,6 +43,11 @@ INSTRUMENT_ACTIONS: Mapping[str, str] = {
     "spirit_level": "read_spirit_level",
     "compass": "read_compass",
     "control_transformer": "read_control_transformer",
+    # the acceptance tests of thesis VII.A (analysed by app.services.analysis for the page)
+    "accel_scale_factor_test": "accel_scale_factor_test",
+    "synchro_null_test": "synchro_null_test",
+    "synchro_linearity_test": "synchro_linearity_test",
+    "gyro_drift_test": "gyro_drift_test",
 }
 
 #: The actions that mount or unmount a platform or change its mode; each one's readings carry
@@ -65,6 +71,8 @@ class BenchPageData:
     """Instrument name → the event of its last reading."""
     truth: dict[str, Any] | None
     grade: list[GradeRow] | None
+    acceptance: dict[str, Any] = field(default_factory=dict)
+    """Each VII.A test's newest reading analysed (:func:`analysis.acceptance_results_of_readings`)."""
 
 
 def bench_page_data(
@@ -107,6 +115,15 @@ def bench_page_data(
         instruments=instruments,
         truth=truth,
         grade=grade(truth) if truth is not None else None,
+        acceptance=analysis.acceptance_results_of_readings(
+            {
+                a: instruments[a].readings
+                for a in analysis.ACCEPTANCE_TEST_ACTIONS
+                if a in instruments
+            },
+            record.latitude_deg,
+            record.earth_preset,
+        ),
     )
 
 

@@ -31,6 +31,15 @@ ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Gyros (strip chart)", ("drift_run", "adjust_drift_pot", "read_control_transformer")),
     ("Synchro readout", ("read_synchros",)),
     (
+        "Acceptance tests (VII.A)",
+        (
+            "accel_scale_factor_test",
+            "synchro_null_test",
+            "synchro_linearity_test",
+            "gyro_drift_test",
+        ),
+    ),
+    (
         "Tilt table",
         (
             "set_table",
@@ -49,6 +58,11 @@ _STEPS: dict[str, float] = {"s": 1.0, "turn": 0.01}
 _PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
     ("align", "duration_s"): {"value": 3600},
     ("drift_run", "duration_s"): {"value": 900},
+    ("gyro_drift_test", "duration_s"): {"value": 900},
+    ("accel_scale_factor_test", "tilt_deg"): {"step": 0.001, "value": 30},
+    ("accel_scale_factor_test", "azimuth_deg"): {"step": 0.0001, "value": 0},
+    ("synchro_linearity_test", "tilt_deg"): {"step": 0.001, "value": 0},
+    ("synchro_linearity_test", "azimuth_deg"): {"step": 0.0001, "value": 90},
     ("set_table", "azimuth_deg"): {"step": 0.0001},
     ("set_table", "tilt_deg"): {"step": 0.001},
     ("rotate_barrel", "degrees"): {"step": 0.1, "value": 0},

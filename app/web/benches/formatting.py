@@ -38,6 +38,7 @@ _SUFFIX_UNITS = (  # longest first: "_v_per_s" is not "_s"
     ("_v_per_s", " V/s"),
     ("_v_per_cm", " V/cm"),
     ("_mm_per_s", " mm/s"),
+    ("_volts", " V"),
     ("_arcmin", "′"),
     ("_arcsec", "″"),
     ("_deg", "°"),
@@ -61,12 +62,14 @@ def format_value(key: str, value: Any) -> str:
     if unit == " s" and isinstance(value, int | float):
         return format_hms(float(value)) if value >= 60 else f"{value:g} s"
     if isinstance(value, float):
-        if key == "volts":
+        if key == "volts" or key.endswith("_volts"):
             return f"{value:+.5f} V"
         if key.endswith("_g"):
             return f"{value:+.6f} g"
         if key.endswith("_deg_per_h"):
             return f"{value:+.4f} °/h"
+        if key.endswith(("_arcmin", "_arcsec")):
+            return f"{value:+.6g}{unit}"  # an angle says its sign (its sense: docs/api.md)
         text = f"{value:.6g}"
         return f"{text}{unit}"
     if isinstance(value, int):

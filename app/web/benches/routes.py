@@ -94,6 +94,7 @@ def _bench_context(
         "groups": action_groups(table),
         "feedback": feedback or {},
         "show_truth": show_truth,
+        "acceptance": data.acceptance,
     }
     if data.truth is not None:
         context.update({"truth": data.truth, "grade": data.grade})
