@@ -27,11 +27,13 @@ from app.stats.averaging import (
     confidence_half_interval,
     platforms_required,
 )
+from app.stats.platform_tests import expected_specific_force_g, gyro_drift_test
 
 __all__ = [
     "LEVEL_SIGMA_ARCMIN",
     "PLATFORM_COUNTS",
     "PLATFORM_SIGMA_ARCMIN",
+    "chapter_vii_a_values",
     "chapter_vii_values",
 ]
 
@@ -456,4 +458,133 @@ def chapter_vii_values() -> list[dict[str, Any]]:
         *_section_vii_tables(),
         *_section_vii_table_v(),
         *_section_viii(),
+    ]
+
+
+def chapter_vii_a_values() -> list[dict[str, Any]]:
+    """Every number printed in VII.A (the acceptance tests) beside the value computed.
+
+    The scale factor test's expected readings come from
+    :func:`app.stats.platform_tests.expected_specific_force_g` (the bench's convention: the
+    tilt lowers the table's 0° side), the drift test's Earth-rate parts from
+    :func:`app.stats.platform_tests.gyro_drift_test` with the ``bott1971`` Ω = 15.04 °/h at
+    φ = 40° and the heading known to σx = 8.5′ (VII.A.3).
+
+    Returns
+    -------
+    list of dict
+        Rows as :func:`chapter_vii_values`; ``printed`` is NaN where the thesis states a
+        conclusion without a number.
+
+    Examples
+    --------
+    >>> rows = chapter_vii_a_values()
+    >>> row = next(r for r in rows if r["quantity"].startswith("vertical accelerometer at 30"))
+    >>> row["printed"], round(row["computed"], 4)
+    (-0.866, 0.866)
+    """
+    sf_variation = 3e-4  # Table I: scale factor variation 0.03 % per year, of 1 g
+    zero_stability = 1e-5  # Table I: zero stability, g
+    level_theta = math.acos(1.0 - zero_stability) * 180.0 / math.pi * 60.0
+    north30, _, vert30 = expected_specific_force_g(30.0, 0.0)
+    step30 = (math.degrees(math.asin(0.5 + sf_variation)) - 30.0) * 60.0
+    sin60 = math.sin(math.radians(60.0))
+    step60 = (math.degrees(math.asin(sin60 + sf_variation)) - 60.0) * 60.0
+    step60_printed = (math.degrees(math.asin(0.866 + sf_variation)) - 60.0) * 60.0
+    six = math.cos(math.radians(30.0)) * math.radians(6.0 / 60.0)
+    omega = 15.04 * math.pi / 180.0 / 3600.0
+    unslewed = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, omega)
+    slewed = gyro_drift_test("east", 0.0, 0.0, 90.0, 0.0, -5400.0, None, 40.0, 0.02, 8.5, omega)
+    nan = float("nan")
+    return [
+        _row(
+            "VII.A.2",
+            "level: θ keeping the vertical within 1 ± 0.00001 g",
+            11.0,
+            level_theta,
+            "arcmin",
+            f"cos θ ≥ 1 − 1e-5 gives θ ≤ √(2e-5) rad = {level_theta:.1f}′; the printed 11′ is "
+            f"√(1e-5) rad = {math.degrees(math.sqrt(zero_stability)) * 60:.1f}′: the ½ of "
+            "cos θ ≈ 1 − θ²/2 dropped",
+        ),
+        _row(
+            "VII.A.2",
+            "north accelerometer at 30° tilt, 0° rotation (−g sin 30°)",
+            -0.5,
+            north30,
+            "g",
+            "agrees: the table's tilt lowers its 0° side, pitching the north accelerometer down "
+            "(app/sim/table.py; the bench read +0.5001 g before simulation version 2)",
+        ),
+        _row(
+            "VII.A.2",
+            "vertical accelerometer at 30° tilt (printed −g sin 60°)",
+            -0.866,
+            vert30,
+            "g",
+            "sign slip: the vertical accelerometer reads +1 g level (the thesis's own "
+            "1.0 ± 0.00001 g, and +g cos β in VI.A.1), so +g cos 30° = +g sin 60° tilted; the "
+            "acceptance range 0.866 ± 0.0003 g is printed unsigned",
+        ),
+        _row(
+            "VII.A.2",
+            "level step: arcsin(0.500 + 0.0003) − 30°",
+            1.2,
+            step30,
+            "arcmin",
+            "agrees",
+        ),
+        _row(
+            "VII.A.2",
+            "level step: arcsin(0.866 + 0.0003) − 60°",
+            2.0,
+            step60,
+            "arcmin",
+            f"the exact step from sin 60° = 0.8660254 is {step60:.2f}′ (0.0003/cos 60° rad); "
+            f"from the printed 0.866 it is {step60_printed:.2f}′; 2′ rounds either",
+        ),
+        _row(
+            "VII.A.2",
+            "reading error of a 6′ level error at 30° (printed: above the 0.0003 g margin)",
+            nan,
+            six,
+            "g",
+            f"agrees: cos 30° × 6′ = {six:.5f} g, {six / sf_variation:.1f} × the margin",
+        ),
+        _row(
+            "VII.A.2",
+            "tolerance of the level vertical reading (printed: the zero stability)",
+            zero_stability,
+            sf_variation,
+            "g",
+            "the 1e-5 g zero stability bounds a bias (a zero input); at 1 g the 0.03 %/year "
+            "scale factor variation alone moves the reading 3e-4 g, so app.stats.platform_tests "
+            "judges every reading, the level one too, against ±0.0003 g",
+        ),
+        _row(
+            "VII.A.6",
+            "level requirement of the scale factor test",
+            1.2,
+            step30,
+            "arcmin",
+            "agrees (the 30° level step)",
+        ),
+        _row(
+            "VII.A.3",
+            "Earth rate let into an east gyro tested at north, heading σ 8.5′ (1σ)",
+            nan,
+            unslewed.earth_rate_uncertainty_deg_per_h,
+            "deg/h",
+            "the thesis calls the gyrocompass test's accuracy sufficient for the drift test: "
+            "not for an east gyro tested at north, where ψ Ω cos φ with ψ known to 8.5′ exceeds "
+            "the 0.02 °/h spec; it is sufficient with the 90° slew of VI.A.2.b (next row)",
+        ),
+        _row(
+            "VII.A.3",
+            "Earth rate let into the east gyro slewed 90°, heading σ 8.5′ (1σ)",
+            nan,
+            slewed.earth_rate_uncertainty_deg_per_h,
+            "deg/h",
+            "agrees: (ψ²/2) Ω cos φ is negligible (the north gyro's is the same)",
+        ),
     ]
