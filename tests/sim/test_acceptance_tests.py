@@ -150,7 +150,7 @@ def test_the_thesis_readings_at_30_and_60_degrees_on_a_perfect_unit() -> None:
 
 
 @pytest.mark.parametrize("seed", [3, 4])
-@pytest.mark.parametrize(("tilt", "az"), [(0.0, 0.0), (30.0, 0.0), (30.0, 270.0), (60.0, 135.0)])
+@pytest.mark.parametrize(("tilt", "az"), [(0.0, 0.0), *THESIS_POSITIONS, (60.0, 135.0)])
 def test_caged_readings_are_gravity_rotated_into_the_case(
     seed: int, tilt: float, az: float
 ) -> None:
@@ -183,15 +183,17 @@ def test_true_scale_factor_error_is_recovered_by_the_thesis_method(seed: int) ->
     d.mount(serial=f"K{seed}")
     result = accel_scale_factor_test(_full_test(d), LIMITS["accel_scale_factor_g"].value)
     truth = d.rig.unit().accel_scale_factor_error
-    # Bound: every reading's input is off by at most the tilt setting error (|d sin/dT|,
-    # |d cos/dT| ≤ 1) plus the reading tolerance; the smallest input spread of an axis's fit
-    # is 2 sin 30° = 1 g (the vertical: cos 30° − cos 60° = 0.366 g, with 4+4 readings).
+    # Bound: every reading is off by at most the tilt setting error (|d sin/dT|, |d cos/dT| ≤ 1)
+    # plus the reading tolerance (the mounting error reverses with the case: second order,
+    # ≤ (20″)² < 1e-8). A least-squares slope moves by Σ (f − f̄) δr / Σ (f − f̄)², so at most
+    # max|δr| · Σ|f − f̄| / Σ (f − f̄)² over the test's inputs f.
     per_reading = TABLE.tilt_setting_error_rad + _reading_tolerance_g()
-    # mounting error: second order (≤ (20″)², < 1e-8) on the slope
     for axis_result, k in zip(result.axes, truth, strict=True):
-        spread = 0.366 if axis_result.axis == "vertical" else 1.0
+        f = np.array([r.expected_g for r in result.readings if r.axis == axis_result.axis])
+        dev = f - f.mean()
+        bound = per_reading * float(np.abs(dev).sum() / (dev @ dev))
         assert axis_result.scale_factor_error is not None
-        assert axis_result.scale_factor_error == pytest.approx(k, abs=2 * per_reading / spread)
+        assert axis_result.scale_factor_error == pytest.approx(k, abs=bound)
 
 
 @pytest.mark.parametrize(("k", "verdict"), [(1.0e-4, "pass"), (-1.0e-4, "pass"), (6.0e-4, "fail")])
