@@ -230,4 +230,5 @@ class GyroDriftTestOut(ApiModel):
     earth_rate_negligible: bool
     limit_deg_per_h: float
     verdict: Verdict
+    note: str = Field(description="what to do when the Earth-rate part is not negligible")
     limit_source: str

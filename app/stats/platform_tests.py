@@ -121,7 +121,12 @@ def expected_specific_force_g(
     t = check_finite("tilt_deg", tilt_deg) * DEG_RAD
     a = check_finite("azimuth_deg", azimuth_deg) * DEG_RAD
     g = check_positive("local_gravity_g", local_gravity_g)
-    return (-g * math.sin(t) * math.cos(a), g * math.sin(t) * math.sin(a), g * math.cos(t))
+    # + 0.0 turns a −0.0 into 0.0 (a reading shown as "−0.000000" would mislead)
+    return (
+        -g * math.sin(t) * math.cos(a) + 0.0,
+        g * math.sin(t) * math.sin(a) + 0.0,
+        g * math.cos(t) + 0.0,
+    )
 
 
 def expected_gimbal_angles_deg(tilt_deg: float, azimuth_deg: float) -> tuple[float, float, float]:
@@ -158,7 +163,7 @@ def expected_gimbal_angles_deg(tilt_deg: float, azimuth_deg: float) -> tuple[flo
     yaw = math.atan2(sa, ct * ca)
     pitch = math.asin(max(-1.0, min(1.0, -st * ca)))
     roll = math.atan2(-st * sa, ct)
-    return yaw / DEG_RAD, roll / DEG_RAD, pitch / DEG_RAD
+    return yaw / DEG_RAD + 0.0, roll / DEG_RAD + 0.0, pitch / DEG_RAD + 0.0
 
 
 # -- accelerometer scale factor test (VII.A.2) ----------------------------------------------
@@ -632,6 +637,10 @@ class GyroDriftTestResult:
         The ± limit, °/h.
     verdict : {"pass", "fail"}
         ``|drift_deg_per_h| ≤ limit`` and the Earth-rate part negligible.
+    note : str
+        What to do when the Earth-rate part is not negligible (empty otherwise): slew an east
+        gyro tested at north 90°, or bring the heading closer to the table (align the table in
+        azimuth, VI.B) for a gyro already on the meridian.
     """
 
     gyro: str
@@ -645,6 +654,7 @@ class GyroDriftTestResult:
     earth_rate_negligible: bool
     limit_deg_per_h: float
     verdict: Verdict
+    note: str = ""
 
 
 def gyro_drift_test(
@@ -767,6 +777,17 @@ def gyro_drift_test(
     part_sd_deg_h = part_sd / DEG_PER_H_RAD_S
     drift = measured - part_deg_h
     negligible = part_sd_deg_h <= 0.1 * limit
+    note = ""
+    if not negligible and gyro == "east" and slew == 0.0:
+        note = (
+            "the east gyro tested at north takes ψ Ω cos φ for drift: slew the platform 90° "
+            "and test it again (VI.A.2.b, 6.1–6.2)"
+        )
+    elif not negligible:
+        note = (
+            f"the heading is {abs(psi_arcmin):.0f}′ from the table's: the Earth rate it lets in "
+            "is not known well enough; align the table in azimuth (VI.B) and test again"
+        )
     return GyroDriftTestResult(
         gyro=gyro,
         slewed_deg=slew,
@@ -779,4 +800,5 @@ def gyro_drift_test(
         earth_rate_negligible=negligible,
         limit_deg_per_h=limit,
         verdict=_verdict(abs(drift) <= limit and negligible),
+        note=note,
     )

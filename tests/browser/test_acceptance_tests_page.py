@@ -1,5 +1,5 @@
-"""The VII.A acceptance-test controls in a real browser: the scale factor test and the synchro
-null test through their generated forms, the card's readings with their senses and verdicts.
+"""The VII.A acceptance-test controls in a real browser: each test through its generated form,
+the card's readings with their senses and verdicts.
 Screenshot: test-artifacts/acceptance-tests.png."""
 
 from __future__ import annotations
@@ -43,8 +43,15 @@ def test_acceptance_test_controls_and_card(admin_page, live_server: str, artifac
     page.locator("#align-duration_s").fill("10800")
     _act(page, "align")
     _act(page, "synchro_null_test")
+    _act(page, "synchro_linearity_test")  # prefilled: 0° tilt, 90° rotation
+    _act(page, "navigate")
+    page.locator("#gyro_drift_test-duration_s").fill("600")
+    _act(page, "gyro_drift_test")
     page.reload()
     card = page.locator("section[aria-labelledby=h-acceptance]")
-    assert "case clockwise of the stable element +" in card.inner_text()
-    assert card.locator(".verdict").count() >= 6
+    text = card.inner_text()
+    assert "case clockwise of the stable element +" in text
+    assert "+5400.00′" in text  # the linearity point's expected azimuth pickoff
+    assert "east of north" in text and "Earth rate let in" in text
+    assert card.locator(".verdict").count() == 3 + 3 + 3 + 1
     card.screenshot(path=str(artifacts / "acceptance-tests.png"))

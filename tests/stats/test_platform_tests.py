@@ -191,7 +191,12 @@ def test_drift_test_uncertainty_is_the_exact_sd_of_the_quadratic_term(psi_arcmin
 def test_drift_test_averages_the_pickoff_and_judges() -> None:
     r = gyro_drift_test("north", -0.015, 0.002, 0.0, 0.0, 21599.0, 1.0, 40.0, 0.02, 8.5)
     assert r.heading_error_arcmin == pytest.approx(0.0, abs=1e-9)  # −1′ and +1′ across the wrap
-    assert r.verdict == "pass" and r.earth_rate_negligible
+    assert r.verdict == "pass" and r.earth_rate_negligible and r.note == ""
+    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -10.0, None, 40.0, 0.02, 8.5)
+    assert "slew the platform 90°" in east.note
+    far = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -300.0, None, 40.0, 0.02, 8.5)
+    assert not far.earth_rate_negligible and "align the table in azimuth" in far.note
+    assert "300′" in far.note
     assert gyro_drift_test("north", 0.025, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5).verdict == (
         "fail"
     )
