@@ -391,7 +391,9 @@ _SPECS: tuple[ActionSpec, ...] = (
         "Synchro linearity test: with the platform aligned at north, set the table to an angle "
         "and read the gimbal pickoff synchros against the table's rotation and tilt scales.",
         (
-            ParamSpec("tilt_deg", "number", "Table tilt", "deg", 0.0, 60.0),
+            ParamSpec(
+                "tilt_deg", "number", "Table tilt (to 60°, the thesis's largest)", "deg", 0.0, 60.0
+            ),
             ParamSpec("azimuth_deg", "number", "Platen rotation, clockwise", "deg", -360.0, 360.0),
         ),
         70.0,
