@@ -19,17 +19,32 @@ Accelerometers, Kearfott C70 2401 005 (Table I)
 Bias potentiometers
     1e-5 g per turn nominal, ±5 turns from centre, per-unit gain error σ 10 %, backlash
     0.05 turn: computing the turns from one reversal does not null the bias exactly, so the
-    technician iterates (thesis VI.A.1).
+    technician iterates (thesis VI.A.1). A positive turn raises the accelerometer's
+    test-point output.
 Gyros, Kearfott C70 2516 010 (Table II)
     untrimmed fixed drift σ 0.1 °/h per gyro (Table II allows up to 1 °/h fixed torque
     untrimmed and a 0.5 °/h shift spread; a repaired platform is assumed roughly trimmed);
-    short-term random drift σ 0.02 °/h (level gyros) and 0.03 °/h (azimuth gyro), the
-    Table II values, redrawn at every power-on run and constant within a run; input-axis
-    misalignment σ 10″ per angle (thesis V.D: "may deviate as much as ten arc seconds");
-    torquer scale factor error σ 1e-3 (Table II torquer linearity 0.25 % of maximum),
-    which makes a 90° slew err by ≈ 5′.
+    input-axis misalignment σ 10″ per angle (thesis V.D: "may deviate as much as ten arc
+    seconds"); torquer scale factor error σ 1e-3 (Table II torquer linearity 0.25 % of
+    maximum), which makes a 90° slew err by ≈ 5′.
+Short-term drift (Table II and its footnote)
+    a first-order Gauss–Markov process per gyro, running while the loops run
+    (:mod:`app.stats.gauss_markov`). Table II's figures (0.02 °/h level, 0.03 °/h azimuth) are
+    what its footnote's measurement reads: the standard deviation of 5 consecutive 12-minute
+    drift readings over about an hour. That fixes one combination of the process's σ and
+    correlation time T; :func:`app.stats.gauss_markov.footnote_process` takes the
+    least-variance process that reads them, T ≈ 9.6 min and σ ≈ 1.49 × the figure
+    (0.030 °/h level, 0.045 °/h azimuth). At each turn-on (a run's start) the process starts
+    from its stationary distribution, independently of the last run: Table II gives no
+    separate turn-on repeatability, and the thesis's "shut down and re-aligned" (VI.B)
+    presupposes that a re-turn-on does not spoil the trim. With T of minutes, a trim made
+    hours before the final alignment has aged to the stationary spread whether or not the
+    platform was shut down in between.
 Drift-trim potentiometers
-    0.1 °/h per turn nominal, ±5 turns, gain error σ 10 %, backlash 0.02 turn.
+    0.1 °/h per turn nominal, ±5 turns, gain error σ 10 %, backlash 0.02 turn. A positive
+    turn raises the slope of the gyro's drift-run strip chart (Figs 16–18): the north gyro's
+    pot is wired to *lower* its drift (the east accelerometer reads −g θ_N), the east and
+    azimuth gyros' to raise theirs (:attr:`PlatformSpec.drift_pot_sense`).
 Gyro pickoff synchros
     error 6′ (1σ) at every angle (thesis VI.C, ref 8): a per-unit offset (σ √18′) plus first
     and second harmonics of the gimbal angle (σ 3′ each), so σ² = 18 + 9 + 9 = 36 arcmin².
@@ -60,6 +75,7 @@ from app.physics.units import (
     STANDARD_GRAVITY_M_S2,
 )
 from app.sim.limits import TABLE_I, TABLE_II
+from app.stats.gauss_markov import footnote_process
 
 __all__ = [
     "ACCEL_AXES",
@@ -81,8 +97,10 @@ PICKOFF_CHANNELS: tuple[str, ...] = ("azimuth", "level_north_south", "level_east
 """Gimbal pickoff synchro channels."""
 
 _G = STANDARD_GRAVITY_M_S2
-_SHORT_TERM_LEVEL = TABLE_II["short_term_drift_level_deg_per_h"].value
-_SHORT_TERM_AZIMUTH = TABLE_II["short_term_drift_azimuth_deg_per_h"].value
+_SHORT_TERM_LEVEL, _SHORT_TERM_CORRELATION_S = footnote_process(
+    TABLE_II["short_term_drift_level_deg_per_h"].value
+)
+_SHORT_TERM_AZIMUTH, _ = footnote_process(TABLE_II["short_term_drift_azimuth_deg_per_h"].value)
 
 
 @dataclass(frozen=True)
@@ -108,9 +126,18 @@ class PlatformSpec:
     load_resistor_ohm : float
         Test-point load resistor, Ω.
     bias_pot_m_s2_per_turn : float
-        Nominal bias potentiometer sensitivity (a positive turn raises the output), m/s².
+        Nominal bias potentiometer sensitivity (magnitude), m/s² per turn.
+    bias_pot_sense : tuple of int
+        Sign of the bias change per positive turn of each (north, east, vertical) pot.
+    bias_pot_raises : tuple of str
+        The reading a positive turn of each bias pot raises (what the technician sees).
     drift_pot_rad_s_per_turn : float
-        Nominal drift-trim potentiometer sensitivity (a positive turn raises the drift), rad/s.
+        Nominal drift-trim potentiometer sensitivity (magnitude), rad/s per turn.
+    drift_pot_sense : tuple of int
+        Sign of the gyro drift change per positive turn of each (north, east, azimuth) pot,
+        chosen so that a positive turn raises the reading in :attr:`drift_pot_raises`.
+    drift_pot_raises : tuple of str
+        The reading a positive turn of each drift-trim pot raises.
     pot_gain_error_sigma : float
         1σ relative gain error of each potentiometer of a unit.
     pot_range_turns : float
@@ -122,8 +149,10 @@ class PlatformSpec:
     gyro_fixed_drift_sigma_rad_s : tuple of float
         1σ untrimmed fixed drift (north, east, azimuth), rad/s.
     gyro_short_term_sigma_rad_s : tuple of float
-        1σ short-term random drift drawn per run (north, east, azimuth), rad/s: Table II / √2
-        (see the field's comment).
+        Stationary σ of the short-term drift process of a healthy unit's (north, east,
+        azimuth) gyros, rad/s, derived from Table II's footnote (module docstring).
+    short_term_drift_correlation_time_s : float
+        Correlation time T of the short-term drift process, s (the same footnote derivation).
     gyro_misalignment_sigma_rad : float
         1σ of each gyro input-axis misalignment angle, rad.
     torquer_scale_factor_error_sigma : float
@@ -151,7 +180,22 @@ class PlatformSpec:
     accel_noise_sigma_m_s2: float = 1e-7 * _G
     load_resistor_ohm: float = 1000.0
     bias_pot_m_s2_per_turn: float = 1e-5 * _G
+    bias_pot_sense: tuple[int, int, int] = (1, 1, 1)
+    bias_pot_raises: tuple[str, str, str] = (
+        "north accelerometer test-point output (read_accelerometer)",
+        "east accelerometer test-point output (read_accelerometer)",
+        "vertical accelerometer test-point output (read_accelerometer)",
+    )
     drift_pot_rad_s_per_turn: float = 0.1 * DEG_PER_H_RAD_S
+    # A positive drift raises the opened loop's angle: the east accelerometer reads −g θ_N
+    # (north gyro run), the north accelerometer +g θ_E or, slewed, −g θ_N of a world loop
+    # driven by −ε_E (east gyro run), the control transformer +ψ (azimuth gyro run).
+    drift_pot_sense: tuple[int, int, int] = (-1, 1, 1)
+    drift_pot_raises: tuple[str, str, str] = (
+        "strip-chart slope of the north gyro drift run (east accelerometer test point)",
+        "strip-chart slope of the east gyro drift run (north accelerometer test point)",
+        "strip-chart slope of the azimuth gyro drift run (control transformer)",
+    )
     pot_gain_error_sigma: float = 0.10
     pot_range_turns: float = 5.0
     bias_pot_backlash_turns: float = 0.05
@@ -161,17 +205,14 @@ class PlatformSpec:
         0.1 * DEG_PER_H_RAD_S,
         0.1 * DEG_PER_H_RAD_S,
     )
-    # Table II's short-term drift (0.02 °/h level, 0.03 °/h azimuth) is taken as the 1σ of the
-    # residual drift a trimmed gyro shows in a later run: the trim removes this run's draw, the
-    # re-alignment of VI.B draws a new one, and the residual is their difference, σ·√2. Each
-    # run's draw therefore has σ = Table II / √2. This is the residual the thesis's error
-    # budget uses (5.82-5.91, ε = 0.02 °/h), and with it σ_x ≈ 8.5′ emerges (6.4); taking
-    # Table II as the per-run draw instead gives ≈ 10.6′ with the synchro bridge.
+    # Stationary σ of the short-term drift process, derived from Table II's footnote
+    # (app.stats.gauss_markov.footnote_process): 1.49 × the Table II figures.
     gyro_short_term_sigma_rad_s: tuple[float, float, float] = (
-        _SHORT_TERM_LEVEL / math.sqrt(2.0) * DEG_PER_H_RAD_S,
-        _SHORT_TERM_LEVEL / math.sqrt(2.0) * DEG_PER_H_RAD_S,
-        _SHORT_TERM_AZIMUTH / math.sqrt(2.0) * DEG_PER_H_RAD_S,
+        _SHORT_TERM_LEVEL * DEG_PER_H_RAD_S,
+        _SHORT_TERM_LEVEL * DEG_PER_H_RAD_S,
+        _SHORT_TERM_AZIMUTH * DEG_PER_H_RAD_S,
     )
+    short_term_drift_correlation_time_s: float = _SHORT_TERM_CORRELATION_S
     gyro_misalignment_sigma_rad: float = 10.0 * ARCSEC_RAD
     torquer_scale_factor_error_sigma: float = 1e-3
     # 6′ at every angle: offset² + 2 harmonic² = 18 + 2 × 9 arcmin² (module docstring)
@@ -228,6 +269,7 @@ class PlatformSpec:
                 (float(a), float(b)) for a, b in n((3, 2)) * self.gyro_misalignment_sigma_rad
             ),
             torquer_scale_factor_error=float(n() * self.torquer_scale_factor_error_sigma),
+            short_term_drift_sigma_rad_s=self.gyro_short_term_sigma_rad_s,
             pickoff_coefficients_rad=tuple(
                 (
                     float(n() * self.pickoff_offset_sigma_rad),
@@ -237,25 +279,31 @@ class PlatformSpec:
             ),
         )
 
-    def draw_run(self, rng: np.random.Generator) -> RunErrors:
+    def draw_run(self, rng: np.random.Generator, unit: PlatformUnit | None = None) -> RunErrors:
         """Draw the random parts of one power-on run.
 
         Parameters
         ----------
         rng : numpy.random.Generator
             Source of the draws (see :func:`app.sim.rng.run_rng`).
+        unit : PlatformUnit, optional
+            The unit whose short-term drift σ applies (default: the spec's healthy unit).
 
         Returns
         -------
         RunErrors
-            Short-term gyro drift and bias change for the run.
+            Bias change for the run and the short-term drift at turn-on (drawn from the
+            process's stationary distribution).
         """
         n = rng.standard_normal
+        sigma = (
+            unit.short_term_drift_sigma_rad_s
+            if unit is not None
+            else self.gyro_short_term_sigma_rad_s
+        )
         return RunErrors(
             accel_bias_m_s2=tuple(float(x) for x in n(3) * self.accel_bias_run_sigma_m_s2),
-            gyro_drift_rad_s=tuple(
-                float(x) for x in n(3) * np.asarray(self.gyro_short_term_sigma_rad_s)
-            ),
+            gyro_drift_rad_s=tuple(float(x) for x in n(3) * np.asarray(sigma)),
         )
 
 
@@ -285,6 +333,9 @@ class PlatformUnit:
         the senses of thesis 5.5–5.10 (:mod:`app.physics.loops`).
     torquer_scale_factor_error : float
         Relative error of the azimuth slew (torquer scale factor).
+    short_term_drift_sigma_rad_s : tuple of float
+        Stationary σ of the (north, east, azimuth) gyros' short-term drift process, rad/s
+        (the spec's for a healthy unit; larger for a gyro whose drift is unstable).
     pickoff_coefficients_rad : tuple of tuple of float
         Per channel (:data:`PICKOFF_CHANNELS`) ``(c0, s1, c1, s2, c2)``: error(θ) =
         c0 + s1 sin θ + c1 cos θ + s2 sin 2θ + c2 cos 2θ, rad.
@@ -299,6 +350,7 @@ class PlatformUnit:
     drift_pot_gain: tuple[float, ...]
     gyro_misalignment_rad: tuple[tuple[float, float], ...]
     torquer_scale_factor_error: float
+    short_term_drift_sigma_rad_s: tuple[float, float, float]
     pickoff_coefficients_rad: tuple[tuple[float, ...], ...] = field(repr=False)
 
 
@@ -311,7 +363,8 @@ class RunErrors:
     accel_bias_m_s2 : tuple of float
         Turn-on bias change of each accelerometer, m/s².
     gyro_drift_rad_s : tuple of float
-        Short-term random drift of each gyro during the run, rad/s (Table II).
+        Short-term drift of each gyro at turn-on, rad/s: the initial state of the run's
+        Gauss–Markov process (Table II), which then evolves (:mod:`app.sim.bench.rig`).
     """
 
     accel_bias_m_s2: tuple[float, ...]

@@ -7,7 +7,10 @@ integers naming what is drawn, so a state is a pure function of (configuration, 
 * a platform unit's hidden true errors: ``[seed, STREAM_UNIT, crc32(model:serial)]``;
 * the per-run (turn-on) random parts of that unit: ``[seed, STREAM_RUN, crc32(...), run]``;
 * the site's hidden truth (table placement, instrument errors): ``[seed, STREAM_SITE]``;
-* the randomness of one action (noise, taps, mounting): ``[seed, STREAM_EVENT, sequence]``.
+* the randomness of one action (noise, taps, mounting): ``[seed, STREAM_EVENT, sequence]``;
+* the increments of a run's short-term drift process, one draw per clock advance of the run:
+  ``[seed, STREAM_DRIFT, crc32(model:serial), run, draw]`` (the draw counter lives in the
+  bench state, so the path is a pure function of the actions too).
 
 Examples
 --------
@@ -24,10 +27,12 @@ import zlib
 import numpy as np
 
 __all__ = [
+    "STREAM_DRIFT",
     "STREAM_EVENT",
     "STREAM_RUN",
     "STREAM_SITE",
     "STREAM_UNIT",
+    "drift_rng",
     "event_rng",
     "run_rng",
     "site_rng",
@@ -43,6 +48,8 @@ STREAM_SITE: int = 3
 """Stream id of the site's hidden truth."""
 STREAM_EVENT: int = 4
 """Stream id of one action's randomness."""
+STREAM_DRIFT: int = 5
+"""Stream id of the increments of a run's short-term drift process."""
 
 
 def _seed_word(seed: int) -> int:
@@ -147,3 +154,41 @@ def event_rng(seed: int, sequence: int) -> np.random.Generator:
         A fresh generator.
     """
     return np.random.default_rng([_seed_word(seed), STREAM_EVENT, int(sequence) % (1 << 64)])
+
+
+def drift_rng(seed: int, model: str, serial: str, run_index: int, draw: int) -> np.random.Generator:
+    """Generator of one advance of a run's short-term drift process (its increments).
+
+    Parameters
+    ----------
+    seed : int
+        Bench seed.
+    model : str
+        Platform model name.
+    serial : str
+        Platform serial number.
+    run_index : int
+        Number of the power-on run (≥ 0).
+    draw : int
+        Number of the advance within the run (≥ 0; counted in the bench state).
+
+    Returns
+    -------
+    numpy.random.Generator
+        A fresh generator.
+
+    Examples
+    --------
+    >>> a = drift_rng(7, "LN-12", "S", 1, 0).normal()
+    >>> a == drift_rng(7, "LN-12", "S", 1, 0).normal() != drift_rng(7, "LN-12", "S", 1, 1).normal()
+    True
+    """
+    return np.random.default_rng(
+        [
+            _seed_word(seed),
+            STREAM_DRIFT,
+            stable_hash(f"{model}:{serial}"),
+            int(run_index),
+            int(draw) % (1 << 64),
+        ]
+    )

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.physics.units import DEG_PER_H_RAD_S
 from app.sim import Bench, BenchConfig
+from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
 
 __all__ = ["Driver", "validate_platform"]
 
@@ -29,8 +31,12 @@ def validate_platform(
 ) -> None:
     """Thesis VI.A: rough azimuth by compass, bias nulling by ±1 g reversal, drift trimming.
 
-    Ends with the platform navigating after the trims, in the run it was trimmed in.
+    Ends with the platform navigating after the trims, in the run it was trimmed in. Each
+    trim turns the pot against the estimated drift in the pot's stated sense (the data
+    sheet: a positive turn raises the chart slope, :attr:`PlatformSpec.drift_pot_sense`).
     """
+    spec = PLATFORM_MODELS["LN-12"]
+    per_turn = spec.drift_pot_rad_s_per_turn / DEG_PER_H_RAD_S
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
     d("mount_platform", model="LN-12", serial=serial)
@@ -39,7 +45,7 @@ def validate_platform(
         for axis in ("north", "east", "vertical"):
             up = d("read_accelerometer", axis=axis, orientation="up")["accel_g"]
             down = d("read_accelerometer", axis=axis, orientation="down")["accel_g"]
-            d("adjust_bias_pot", axis=axis, turns=-((up + down) / 2.0) / 1e-5)
+            d("adjust_bias_pot", axis=axis, turns=-((up + down) / 2.0) / 1e-5)  # sense +1
     d("align", duration_s=3 * 3600.0)
     d("navigate")
     for gyro, slew in (("north", False), ("east", True), ("azimuth", False)):
@@ -47,6 +53,7 @@ def validate_platform(
             d("slew_azimuth", degrees=90)
         for _ in range(iterations):
             est = d("drift_run", gyro=gyro, duration_s=drift_s)["drift_estimate_deg_per_h"]
-            d("adjust_drift_pot", gyro=gyro, turns=-est / 0.1)
+            sense = spec.drift_pot_sense[GYRO_AXES.index(gyro)]
+            d("adjust_drift_pot", gyro=gyro, turns=-sense * est / per_turn)
         if slew:
             d("slew_azimuth", degrees=-90)

@@ -20,7 +20,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from app.physics.units import STANDARD_GRAVITY_M_S2
 from app.sim import SIMULATION_VERSION, Bench, BenchConfig
+from app.sim.platform import PLATFORM_MODELS
 
 __all__ = ["FIXTURE", "build_fixture", "canonical_json", "replay", "sha256"]
 
@@ -102,8 +104,12 @@ def _session() -> list[dict[str, Any]]:
     d("align", duration_s=3 * 3600)
     d("read_synchros")
     d("navigate")
-    est = d("drift_run", gyro="north", duration_s=600)["drift_estimate_deg_per_h"]
-    d("adjust_drift_pot", gyro="north", turns=round(-est / 0.1, 3))
+    # The north pot raises the chart slope (it lowers ε_N): turns = −slope / (slope per turn),
+    # the data sheet's slope per turn: 4.9475 V/g × g per rad × 0.1 °/h.
+    spec = PLATFORM_MODELS["LN-12"]
+    per_turn = spec.accel_volts_per_m_s2 * STANDARD_GRAVITY_M_S2 * spec.drift_pot_rad_s_per_turn
+    slope = d("drift_run", gyro="north", duration_s=600)["slope_v_per_s"]
+    d("adjust_drift_pot", gyro="north", turns=round(-slope / per_turn, 3))
     d("slew_azimuth", degrees=90)
     d("drift_run", gyro="east", duration_s=300)
     d("slew_azimuth", degrees=-90)

@@ -149,7 +149,8 @@ def test_drift_run_estimate_and_its_standard_error_come_from_the_chart(gyro: str
     from app.physics.earth import earth_model
     from app.physics.units import DEG_PER_H_RAD_S
     from app.sim.instruments import STRIP_CHART
-    from app.sim.platform import PLATFORM_MODELS
+    from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
+    from app.stats.gauss_markov import slope_average_variance
 
     b = Bench.new(CONFIG)
     b.apply("mount_platform", {"model": "LN-12", "serial": "D1"}, 1)
@@ -168,9 +169,18 @@ def test_drift_run_estimate_and_its_standard_error_come_from_the_chart(gyro: str
     assert r["drift_estimate_std_error_deg_per_h"] == pytest.approx(
         ref.stderr / abs(k) / DEG_PER_H_RAD_S, rel=1e-7
     )
-    # the chart's 2 µV preamplifier noise sets the error's size: σ / √S_tt (threshold steps
-    # of the accelerometer add a little)
+    # The least-squares SE assumes independent residuals: the chart's 2 µV preamplifier noise
+    # is its floor (σ / √S_tt); the short-term drift's wander curves the chart, so it reads
+    # more, but it is no measure of the wander itself. That is the separate wander SE, the
+    # spread of a run's slope about the long-run drift (app.stats.gauss_markov, data sheet).
     t = np.asarray(r["samples"]["time_s"])
     chart_only = STRIP_CHART.noise_sigma_v / math.sqrt(float(((t - t.mean()) ** 2).sum()))
-    expected = chart_only / abs(k) / DEG_PER_H_RAD_S
-    assert r["drift_estimate_std_error_deg_per_h"] == pytest.approx(expected, rel=0.25)
+    assert r["drift_estimate_std_error_deg_per_h"] >= 0.75 * chart_only / abs(k) / DEG_PER_H_RAD_S
+    i = GYRO_AXES.index(gyro)
+    wander = math.sqrt(
+        slope_average_variance(
+            spec.gyro_short_term_sigma_rad_s[i], spec.short_term_drift_correlation_time_s, 600.0
+        )
+    )
+    assert r["drift_wander_std_error_deg_per_h"] == pytest.approx(wander / DEG_PER_H_RAD_S)
+    assert r["drift_wander_std_error_deg_per_h"] > 10 * r["drift_estimate_std_error_deg_per_h"]

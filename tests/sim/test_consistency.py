@@ -6,6 +6,7 @@ readout combination 6.3–6.4) and Monte Carlo; never typed-in digits.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,13 +14,18 @@ import pytest
 
 from app.physics.budget import error_budget
 from app.physics.earth import earth_model
-from app.physics.loops import ErrorSources, design_loop_gains
+from app.physics.loops import ErrorSources, design_loop_gains, east_west_gyrocompass_model
 from app.physics.readout import readout_error_budget
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_PER_H_RAD_S, DEG_RAD
-from app.sim import BenchConfig
+from app.sim import Bench, BenchConfig
 from app.sim.instruments import DVM, READOUT_DEVICES, SPIRIT_LEVEL
 from app.sim.platform import PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
+from app.stats.gauss_markov import (
+    filtered_stationary_covariance,
+    slope_average_variance,
+    trim_residual_std,
+)
 from tests.sim.helpers import Driver, validate_platform
 
 SPEC = PLATFORM_MODELS["LN-12"]
@@ -78,7 +84,21 @@ def test_north_drift_run_recovers_true_drift_within_earth_rate_coupling(seed: in
     n = len(r["samples"]["time_s"])
     slope_sigma = 2e-6 * math.sqrt(12.0 / n) / 900.0
     chart = 5 * slope_sigma / (SPEC.accel_volts_per_g) / (DEG_PER_H_RAD_S)
-    assert abs(r["drift_estimate_deg_per_h"] - true) <= bound + chart + 1e-4
+    # Plus the short-term drift's wander: the truth is the drift at the run's start, the
+    # slope its parabolic-weighted average over the run (4σ of their difference).
+    wander = trim_residual_std(
+        SPEC.gyro_short_term_sigma_rad_s[0], SPEC.short_term_drift_correlation_time_s, 900.0, 0.0
+    )
+    assert wander > 10 * chart * DEG_PER_H_RAD_S  # the wander, not the chart, limits the run
+    limit = bound + chart + 4 * wander / DEG_PER_H_RAD_S + 1e-4
+    assert abs(r["drift_estimate_deg_per_h"] - true) <= limit
+
+
+@pytest.fixture
+def quiet_gyros(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Units without short-term drift: the loops see constant inputs (the closed forms)."""
+    quiet = dataclasses.replace(SPEC, gyro_short_term_sigma_rad_s=(0.0, 0.0, 0.0))
+    monkeypatch.setitem(PLATFORM_MODELS, "LN-12", quiet)
 
 
 def _budget_terms(truth: dict, azimuth_rad: float) -> tuple[float, float, float]:
@@ -142,6 +162,7 @@ def _budget_terms(truth: dict, azimuth_rad: float) -> tuple[float, float, float]
 
 
 @pytest.mark.parametrize("seed", [8, 9, 10])
+@pytest.mark.usefixtures("quiet_gyros")
 def test_gyrocompass_alignment_ends_at_error_budget_steady_state(seed: int) -> None:
     d = _aligned(seed, f"G{seed}", align_s=8 * 3600.0)
     truth = d.bench.truth()
@@ -153,6 +174,7 @@ def test_gyrocompass_alignment_ends_at_error_budget_steady_state(seed: int) -> N
     assert att["level_east_west_arcsec"] == pytest.approx(theta_e, abs=1e-3)
 
 
+@pytest.mark.usefixtures("quiet_gyros")
 def test_east_gyro_test_after_slew_is_insensitive_to_azimuth_error() -> None:
     """Thesis 6.1–6.2: unslewed the east run sees ψ Ω cos φ, slewed only ψ²/2 Ω cos φ."""
     d = Driver(BenchConfig(latitude_deg=40.0, seed=12))
@@ -209,38 +231,72 @@ def test_spirit_level_reversal_recovers_base_tilt(seed: int) -> None:
     assert vial == pytest.approx(truth["spirit_level_vial_zero_div"], abs=0.3)
 
 
-def _difference_angle(seed: int, device: str) -> float:
+def _validated(seed: int, device: str) -> Driver:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed, readout_device=device))
     validate_platform(d, f"M{seed}")
-    d("set_mode", mode="caged")  # shut down and re-align (thesis VI.B)
+    return d
+
+
+def _final_difference_angle(d: Driver, *, shut_down: bool) -> float:
+    """Re-align (after a shut-down, thesis VI.B, or without one), navigate, read azimuth."""
+    if shut_down:
+        d("set_mode", mode="caged")  # shut down and re-align (thesis VI.B)
     d("align", duration_s=3 * 3600.0)
     d("navigate")
     reading = d("read_synchros")["azimuth_arcmin"]
     return float(reading - d.bench.truth()["table_azimuth_misalignment_arcmin"])
 
 
-def _predicted_sigma_x_arcmin(device: str) -> float:
-    """σ_x from the closed forms: budget 5.55–5.64 + readout 6.3–6.4, spec 1σ values.
+def _difference_angle(seed: int, device: str) -> float:
+    return _final_difference_angle(_validated(seed, device), shut_down=True)
 
-    The drifts acting in the re-aligned run are the run's short-term drift minus the previous
-    run's, which the trim removed: √2 × the Table II short-term σ.
+
+def _predicted_sigma_x_arcmin(device: str, drift_run_s: float = 600.0) -> float:
+    """σ_x from the drift model's statistics, the budget 5.55–5.64 and the readout 6.3–6.4.
+
+    After the shut-down the final run's short-term drift is a fresh stationary process
+    (:mod:`app.sim.platform`), independent of the one the trims were made in. The azimuth
+    error it leaves is therefore the sum of
+
+    * the gyrocompass loop driven by the process (stationary covariance of the loop and the
+      process, :func:`app.stats.gauss_markov.filtered_stationary_covariance`; 3 h ≫ the
+      loop's 900 s time constant, so the turn-on transient is gone);
+    * the trim's constant residual: each pot removed the last drift run's slope, the
+      process's parabolic-weighted average over the run
+      (:func:`~app.stats.gauss_markov.slope_average_variance`), times the pot's gain
+      (E g² = 1 + σ_g²), through the steady-state gains 5.57–5.58. Neglected: the first
+      trim's residual after the second (a (1 − g) fraction), the pot backlash (0.001 °/h)
+      and the chart noise, together under 2 % of the variance;
+    * the other sources at their spec 1σ (5.59–5.64): turn-on bias change (√2: nulled in the
+      first run, redrawn in the second), latitude error, gyro misalignments;
+
+    then the pickoff synchro, the readout device and the mounting (6.3–6.4).
     """
-    st = [x * math.sqrt(2.0) for x in SPEC.gyro_short_term_sigma_rad_s]
     sources = ErrorSources(
         accel_bias_north_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
         accel_bias_east_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
-        gyro_drift_north_rad_s=st[0],
-        gyro_drift_east_rad_s=st[1],
-        gyro_drift_azimuth_rad_s=st[2],
         latitude_error_rad=ARCMIN_RAD,
         lambda_a_rad=SPEC.gyro_misalignment_sigma_rad,
         lambda_n_rad=SPEC.gyro_misalignment_sigma_rad * math.sqrt(2.0),  # two gyros' λ_n
         lambda_e_rad=SPEC.gyro_misalignment_sigma_rad,
     )
     budget = error_budget(40.0, sources, GAINS)
+    loop = east_west_gyrocompass_model(40.0, GAINS)
+    corr = SPEC.short_term_drift_correlation_time_s
+    steady = -np.linalg.solve(loop.a, loop.b)[2]  # ψ per unit input (5.57, 5.58)
+    var_drift = 0.0
+    for gyro, column in ((1, 1), (2, 2)):  # east gyro → ε_E input, azimuth gyro → ε_AZ
+        sigma = SPEC.gyro_short_term_sigma_rad_s[gyro]
+        process = filtered_stationary_covariance(loop.a, loop.b[:, column], sigma, corr)[2, 2]
+        trim = (1.0 + SPEC.pot_gain_error_sigma**2) * slope_average_variance(
+            sigma, corr, drift_run_s
+        )
+        var_drift += process + steady[column] ** 2 * trim
+    platform_rad = math.sqrt((budget.azimuth.rss_arcmin * ARCMIN_RAD) ** 2 + var_drift)
+    sources_total = dataclasses.replace(budget.azimuth, rss_arcmin=platform_rad / ARCMIN_RAD)
     mounting_sigma_arcsec = TABLE_MODELS["PI-2"].mounting_repeatability_rad / ARCSEC_RAD / 3**0.5
     readout = readout_error_budget(
-        budget,
+        dataclasses.replace(budget, azimuth=sources_total),
         device,
         pickoff_synchro_arcmin=SPEC.pickoff_sigma_rad / ARCMIN_RAD,
         readout_device_arcmin=READOUT_DEVICES[device].sigma_rad / ARCMIN_RAD,
@@ -258,3 +314,33 @@ def test_table_azimuth_misalignment_spread_emerges_from_the_draws(device: str) -
     sigma = float(e.std(ddof=1))
     assert sigma == pytest.approx(predicted, rel=4.0 / math.sqrt(2 * n))
     assert abs(float(e.mean())) < 4.0 * predicted / math.sqrt(n)
+
+
+def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure() -> None:
+    """VI.B: "shut down and re-aligned"; skipping it must not make the table more accurate.
+
+    Each validated unit is forked: one copy shut down and re-aligned (the thesis), the other
+    re-aligned in the run it was trimmed in. The trims are hours old by the final alignment,
+    aged to the stationary spread either way (:func:`app.stats.gauss_markov.trim_residual_std`),
+    so both read the same σ_x; the test is one-sided on the paired difference of the squared
+    difference angles, with its Monte Carlo standard error.
+    """
+    n = 150
+    thesis, skipped = [], []
+    for i in range(n):
+        d = _validated(60_000 + i, "synchro_bridge")
+        fork = Driver(d.config)
+        fork.bench = Bench.from_snapshot(d.config, d.bench.to_snapshot())
+        fork.sequence = d.sequence
+        thesis.append(_final_difference_angle(d, shut_down=True))
+        skipped.append(_final_difference_angle(fork, shut_down=False))
+    t, k = np.array(thesis), np.array(skipped)
+    diff = k**2 - t**2
+    se = float(diff.std(ddof=1)) / math.sqrt(n)
+    assert float(diff.mean()) > -4.0 * se
+    # and the trims have aged: 3 h after the last drift run, m(a) − b has its stationary spread
+    corr = SPEC.short_term_drift_correlation_time_s
+    sigma = SPEC.gyro_short_term_sigma_rad_s[1]
+    aged = trim_residual_std(sigma, corr, 600.0, 600.0 + 3 * 3600.0)
+    stationary = math.sqrt(sigma**2 + slope_average_variance(sigma, corr, 600.0))
+    assert aged == pytest.approx(stationary, rel=1e-6)

@@ -12,6 +12,7 @@ from app.sim.instruments import DEFAULT_READOUT_DEVICE, READOUT_DEVICES, READOUT
 from app.sim.limits import SPEC_LIMITS, TABLE_I, TABLE_II
 from app.sim.platform import PLATFORM_MODELS
 from app.sim.table import PI2_GEOMETRY, TABLE_MODELS, screw_tilt_rad
+from app.stats.gauss_markov import footnote_expected_std
 
 
 def test_leveling_screws_stand_inside_the_pi2_base() -> None:
@@ -59,8 +60,10 @@ def test_spec_limits_are_the_thesis_tables_and_feed_the_spec_sheet() -> None:
     assert spec.accel_bias_sigma_m_s2 / g == pytest.approx(TABLE_I["zero_stability_g"].value)
     assert spec.accel_threshold_m_s2 / g == pytest.approx(2e-7)
     assert spec.accel_volts_per_g == pytest.approx(4.9475)  # 4.9475 mA/g into 1 kΩ
+    # The short-term drift process reads Table II's figures in its footnote's measurement.
     level, _, azimuth = (
-        x * math.sqrt(2) / DEG_PER_H_RAD_S for x in spec.gyro_short_term_sigma_rad_s
+        footnote_expected_std(x / DEG_PER_H_RAD_S, spec.short_term_drift_correlation_time_s)
+        for x in spec.gyro_short_term_sigma_rad_s
     )
     assert level == pytest.approx(TABLE_II["short_term_drift_level_deg_per_h"].value)
     assert azimuth == pytest.approx(TABLE_II["short_term_drift_azimuth_deg_per_h"].value)

@@ -14,6 +14,7 @@ MODULES = [
     "app.stats.averaging",
     "app.stats.control",
     "app.stats.drift",
+    "app.stats.gauss_markov",
     "app.stats.thesis",
 ]
 

@@ -7,8 +7,10 @@ generator, changes the rig's state and returns the readings. They are bound to t
 
 Runs. A *run* starts when the loops are started from caged or manual gimbals (a turn-on, or
 "shut down and re-aligned", thesis VI.B) and ends when the platform is caged, put in manual
-or unmounted. The short-term random gyro drift of Table II and the turn-on bias change are
-drawn per run and are constant within it.
+or unmounted. The turn-on bias change is drawn per run and constant within it; the
+short-term gyro drift of Table II is a Gauss–Markov process that starts at each turn-on from
+its stationary distribution and wanders within the run (:mod:`app.sim.platform`), so a drift
+run's chart shows it, its slope estimates the drift averaged over the run, and a trim ages.
 
 Examples
 --------
@@ -25,20 +27,23 @@ Examples
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app.physics.units import DEG_RAD
+from app.physics.units import DEG_PER_H_RAD_S, DEG_RAD
 from app.sim.actions import ActionNotAllowed, ActionSpec
-from app.sim.bench.rig import LOOP_MODES, Rig
+from app.sim.bench.rig import DRIFT_STEP_S, LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
-from app.sim.dynamics import trajectory, world_inputs
+from app.sim.dynamics import drift_input_maps, trajectory_piecewise, world_inputs
 from app.sim.geometry import rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import DVM, STRIP_CHART
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
 from app.stats.drift import fit_drift
+from app.stats.gauss_markov import slope_average_variance
 
 if TYPE_CHECKING:
     from app.sim.bench.handlers import Handler
@@ -73,6 +78,7 @@ Readings = dict[str, Any]
 
 def _end_run(rig: Rig) -> None:
     s = rig.state
+    rig.stop_short_term_drift()
     s.aligned_time_s = 0.0
     s.slew_deg = 0.0
     s.ct_null_yaw_rad = None
@@ -105,6 +111,7 @@ def _start_run(rig: Rig, action: str) -> None:
             "table with the leveling screws first"
         )
     s.run_index += 1
+    rig.start_short_term_drift()
     s.aligned_time_s = 0.0
     s.slew_deg = 0.0
     s.ct_null_yaw_rad = None
@@ -134,6 +141,15 @@ def _switch_mode(rig: Rig, mode: str, action: str) -> None:
         if s.mode not in LOOP_MODES or s.aligned_time_s <= 0.0:
             raise ActionNotAllowed(f"{action}: navigate needs an aligned platform: run align first")
         s.mode = "navigate"
+
+
+@functools.lru_cache(maxsize=256)
+def _wander_std_error_deg_per_h(
+    sigma_rad_s: float, correlation_time_s: float, run_s: float
+) -> float:
+    """Spread of a run's slope about the gyro's long-run mean drift (data-sheet process)."""
+    var = slope_average_variance(sigma_rad_s, correlation_time_s, run_s)
+    return math.sqrt(var) / DEG_PER_H_RAD_S
 
 
 # -- handlers -------------------------------------------------------------------------------------
@@ -242,7 +258,10 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
     The loop under test is opened (Fig 16); the chart samples the test point (an
     accelerometer for a level gyro, the control transformer for the azimuth gyro, Fig 18).
     The drift estimate and its standard error are the least-squares slope of the samples
-    converted with the system scale factor (:func:`app.stats.drift.fit_drift`).
+    converted with the system scale factor (:func:`app.stats.drift.fit_drift`). The gyro's
+    short-term drift wanders during the run (exact Gauss–Markov draws over blocks of at most
+    :data:`~app.sim.bench.rig.DRIFT_STEP_S`), so the slope is the drift averaged over the
+    run with a parabolic weight, not the drift at any one instant.
     """
     rig.need_mounted(spec.name)
     s = rig.state
@@ -259,7 +278,7 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
         )
     pspec, unit = rig.spec(), rig.unit()
     m = rig.matrices
-    errors = rig.errors()
+    errors = rig.errors(short_term=False)
     heading = s.slew_deg * DEG_RAD
     x_ns0, x_ew0 = np.array(s.x_ns), np.array(s.x_ew)
     u_ns, u_ew = world_inputs(rig.true_latitude_deg, errors, heading, float(x_ew0[2]), rig.gains)
@@ -273,8 +292,16 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
         open_ns, open_ew = m.open_ns, m.navigate_ew
     else:
         open_ns, open_ew = m.navigate_ns, m.open_ew
-    xs_ns = trajectory(open_ns, x_ns0, u_ns, dt, n)
-    xs_ew = trajectory(open_ew, x_ew0, u_ew, dt, n)
+    # The short-term drift wanders during the run: blocks of chart samples (at most
+    # DRIFT_STEP_S long), each driven by the process's exact average over the block.
+    per_block = max(1, int(DRIFT_STEP_S / dt + 1e-9))
+    edges = [*range(0, n - 1, per_block), n - 1]
+    counts = np.diff(edges)
+    drift = rig.short_term_drift_path(counts * dt, len(counts)).average
+    l_ns, l_ew = drift_input_maps(heading)
+    starts = edges[:-1]
+    xs_ns = trajectory_piecewise(open_ns, x_ns0, u_ns, drift @ l_ns.T, starts, dt, n)
+    xs_ew = trajectory_piecewise(open_ew, x_ew0, u_ew, drift @ l_ew.T, starts, dt, n)
     theta_n, theta_e, psi = xs_ns[:, 1], xs_ew[:, 1], xs_ew[:, 2]
     g = rig.earth.gravity_m_s2
     v_nom = pspec.accel_volts_per_m_s2
@@ -305,6 +332,13 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
     volts = true_v + STRIP_CHART.noise_sigma_v * rng.standard_normal(n)
     # The chart gives samples; the drift and its uncertainty come from the stats function.
     fit = fit_drift(t, volts, scale_v_per_rad=sensitivity)
+    # What the run's slope cannot resolve: the short-term drift's wander over the run, from
+    # the data sheet's process (Table II footnote), not from this unit's hidden truth.
+    wander = _wander_std_error_deg_per_h(
+        pspec.gyro_short_term_sigma_rad_s[GYRO_AXES.index(gyro)],
+        pspec.short_term_drift_correlation_time_s,
+        duration,
+    )
     # The run ends: S1 back to normal, loops navigating from where the run left them.
     s.x_ns = [float(v) for v in xs_ns[-1]]
     s.x_ew = [float(v) for v in xs_ew[-1]]
@@ -321,6 +355,7 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
         "slope_std_error_v_per_s": fit.slope_std_error_v_per_s,
         "drift_estimate_deg_per_h": fit.drift_deg_per_h,
         "drift_estimate_std_error_deg_per_h": fit.drift_std_error_deg_per_h,
+        "drift_wander_std_error_deg_per_h": wander,
         "scale_v_per_cm": STRIP_CHART.scale_v_per_cm,
         "speed_mm_per_s": STRIP_CHART.speed_mm_per_s,
         "slewed_deg": s.slew_deg,

@@ -17,6 +17,8 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from app.physics.earth import earth_model
@@ -24,18 +26,30 @@ from app.physics.loops import MAX_LATITUDE_DEG, design_loop_gains
 from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed
 from app.sim.bench.state import BenchConfig, BenchState, UnitSettings
-from app.sim.dynamics import GyroErrors, LoopMatrices, evolve, world_inputs
+from app.sim.dynamics import (
+    GyroErrors,
+    LoopMatrices,
+    drift_input_maps,
+    evolve_piecewise,
+    world_inputs,
+)
 from app.sim.geometry import rot_x, rot_y, rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import READOUT_DEVICES
 from app.sim.platform import PLATFORM_MODELS, PlatformSpec, PlatformUnit, RunErrors
-from app.sim.rng import run_rng, site_rng, unit_rng
+from app.sim.rng import drift_rng, run_rng, site_rng, unit_rng
 from app.sim.table import TABLE_MODELS, case_dcm, draw_site, level_dcm, screw_tilt_rad
+from app.stats.gauss_markov import GaussMarkovStep, gauss_markov_step
 
-__all__ = ["LOOP_MODES", "SEGMENT_S", "Rig"]
+__all__ = ["DRIFT_STEP_S", "LOOP_MODES", "SEGMENT_S", "Rig"]
 
 SEGMENT_S: float = 600.0
-"""Longest stretch evolved with constant inputs; the ψ²-dependent input of 5.2 is refreshed
-between stretches."""
+"""Longest stretch evolved with the same Earth-rate inputs; the ψ²-dependent input of 5.2 is
+refreshed between stretches."""
+DRIFT_STEP_S: float = 60.0
+"""Longest sub-step over which the short-term drift is held at its (exact) sub-step average
+for the loops: small against the process's correlation time (≈ 9.6 min) and against the
+gyrocompass loop's 900 s time constant (the level loops, τ = 10 s, follow each sub-step's
+average; the integrated drift is exact at every sub-step end)."""
 LOOP_MODES: tuple[str, ...] = ("align", "navigate")
 """Modes in which the alignment loops run (the stable element is not caged to the case)."""
 
@@ -96,7 +110,8 @@ class Rig:
         if run is None:
             assert s.platform_model is not None and s.platform_serial is not None
             run = self.spec().draw_run(
-                run_rng(self.config.seed, s.platform_model, s.platform_serial, s.run_index)
+                run_rng(self.config.seed, s.platform_model, s.platform_serial, s.run_index),
+                self.unit(),
             )
             self._runs[k] = run
         return run
@@ -117,27 +132,38 @@ class Rig:
         b = [
             unit.accel_bias_m_s2[i]
             + run.accel_bias_m_s2[i]
-            + unit.bias_pot_gain[i] * spec.bias_pot_m_s2_per_turn * st.bias_wiper[i]
+            + spec.bias_pot_sense[i]
+            * unit.bias_pot_gain[i]
+            * spec.bias_pot_m_s2_per_turn
+            * st.bias_wiper[i]
             for i in range(3)
         ]
         return b[0], b[1], b[2]
 
-    def gyro_drift_rad_s(self) -> tuple[float, float, float]:
-        """Gyro drifts acting now (fixed + run short-term + drift-trim pots), rad/s."""
-        unit, run, st, spec = self.unit(), self.run(), self.settings(), self.spec()
+    def gyro_drift_rad_s(self, short_term: bool = True) -> tuple[float, float, float]:
+        """Gyro drifts acting now (fixed + drift-trim pots + the short-term process), rad/s.
+
+        ``short_term=False`` leaves the short-term process out (the loops add it per
+        sub-step, :meth:`advance`).
+        """
+        unit, st, spec = self.unit(), self.settings(), self.spec()
+        m = self.state.short_term_drift_rad_s if short_term else (0.0, 0.0, 0.0)
         d = [
             unit.gyro_fixed_drift_rad_s[i]
-            + run.gyro_drift_rad_s[i]
-            + unit.drift_pot_gain[i] * spec.drift_pot_rad_s_per_turn * st.drift_wiper[i]
+            + spec.drift_pot_sense[i]
+            * unit.drift_pot_gain[i]
+            * spec.drift_pot_rad_s_per_turn
+            * st.drift_wiper[i]
+            + m[i]
             for i in range(3)
         ]
         return d[0], d[1], d[2]
 
-    def errors(self) -> GyroErrors:
-        """The error sources driving the loops now."""
+    def errors(self, short_term: bool = True) -> GyroErrors:
+        """The error sources driving the loops now (see :meth:`gyro_drift_rad_s`)."""
         return GyroErrors(
             accel_bias_m_s2=self.accel_bias_m_s2(),
-            gyro_drift_rad_s=self.gyro_drift_rad_s(),
+            gyro_drift_rad_s=self.gyro_drift_rad_s(short_term),
             gyro_misalignment_rad=self.unit().gyro_misalignment_rad,
             latitude_error_rad=self.site.latitude_error_rad,
         )
@@ -187,8 +213,49 @@ class Rig:
 
     # -- time ----------------------------------------------------------------------------------
 
+    def start_short_term_drift(self) -> None:
+        """Start the run's short-term drift process at turn-on (stationary draw, Table II)."""
+        s = self.state
+        s.short_term_drift_rad_s = [float(x) for x in self.run().gyro_drift_rad_s]
+        s.drift_draws = 0
+
+    def stop_short_term_drift(self) -> None:
+        """The run ends: the short-term drift process stops (it restarts at the next run)."""
+        self.state.short_term_drift_rad_s = [0.0, 0.0, 0.0]
+        self.state.drift_draws = 0
+
+    def short_term_drift_path(self, steps_s: float | np.ndarray, count: int) -> GaussMarkovStep:
+        """Advance the short-term drift process over ``count`` consecutive sub-steps (exact).
+
+        ``steps_s`` is one sub-step length or one per sub-step. Updates the state to the last
+        sub-step's end and returns each sub-step's exact average (what the loops integrate)
+        and end value, shape (count, 3), rad/s.
+        """
+        s = self.state
+        unit = self.unit()
+        assert s.platform_model is not None and s.platform_serial is not None
+        rng = drift_rng(
+            self.config.seed, s.platform_model, s.platform_serial, s.run_index, s.drift_draws
+        )
+        s.drift_draws += 1
+        path = gauss_markov_step(
+            s.short_term_drift_rad_s,
+            unit.short_term_drift_sigma_rad_s,
+            self.spec().short_term_drift_correlation_time_s,
+            steps_s,
+            rng.standard_normal((count, 3, 2)),
+        )
+        if count:
+            s.short_term_drift_rad_s = [float(x) for x in path.end[-1]]
+        return path
+
     def advance(self, dt_s: float) -> None:
-        """Advance the clock by ``dt_s``; the loops evolve while they run (exact solutions)."""
+        """Advance the clock by ``dt_s``; the loops evolve while they run (exact solutions).
+
+        While the loops run, the short-term drift process advances in sub-steps of at most
+        :data:`DRIFT_STEP_S` (exact Gauss–Markov draws) and the loops see each sub-step's
+        exact average drift, held over the sub-step (:func:`app.sim.dynamics.evolve_piecewise`).
+        """
         s = self.state
         if dt_s <= 0:
             return
@@ -196,18 +263,25 @@ class Rig:
             m = self.matrices
             ns_model = m.align_ns if s.mode == "align" else m.navigate_ns
             ew_model = m.align_ew if s.mode == "align" else m.navigate_ew
-            errors = self.errors()
-            remaining = dt_s
+            n = max(1, math.ceil(dt_s / DRIFT_STEP_S - 1e-9))
+            h = dt_s / n
+            drift = self.short_term_drift_path(h, n).average
+            heading = s.slew_deg * DEG_RAD
+            l_ns, l_ew = drift_input_maps(heading)
+            du_ns, du_ew = drift @ l_ns.T, drift @ l_ew.T
+            errors = self.errors(short_term=False)
+            per_segment = max(1, int(SEGMENT_S / h + 1e-9))
             x_ns = np.array(s.x_ns)
             x_ew = np.array(s.x_ew)
-            while remaining > 0:
-                step = min(SEGMENT_S, remaining)
+            k = 0
+            while k < n:
+                j = min(n, k + per_segment)
                 u_ns, u_ew = world_inputs(
-                    self.true_latitude_deg, errors, s.slew_deg * DEG_RAD, float(x_ew[2]), self.gains
+                    self.true_latitude_deg, errors, heading, float(x_ew[2]), self.gains
                 )
-                x_ns = evolve(ns_model, x_ns, u_ns, step)
-                x_ew = evolve(ew_model, x_ew, u_ew, step)
-                remaining -= step
+                x_ns = evolve_piecewise(ns_model, x_ns, u_ns + du_ns[k:j], h)
+                x_ew = evolve_piecewise(ew_model, x_ew, u_ew + du_ew[k:j], h)
+                k = j
             s.x_ns = [float(v) for v in x_ns]
             s.x_ew = [float(v) for v in x_ew]
             if s.mode == "align":

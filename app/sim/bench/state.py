@@ -160,6 +160,11 @@ class BenchState:
         Number of the power-on run of the mounted unit.
     aligned_time_s : float
         Time spent aligning in this run, s.
+    short_term_drift_rad_s : list of float
+        The run's short-term drift process now (north, east, azimuth gyros), rad/s; zero
+        outside a run.
+    drift_draws : int
+        Advances of the process so far in this run (numbers its random stream).
     slew_deg : float
         Azimuth slew of the stable element (0 or 90), degrees.
     x_ns, x_ew : list of float
@@ -189,6 +194,8 @@ class BenchState:
     mount_error_rad: list[float] = field(default_factory=zeros3)
     run_index: int = 0
     aligned_time_s: float = 0.0
+    short_term_drift_rad_s: list[float] = field(default_factory=zeros3)
+    drift_draws: int = 0
     slew_deg: float = 0.0
     x_ns: list[float] = field(default_factory=lambda: [0.0, 0.0])
     x_ew: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -220,7 +227,7 @@ def copy_json(value: Any) -> Any:
 def copy_state(state: BenchState) -> BenchState:
     """Copy of the state for rollback (``last_readings`` is replaced, never mutated)."""
     out = copy.copy(state)
-    for name in ("mount_error_rad", "x_ns", "x_ew", "screw_turns"):
+    for name in ("mount_error_rad", "x_ns", "x_ew", "screw_turns", "short_term_drift_rad_s"):
         setattr(out, name, list(getattr(state, name)))
     out.units = {
         k: UnitSettings(

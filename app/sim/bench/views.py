@@ -147,7 +147,11 @@ def truth(rig: Rig) -> dict[str, Any]:
             a: unit.gyro_fixed_drift_rad_s[i] / DEG_PER_H_RAD_S for i, a in enumerate(GYRO_AXES)
         },
         "gyro_drift_short_term_deg_per_h": {
-            a: run.gyro_drift_rad_s[i] / DEG_PER_H_RAD_S for i, a in enumerate(GYRO_AXES)
+            a: s.short_term_drift_rad_s[i] / DEG_PER_H_RAD_S for i, a in enumerate(GYRO_AXES)
+        },
+        "gyro_short_term_drift_sigma_deg_per_h": {
+            a: unit.short_term_drift_sigma_rad_s[i] / DEG_PER_H_RAD_S
+            for i, a in enumerate(GYRO_AXES)
         },
         "drift_pot_gain": dict(zip(GYRO_AXES, unit.drift_pot_gain, strict=True)),
         "gyro_misalignment_arcsec": {
