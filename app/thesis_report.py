@@ -14,6 +14,16 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from app.physics.thesis import chapter_v_values, chapter_vi_values
+from app.physics.units import DEG_PER_H_RAD_S
+from app.sim.expected import table_azimuth_sigma
+from app.sim.limits import TABLE_II
+from app.sim.platform import PLATFORM_MODELS
+from app.stats.gauss_markov import (
+    FOOTNOTE_READINGS,
+    FOOTNOTE_WINDOW_S,
+    footnote_expected_std,
+    trim_residual_std,
+)
 from app.stats.thesis import chapter_vii_values
 
 __all__ = ["render"]
@@ -76,6 +86,138 @@ def _table(rows: Iterable[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+DRIFT_INTRO = """
+## The simulated bench's short-term drift (Table II and its footnote, VI.B, 6.4)
+
+Table II's footnote defines the short-term drift as "the standard deviation of 5 consecutive
+1° of arc drift readings during a total elapsed time of approximately 1 hour". The bench models
+it as a first-order Gauss–Markov process per gyro (`app/stats/gauss_markov.py`,
+`app/sim/platform.py`): a reading is the drift averaged over a 12-minute window, and the
+expected sample standard deviation of 5 such readings is a closed form (the windows'
+covariance) and one quadrature (the mean of the square root of a Gaussian quadratic form).
+One figure cannot fix both the process's σ and its correlation time T: the bench takes the
+least-variance process that reads the figure (T at the maximum of E[s]/σ, the correlation
+time the footnote's test measures most fully), so the simulated unit is no noisier than the
+data sheet forces. The process starts from its stationary distribution at each turn-on and
+wanders within the run; Table II gives no separate turn-on repeatability, and VI.B's "shut
+down and re-aligned" presupposes that a re-turn-on does not spoil the trims.
+
+The thesis's budget (5.82–5.91, 6.4) takes ε = 0.02 °/h as the residual drift of the trimmed
+platform during its final alignment. On the bench that residual is what the footnote's
+process leaves: the trims removed each gyro's last drift-run slope (a parabolic-weighted
+average of the wandering drift over the run), hours later the process has forgotten it, and
+the final alignment integrates a fresh stationary process. So σ_x of the thesis procedure
+comes out above 8.5′; the code is not tuned to the printed value. Longer drift runs average
+the wander out of the trims and σ_x falls toward the process-only floor. Skipping the
+shut-down gives the same σ_x (the trims are hours old either way):
+`tests/sim/test_consistency.py` checks both, and the footnote measurement made on simulated
+units (`tests/sim/test_short_term_drift.py`), by Monte Carlo within its standard error.
+"""
+
+
+def _drift_rows() -> list[dict[str, Any]]:
+    spec = PLATFORM_MODELS["LN-12"]
+    corr = spec.short_term_drift_correlation_time_s
+    level, _, azimuth = (x / DEG_PER_H_RAD_S for x in spec.gyro_short_term_sigma_rad_s)
+    window = f"{FOOTNOTE_READINGS} readings of {FOOTNOTE_WINDOW_S / 60:g} min"
+    rows: list[dict[str, Any]] = []
+    for name, sigma, key in (
+        ("level", level, "short_term_drift_level_deg_per_h"),
+        ("azimuth", azimuth, "short_term_drift_azimuth_deg_per_h"),
+    ):
+        rows.append(
+            {
+                "equation": "Table II",
+                "quantity": f"short-term drift ({name}), the footnote's measurement ({window})",
+                "printed": TABLE_II[key].value,
+                "computed": footnote_expected_std(sigma, corr),
+                "unit": "deg/h",
+                "reason": f"agrees by construction: the process's σ = {sigma:.4f} °/h is "
+                "derived from it (expected sample std of the 5 window averages)",
+            }
+        )
+    rows.append(
+        {
+            "equation": "Table II",
+            "quantity": "correlation time T of the short-term drift process",
+            "printed": None,
+            "computed": corr / 60.0,
+            "unit": "min",
+            "reason": "not printed: T at the maximum of the footnote's E[s]/σ (the "
+            "least-variance process reading Table II)",
+        }
+    )
+    aged = trim_residual_std(level, corr, 600.0, 600.0 + 3 * 3600.0)
+    rows.append(
+        {
+            "equation": "5.82–5.91",
+            "quantity": "residual level drift 3 h after a 10-min drift run's trim",
+            "printed": 0.02,
+            "computed": aged,
+            "unit": "deg/h",
+            "reason": "the thesis uses Table II's figure as the trimmed residual; the "
+            "process's stationary σ plus the trim's own wander (√(σ² + Var b))",
+        }
+    )
+    bridge = table_azimuth_sigma("synchro_bridge", drift_run_s=600.0)
+    rows.append(
+        {
+            "equation": "6.4",
+            "quantity": "σ_x, thesis procedure, synchro bridge, 10-min drift runs, 40°",
+            "printed": 8.5,
+            "computed": bridge.total_arcmin,
+            "unit": "arcmin",
+            "reason": f"platform {bridge.platform_arcmin:.2f}′ (the final run's process "
+            f"through the gyrocompass loop {bridge.process_arcmin:.2f}′, the trims' wander "
+            f"{bridge.trim_arcmin:.2f}′, other sources {bridge.other_platform_arcmin:.2f}′) "
+            f"with pickoff {bridge.pickoff_arcmin:.1f}′; the thesis's platform term is "
+            "6′ (ε = 0.02 °/h as a constant residual)",
+        }
+    )
+    indicator = table_azimuth_sigma("angle_indicator", drift_run_s=600.0)
+    rows.append(
+        {
+            "equation": "6.4",
+            "quantity": "σ_x, thesis procedure, angle indicator, 10-min drift runs, 40°",
+            "printed": None,
+            "computed": indicator.total_arcmin,
+            "unit": "arcmin",
+            "reason": "not printed; √(6² + 6² + 6²) ≈ 10.4′ with the thesis's 6′ platform "
+            "term, here with the bench's platform term",
+        }
+    )
+    for run_s in (1800.0, 3600.0):
+        b = table_azimuth_sigma("synchro_bridge", drift_run_s=run_s)
+        rows.append(
+            {
+                "equation": "6.4",
+                "quantity": f"σ_x, synchro bridge, {run_s / 60:g}-min drift runs",
+                "printed": 8.5,
+                "computed": b.total_arcmin,
+                "unit": "arcmin",
+                "reason": f"longer runs average the wander out of the trims ({b.trim_arcmin:.2f}′)",
+            }
+        )
+    floor = math.hypot(bridge.process_arcmin, bridge.other_platform_arcmin)
+    rows.append(
+        {
+            "equation": "6.4",
+            "quantity": "σ_x, synchro bridge, drift runs long against T (trims exact)",
+            "printed": 8.5,
+            "computed": math.sqrt(
+                floor**2
+                + bridge.pickoff_arcmin**2
+                + bridge.device_arcmin**2
+                + bridge.mounting_arcmin**2
+            ),
+            "unit": "arcmin",
+            "reason": "the floor: the final run's own process through the loop, which the "
+            "900 s gyrocompass loop partly averages",
+        }
+    )
+    return rows
+
+
 def render() -> str:
     """The whole document as Markdown."""
     parts = [HEADER]
@@ -85,6 +227,8 @@ def render() -> str:
     parts.extend(_table(chapter_vi_values()))
     parts.append("\n## VI.D, VII.B, VIII — averaging, acceptance probabilities and conclusions\n")
     parts.extend(_table(chapter_vii_values()))
+    parts.append(DRIFT_INTRO)
+    parts.extend(_table(_drift_rows()))
     return "\n".join(parts).rstrip() + "\n"
 
 

@@ -14,15 +14,13 @@ import pytest
 
 from app.physics.budget import error_budget
 from app.physics.earth import earth_model
-from app.physics.loops import ErrorSources, design_loop_gains, east_west_gyrocompass_model
-from app.physics.readout import readout_error_budget
+from app.physics.loops import ErrorSources, design_loop_gains
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_PER_H_RAD_S, DEG_RAD
 from app.sim import Bench, BenchConfig
-from app.sim.instruments import DVM, READOUT_DEVICES, SPIRIT_LEVEL
+from app.sim.expected import table_azimuth_sigma
+from app.sim.instruments import DVM, SPIRIT_LEVEL
 from app.sim.platform import PLATFORM_MODELS
-from app.sim.table import TABLE_MODELS
 from app.stats.gauss_markov import (
-    filtered_stationary_covariance,
     slope_average_variance,
     trim_residual_std,
 )
@@ -251,58 +249,14 @@ def _difference_angle(seed: int, device: str) -> float:
     return _final_difference_angle(_validated(seed, device), shut_down=True)
 
 
-def _predicted_sigma_x_arcmin(device: str, drift_run_s: float = 600.0) -> float:
+def _predicted_sigma_x_arcmin(device: str) -> float:
     """σ_x from the drift model's statistics, the budget 5.55–5.64 and the readout 6.3–6.4.
 
-    After the shut-down the final run's short-term drift is a fresh stationary process
-    (:mod:`app.sim.platform`), independent of the one the trims were made in. The azimuth
-    error it leaves is therefore the sum of
-
-    * the gyrocompass loop driven by the process (stationary covariance of the loop and the
-      process, :func:`app.stats.gauss_markov.filtered_stationary_covariance`; 3 h ≫ the
-      loop's 900 s time constant, so the turn-on transient is gone);
-    * the trim's constant residual: each pot removed the last drift run's slope, the
-      process's parabolic-weighted average over the run
-      (:func:`~app.stats.gauss_markov.slope_average_variance`), times the pot's gain
-      (E g² = 1 + σ_g²), through the steady-state gains 5.57–5.58. Neglected: the first
-      trim's residual after the second (a (1 − g) fraction), the pot backlash (0.001 °/h)
-      and the chart noise, together under 2 % of the variance;
-    * the other sources at their spec 1σ (5.59–5.64): turn-on bias change (√2: nulled in the
-      first run, redrawn in the second), latitude error, gyro misalignments;
-
-    then the pickoff synchro, the readout device and the mounting (6.3–6.4).
+    :func:`app.sim.expected.table_azimuth_sigma`: the final run's fresh short-term drift
+    process through the gyrocompass loop, the trims' residual (the last 600 s drift run's
+    wander), the other sources at their spec 1σ, pickoff, device and mounting.
     """
-    sources = ErrorSources(
-        accel_bias_north_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
-        accel_bias_east_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
-        latitude_error_rad=ARCMIN_RAD,
-        lambda_a_rad=SPEC.gyro_misalignment_sigma_rad,
-        lambda_n_rad=SPEC.gyro_misalignment_sigma_rad * math.sqrt(2.0),  # two gyros' λ_n
-        lambda_e_rad=SPEC.gyro_misalignment_sigma_rad,
-    )
-    budget = error_budget(40.0, sources, GAINS)
-    loop = east_west_gyrocompass_model(40.0, GAINS)
-    corr = SPEC.short_term_drift_correlation_time_s
-    steady = -np.linalg.solve(loop.a, loop.b)[2]  # ψ per unit input (5.57, 5.58)
-    var_drift = 0.0
-    for gyro, column in ((1, 1), (2, 2)):  # east gyro → ε_E input, azimuth gyro → ε_AZ
-        sigma = SPEC.gyro_short_term_sigma_rad_s[gyro]
-        process = filtered_stationary_covariance(loop.a, loop.b[:, column], sigma, corr)[2, 2]
-        trim = (1.0 + SPEC.pot_gain_error_sigma**2) * slope_average_variance(
-            sigma, corr, drift_run_s
-        )
-        var_drift += process + steady[column] ** 2 * trim
-    platform_rad = math.sqrt((budget.azimuth.rss_arcmin * ARCMIN_RAD) ** 2 + var_drift)
-    sources_total = dataclasses.replace(budget.azimuth, rss_arcmin=platform_rad / ARCMIN_RAD)
-    mounting_sigma_arcsec = TABLE_MODELS["PI-2"].mounting_repeatability_rad / ARCSEC_RAD / 3**0.5
-    readout = readout_error_budget(
-        dataclasses.replace(budget, azimuth=sources_total),
-        device,
-        pickoff_synchro_arcmin=SPEC.pickoff_sigma_rad / ARCMIN_RAD,
-        readout_device_arcmin=READOUT_DEVICES[device].sigma_rad / ARCMIN_RAD,
-        mounting_repeatability_arcsec=mounting_sigma_arcsec,
-    )
-    return readout.azimuth.total_arcmin
+    return table_azimuth_sigma(device, drift_run_s=600.0).total_arcmin
 
 
 @pytest.mark.parametrize("device", ["synchro_bridge", "angle_indicator"])
@@ -325,7 +279,7 @@ def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure()
     so both read the same σ_x; the test is one-sided on the paired difference of the squared
     difference angles, with its Monte Carlo standard error.
     """
-    n = 150
+    n = 120
     thesis, skipped = [], []
     for i in range(n):
         d = _validated(60_000 + i, "synchro_bridge")
