@@ -155,7 +155,8 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
     Parameters
     ----------
     truth
-        ``accel_bias_g`` ({axis: g or None}), ``gyro_drift_deg_per_h`` ({gyro: °/h or None}),
+        ``accel_bias_g`` ({axis: g or None}), ``gyro_drift_trimmed_deg_per_h`` (or, without
+        it, ``gyro_drift_deg_per_h``; {gyro: °/h or None}),
         ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` ({axis: ″}) and
         ``platform``, as :meth:`app.sim.Bench.truth`.
 
@@ -178,7 +179,11 @@ def grade(truth: Mapping[str, Any]) -> list[GradeRow]:
                 "Null the bias again (±1 g reversal, thesis VI.A.1).",
             )
         )
-    for gyro, value in (truth.get("gyro_drift_deg_per_h") or {}).items():
+    # The trim is graded (fixed drift plus the pots), not the short-term drift wandering about
+    # it at this instant: a perfectly trimmed gyro's short-term part exceeds Table II's figure
+    # half the time (its σ is 1.49 × the figure, app.sim.platform).
+    drifts = truth.get("gyro_drift_trimmed_deg_per_h") or truth.get("gyro_drift_deg_per_h")
+    for gyro, value in (drifts or {}).items():
         azimuth = gyro == "azimuth"
         items.append(
             _Item(

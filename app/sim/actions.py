@@ -173,7 +173,13 @@ class ActionSpec:
 _AXIS = ParamSpec("axis", "choice", "Accelerometer axis", choices=("north", "east", "vertical"))
 _GYRO = ParamSpec("gyro", "choice", "Gyro", choices=("north", "east", "azimuth"))
 _TURNS_POT = ParamSpec(
-    "turns", "number", "Potentiometer turns (positive raises the output)", "turn", -10.0, 10.0
+    "turns",
+    "number",
+    "Potentiometer turns (positive raises the test-point reading the pot is labelled with: "
+    "the accelerometer's output, or the gyro drift run's chart slope)",
+    "turn",
+    -10.0,
+    10.0,
 )
 _MODES = ("manual", "caged", "align", "navigate")
 

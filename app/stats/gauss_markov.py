@@ -34,7 +34,9 @@ A drift run's slope
     The least-squares slope of the integrated drift θ(t) = ∫₀ᵗ m over a run of length L is
     the weighted average ``b = ∫₀ᴸ w(s) m(s) ds`` with the parabolic weight
     ``w(s) = 6 s (L − s) / L³`` (continuous sampling; the chart's 1 s samples differ by
-    O(1/n²)). :func:`slope_average_variance` gives Var b; :func:`trim_residual_std` the
+    O(1/n²)). :func:`slope_average_variance` gives Var b (≈ 2.4 σ² T / L for L ≫ T, so a
+    finer drift estimate needs a longer run: :func:`run_length_for_resolution`);
+    :func:`trim_residual_std` the
     spread of m(a) − b, the residual short-term drift at a time ``a`` after the run's start of
     a gyro trimmed with b: the trim ages toward √(σ² + Var b) as a grows past T.
 Loops driven by the process
@@ -73,6 +75,7 @@ __all__ = [
     "footnote_expected_std",
     "footnote_process",
     "gauss_markov_step",
+    "run_length_for_resolution",
     "slope_average_variance",
     "trim_residual_std",
     "window_average_covariance",
@@ -431,6 +434,52 @@ def slope_average_variance(sigma: float, correlation_time_s: float, run_s: float
     r = run / t
     val, _ = integrate.quad(lambda tau: math.exp(-r * tau) * k_of(tau), 0.0, 1.0, limit=200)
     return float(2.0 * s * s * val)
+
+
+def run_length_for_resolution(
+    sigma: float, correlation_time_s: float, resolution: float, max_run_s: float = 86400.0
+) -> float | None:
+    """Shortest drift run whose slope has spread ``resolution`` about the long-run drift.
+
+    Solves √Var b(L) = resolution (:func:`slope_average_variance`, decreasing in L) by
+    bracketing root search.
+
+    Parameters
+    ----------
+    sigma : float
+        Stationary σ of the process.
+    correlation_time_s : float
+        Correlation time T, s.
+    resolution : float
+        Wanted 1σ of the run's drift estimate, in the unit of ``sigma`` (> 0).
+    max_run_s : float, optional
+        Longest run considered, s.
+
+    Returns
+    -------
+    float or None
+        The run length L, s (0 when even an instantaneous reading is within it, that is
+        ``resolution`` ≥ σ); None when no run up to ``max_run_s`` reaches it.
+
+    Examples
+    --------
+    >>> L = run_length_for_resolution(0.03, 577.0, 0.01)
+    >>> round(L / 60.0), round(math.sqrt(slope_average_variance(0.03, 577.0, L)), 6)
+    (204, 0.01)
+    """
+    s = check_positive("sigma", sigma)
+    t = check_positive("correlation_time_s", correlation_time_s)
+    r = check_positive("resolution", resolution)
+    top = check_positive("max_run_s", max_run_s)
+    if r >= s:
+        return 0.0
+
+    def excess(run: float) -> float:
+        return math.sqrt(slope_average_variance(s, t, run)) - r
+
+    if excess(top) > 0.0:
+        return None
+    return float(optimize.brentq(excess, 1e-9 * t, top, xtol=1e-6 * t))
 
 
 def trim_residual_std(sigma: float, correlation_time_s: float, run_s: float, age_s: float) -> float:

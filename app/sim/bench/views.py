@@ -98,7 +98,8 @@ def truth(rig: Rig) -> dict[str, Any]:
     -------
     dict
         ``accel_bias_g``, ``gyro_drift_deg_per_h`` (fixed plus the short-term part acting
-        now), ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` and the
+        now), ``gyro_drift_trimmed_deg_per_h`` (fixed plus the trim pots: the drift the
+        short-term process wanders about), ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` and the
         site's and mounted unit's other hidden errors; unit values are None when no
         platform is mounted.
     """
@@ -108,6 +109,7 @@ def truth(rig: Rig) -> dict[str, Any]:
     out: dict[str, Any] = {
         "accel_bias_g": dict.fromkeys(ACCEL_AXES),
         "gyro_drift_deg_per_h": dict.fromkeys(GYRO_AXES),
+        "gyro_drift_trimmed_deg_per_h": dict.fromkeys(GYRO_AXES),
         "table_azimuth_misalignment_arcmin": _arcmin(rig.heading_rad()),
         "table_level_error_arcsec": {"north_south": _arcsec(tn), "east_west": _arcsec(te)},
         "true_latitude_deg": rig.true_latitude_deg,
@@ -132,6 +134,10 @@ def truth(rig: Rig) -> dict[str, Any]:
     g_n = STANDARD_GRAVITY_M_S2
     out["accel_bias_g"] = {a: bias[i] / g_n for i, a in enumerate(ACCEL_AXES)}
     out["gyro_drift_deg_per_h"] = {a: drift[i] / DEG_PER_H_RAD_S for i, a in enumerate(GYRO_AXES)}
+    trimmed = rig.gyro_drift_rad_s(short_term=False)
+    out["gyro_drift_trimmed_deg_per_h"] = {
+        a: trimmed[i] / DEG_PER_H_RAD_S for i, a in enumerate(GYRO_AXES)
+    }
     names = (("lambda_a", "lambda_e"), ("lambda_a", "lambda_n"), ("lambda_e", "lambda_n"))
     platform: dict[str, Any] = {
         "model": unit.model,
