@@ -6,6 +6,8 @@
   Student t), the fixed-error floor, running statistics of a logbook epoch;
 * :mod:`app.stats.drift` — gyro drift from a strip-chart drift run: least-squares slope and its
   standard error (VI.A.2);
+* :mod:`app.stats.gauss_markov` — the short-term drift as a Gauss–Markov process: what Table
+  II's footnote measurement, a drift run and a trim see of it;
 * :mod:`app.stats.control` — CUSUM/EWMA shift detection and the realignment recommendation (VIII);
 * :mod:`app.stats.thesis` — the thesis's printed numbers beside the computed ones.
 """

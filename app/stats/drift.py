@@ -14,10 +14,19 @@ V(t) = a + b t through the samples, with
     s² = Σ (V_i − a − b t_i)² / (n − 2),   SE(b) = s / √S_tt,
 
 and converts the slope with the system scale factor k (test-point volts per radian of the
-opened loop's angle): ε = b / k rad/s, SE(ε) = SE(b) / |k|, both also in °/h. The standard
-error assumes independent residuals of equal variance (the preamplifier noise); it does not
-cover what the run also measures besides the drift (Earth-rate coupling of the azimuth error,
-latitude error and misalignments, thesis IV), nor a curved chart.
+opened loop's angle): ε = b / k rad/s, SE(ε) = SE(b) / |k|, both also in °/h.
+
+What the standard error assumes. SE(b) = s/√S_tt is honest for independent residuals of
+equal variance: the chart's preamplifier noise. It is *not* honest for the gyro's short-term
+drift (Table II), a correlated process: its integral curves the chart, the residuals about
+the line are strongly autocorrelated, and s/√S_tt then neither measures the wander nor
+shrinks as it should with the run length. The slope is the drift averaged over the run with
+the parabolic weight 6 t (L − t)/L³; its spread about the gyro's long-run drift follows from
+the process's σ and correlation time (:func:`app.stats.gauss_markov.slope_average_variance`,
+≈ σ √(2.4 T / L) for runs long against T), and the run length a wanted resolution needs
+from :func:`app.stats.gauss_markov.run_length_for_resolution`. Nor does SE(b) cover what the
+run also measures besides the drift (Earth-rate coupling of the azimuth error, latitude error
+and misalignments, thesis IV).
 
 Examples
 --------
