@@ -8,9 +8,9 @@ Limits
 ------
 - Accelerometer bias: the Table I zero stability (0.00001 g), as the platform model's spec
   sheet in :mod:`app.sim.platform` holds it.
-- Gyro drift: the Table II short-term drift (0.02 °/h level gyros, 0.03 °/h azimuth gyro); the
-  spec sheet stores the per-run draw's σ, Table II / √2 (see ``PlatformSpec``), so the limit is
-  that σ × √2.
+- Gyro drift: the Table II short-term drift (0.02 °/h level gyros, 0.03 °/h azimuth gyro),
+  applied to the trimmed drift (fixed part plus the trim pots, ``gyro_drift_trimmed_deg_per_h``)
+  about which the short-term Gauss–Markov process wanders (``PlatformSpec``).
 - Tilt table: the facility specification, ±30″ in level and azimuth (thesis I), and for the
   azimuth also the ±1′ floor the latitude error sets on any alignment by the platforms
   (thesis V.D, VI.E).

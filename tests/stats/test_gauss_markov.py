@@ -22,6 +22,7 @@ from app.stats.gauss_markov import (
     footnote_expected_std,
     footnote_process,
     gauss_markov_step,
+    run_length_for_resolution,
     slope_average_variance,
     trim_residual_std,
     window_average_covariance,
@@ -153,3 +154,15 @@ def test_bad_arguments_name_the_field() -> None:
         footnote_process(-1.0)
     with pytest.raises(ValueError, match="normals"):
         gauss_markov_step([0.0], [1.0], 1.0, 1.0, np.zeros((2, 2, 2)))
+
+
+def test_run_length_for_resolution_is_where_the_slope_spread_reaches_it() -> None:
+    run = run_length_for_resolution(SIGMA, CORR, SIGMA / 4)
+    assert run is not None
+    assert math.sqrt(slope_average_variance(SIGMA, CORR, run)) == pytest.approx(SIGMA / 4)
+    assert math.sqrt(slope_average_variance(SIGMA, CORR, 0.9 * run)) > SIGMA / 4
+    assert run_length_for_resolution(SIGMA, CORR, SIGMA) == 0.0
+    assert run_length_for_resolution(SIGMA, CORR, SIGMA / 1000, max_run_s=3600.0) is None
+    # long against T the spread falls as 1/√L: twice finer needs four times longer
+    long = run_length_for_resolution(SIGMA, CORR, SIGMA / 8)
+    assert long is not None and long / run == pytest.approx(4.0, rel=0.1)
