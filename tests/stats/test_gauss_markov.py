@@ -164,5 +164,5 @@ def test_run_length_for_resolution_is_where_the_slope_spread_reaches_it() -> Non
     assert run_length_for_resolution(SIGMA, CORR, SIGMA) == 0.0
     assert run_length_for_resolution(SIGMA, CORR, SIGMA / 1000, max_run_s=3600.0) is None
     # long against T the spread falls as 1/√L: twice finer needs four times longer
-    long = run_length_for_resolution(SIGMA, CORR, SIGMA / 8)
+    long = run_length_for_resolution(SIGMA, CORR, SIGMA / 8, max_run_s=2e5)
     assert long is not None and long / run == pytest.approx(4.0, rel=0.1)
