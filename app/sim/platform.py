@@ -235,6 +235,66 @@ class PlatformSpec:
         """1σ pickoff synchro error at any angle, rad (offset and harmonics combined)."""
         return math.sqrt(self.pickoff_offset_sigma_rad**2 + 2 * self.pickoff_harmonic_sigma_rad**2)
 
+    def potentiometers(self) -> list[dict[str, object]]:
+        """The potentiometers as a maintenance manual lists them (one row per pot).
+
+        Each row: ``pot`` (``"bias"`` or ``"drift"``), ``axis``, ``raises`` (the reading a
+        positive turn raises), ``sense`` (sign of the bias or drift change per positive
+        turn), ``per_turn`` and ``per_turn_unit`` (nominal change of the error source),
+        ``reading_per_turn`` and ``reading_unit`` (nominal change of that reading: test-point
+        volts, or chart volts per second), ``backlash_turns``, ``range_turns`` (± from
+        centre) and ``gain_error_sigma``.
+
+        Returns
+        -------
+        list of dict
+            Three bias pots, then three drift-trim pots.
+
+        Examples
+        --------
+        >>> rows = PLATFORM_MODELS["LN-12"].potentiometers()
+        >>> [(r["axis"], r["sense"]) for r in rows if r["pot"] == "drift"]
+        [('north', -1), ('east', 1), ('azimuth', 1)]
+        >>> all(r["reading_per_turn"] > 0 for r in rows)
+        True
+        """
+        rows: list[dict[str, object]] = []
+        for i, axis in enumerate(ACCEL_AXES):
+            rows.append(
+                {
+                    "pot": "bias",
+                    "axis": axis,
+                    "raises": self.bias_pot_raises[i],
+                    "sense": self.bias_pot_sense[i],
+                    "per_turn": self.bias_pot_m_s2_per_turn / _G,
+                    "per_turn_unit": "g",
+                    "reading_per_turn": self.bias_pot_m_s2_per_turn * self.accel_volts_per_m_s2,
+                    "reading_unit": "V",
+                    "backlash_turns": self.bias_pot_backlash_turns,
+                    "range_turns": self.pot_range_turns,
+                    "gain_error_sigma": self.pot_gain_error_sigma,
+                }
+            )
+        level_v_per_rad = self.accel_volts_per_m_s2 * _G  # test point per radian of tilt
+        for i, axis in enumerate(GYRO_AXES):
+            k = self.control_transformer_v_per_rad if axis == "azimuth" else level_v_per_rad
+            rows.append(
+                {
+                    "pot": "drift",
+                    "axis": axis,
+                    "raises": self.drift_pot_raises[i],
+                    "sense": self.drift_pot_sense[i],
+                    "per_turn": self.drift_pot_rad_s_per_turn / DEG_PER_H_RAD_S,
+                    "per_turn_unit": "deg/h",
+                    "reading_per_turn": k * self.drift_pot_rad_s_per_turn,
+                    "reading_unit": "V/s",
+                    "backlash_turns": self.drift_pot_backlash_turns,
+                    "range_turns": self.pot_range_turns,
+                    "gain_error_sigma": self.pot_gain_error_sigma,
+                }
+            )
+        return rows
+
     def draw(self, rng: np.random.Generator, model: str, serial: str) -> PlatformUnit:
         """Draw one unit's fixed true errors.
 

@@ -112,10 +112,11 @@ def test_a_positive_bias_pot_turn_raises_the_accelerometer_output(axis: str) -> 
     before = d("read_accelerometer", axis=axis)["volts"]
     d("adjust_bias_pot", axis=axis, turns=1.0)
     after = d("read_accelerometer", axis=axis)["volts"]
-    nominal = SPEC.bias_pot_m_s2_per_turn * SPEC.accel_volts_per_m_s2
-    # the change is the pot's sensitivity to within its gain error and backlash (4σ)
+    row = next(r for r in SPEC.potentiometers() if r["pot"] == "bias" and r["axis"] == axis)
+    nominal = float(row["reading_per_turn"])  # type: ignore[arg-type]
+    # the change is the data sheet's figure to within the pot's gain error and backlash (4σ)
     low = nominal * (1 - 4 * SPEC.pot_gain_error_sigma) * (1 - SPEC.bias_pot_backlash_turns)
-    assert after - before > low > 0.0
+    assert nominal * (1 + 4 * SPEC.pot_gain_error_sigma) > after - before > low > 0.0
 
 
 @pytest.mark.usefixtures("quiet_gyros")
@@ -138,7 +139,7 @@ def test_a_positive_drift_pot_turn_raises_the_drift_run_chart_slope(
     before = d("drift_run", gyro=gyro, duration_s=600.0)["slope_v_per_s"]
     d("adjust_drift_pot", gyro=gyro, turns=1.0)
     after = d("drift_run", gyro=gyro, duration_s=600.0)["slope_v_per_s"]
-    k = SPEC.control_transformer_v_per_rad if gyro == "azimuth" else SPEC.accel_volts_per_m_s2 * G
-    nominal = k * SPEC.drift_pot_rad_s_per_turn
+    row = next(r for r in SPEC.potentiometers() if r["pot"] == "drift" and r["axis"] == gyro)
+    nominal = float(row["reading_per_turn"])  # type: ignore[arg-type]
     low = nominal * (1 - 4 * SPEC.pot_gain_error_sigma) * (1 - SPEC.drift_pot_backlash_turns)
-    assert after - before > low > 0.0
+    assert nominal * (1 + 4 * SPEC.pot_gain_error_sigma) > after - before > low > 0.0
