@@ -245,8 +245,35 @@ def _final_difference_angle(d: Driver, *, shut_down: bool) -> float:
     return float(reading - d.bench.truth()["table_azimuth_misalignment_arcmin"])
 
 
-def _difference_angle(seed: int, device: str) -> float:
-    return _final_difference_angle(_validated(seed, device), shut_down=True)
+MC_BENCHES = 300
+"""Validated benches of the σ_x Monte Carlo (per readout device)."""
+
+
+def _both_procedures(seed: int, device: str) -> tuple[float, float]:
+    """One validated unit, forked: (thesis: shut down and re-aligned, re-aligned without)."""
+    d = _validated(seed, device)
+    fork = Driver(d.config)
+    fork.bench = Bench.from_snapshot(d.config, d.bench.to_snapshot())
+    fork.sequence = d.sequence
+    return _final_difference_angle(d, shut_down=True), _final_difference_angle(
+        fork, shut_down=False
+    )
+
+
+@pytest.fixture(scope="module")
+def difference_angles() -> dict[str, np.ndarray]:
+    """Per device, the (thesis, skipped) difference angles of MC_BENCHES validated units."""
+    out = {}
+    for device in ("synchro_bridge", "angle_indicator"):
+        if device == "synchro_bridge":
+            pairs = [_both_procedures(50_000 + i, device) for i in range(MC_BENCHES)]
+        else:  # only the thesis procedure is compared on the angle indicator
+            pairs = [
+                (_final_difference_angle(_validated(50_000 + i, device), shut_down=True), math.nan)
+                for i in range(MC_BENCHES)
+            ]
+        out[device] = np.array(pairs)
+    return out
 
 
 def _predicted_sigma_x_arcmin(device: str) -> float:
@@ -260,38 +287,37 @@ def _predicted_sigma_x_arcmin(device: str) -> float:
 
 
 @pytest.mark.parametrize("device", ["synchro_bridge", "angle_indicator"])
-def test_table_azimuth_misalignment_spread_emerges_from_the_draws(device: str) -> None:
+def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
+    device: str, difference_angles: dict[str, np.ndarray]
+) -> None:
     """DESIGN §3 "Where σ_x comes from": Monte Carlo over validated units vs closed forms."""
-    n = 300
-    e = np.array([_difference_angle(50_000 + i, device) for i in range(n)])
+    e = difference_angles[device][:, 0]
+    n = e.size
     predicted = _predicted_sigma_x_arcmin(device)
     sigma = float(e.std(ddof=1))
     assert sigma == pytest.approx(predicted, rel=4.0 / math.sqrt(2 * n))
     assert abs(float(e.mean())) < 4.0 * predicted / math.sqrt(n)
 
 
-def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure() -> None:
+def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure(
+    difference_angles: dict[str, np.ndarray],
+) -> None:
     """VI.B: "shut down and re-aligned"; skipping it must not make the table more accurate.
 
     Each validated unit is forked: one copy shut down and re-aligned (the thesis), the other
     re-aligned in the run it was trimmed in. The trims are hours old by the final alignment,
     aged to the stationary spread either way (:func:`app.stats.gauss_markov.trim_residual_std`),
     so both read the same σ_x; the test is one-sided on the paired difference of the squared
-    difference angles, with its Monte Carlo standard error.
+    difference angles, with its Monte Carlo standard error, and the skipped procedure's σ_x
+    is also the closed form's.
     """
-    n = 120
-    thesis, skipped = [], []
-    for i in range(n):
-        d = _validated(60_000 + i, "synchro_bridge")
-        fork = Driver(d.config)
-        fork.bench = Bench.from_snapshot(d.config, d.bench.to_snapshot())
-        fork.sequence = d.sequence
-        thesis.append(_final_difference_angle(d, shut_down=True))
-        skipped.append(_final_difference_angle(fork, shut_down=False))
-    t, k = np.array(thesis), np.array(skipped)
+    t, k = difference_angles["synchro_bridge"].T
+    n = t.size
     diff = k**2 - t**2
     se = float(diff.std(ddof=1)) / math.sqrt(n)
     assert float(diff.mean()) > -4.0 * se
+    predicted = _predicted_sigma_x_arcmin("synchro_bridge")
+    assert float(k.std(ddof=1)) == pytest.approx(predicted, rel=4.0 / math.sqrt(2 * n))
     # and the trims have aged: 3 h after the last drift run, m(a) − b has its stationary spread
     corr = SPEC.short_term_drift_correlation_time_s
     sigma = SPEC.gyro_short_term_sigma_rad_s[1]
