@@ -388,6 +388,8 @@ def test_drift_test_removes_the_earth_rate_the_heading_lets_in() -> None:
         d,
         pickoff_coefficients_rad=_zero_pickoffs(),
         gyro_misalignment_rad=((0.0, 0.0),) * 3,
+        # no short-term wander: the run's slope is then the drift acting at its end
+        short_term_drift_sigma_rad_s=(0.0, 0.0, 0.0),
     )
     d("navigate")
     d.rig.state.x_ew[2] = 30.0 * ARCMIN_RAD  # the platform 30′ east of north
@@ -415,6 +417,8 @@ def test_drift_test_of_the_slewed_east_gyro_makes_earth_rate_negligible() -> Non
         d,
         pickoff_coefficients_rad=_zero_pickoffs(),
         gyro_misalignment_rad=((0.0, 0.0),) * 3,
+        # no short-term wander: the run's slope is then the drift acting at its end
+        short_term_drift_sigma_rad_s=(0.0, 0.0, 0.0),
     )
     d("navigate")
     d("slew_azimuth", degrees=90)

@@ -6,6 +6,7 @@ readout combination 6.3–6.4) and Monte Carlo; never typed-in digits.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,12 +15,15 @@ import pytest
 from app.physics.budget import error_budget
 from app.physics.earth import earth_model
 from app.physics.loops import ErrorSources, design_loop_gains
-from app.physics.readout import readout_error_budget
 from app.physics.units import ARCMIN_RAD, ARCSEC_RAD, DEG_PER_H_RAD_S, DEG_RAD
-from app.sim import BenchConfig
-from app.sim.instruments import DVM, READOUT_DEVICES, SPIRIT_LEVEL
+from app.sim import Bench, BenchConfig
+from app.sim.expected import table_azimuth_sigma
+from app.sim.instruments import DVM, SPIRIT_LEVEL
 from app.sim.platform import PLATFORM_MODELS
-from app.sim.table import TABLE_MODELS
+from app.stats.gauss_markov import (
+    slope_average_variance,
+    trim_residual_std,
+)
 from tests.sim.helpers import Driver, validate_platform
 
 SPEC = PLATFORM_MODELS["LN-12"]
@@ -78,7 +82,21 @@ def test_north_drift_run_recovers_true_drift_within_earth_rate_coupling(seed: in
     n = len(r["samples"]["time_s"])
     slope_sigma = 2e-6 * math.sqrt(12.0 / n) / 900.0
     chart = 5 * slope_sigma / (SPEC.accel_volts_per_g) / (DEG_PER_H_RAD_S)
-    assert abs(r["drift_estimate_deg_per_h"] - true) <= bound + chart + 1e-4
+    # Plus the short-term drift's wander: the truth is the drift at the run's start, the
+    # slope its parabolic-weighted average over the run (4σ of their difference).
+    wander = trim_residual_std(
+        SPEC.gyro_short_term_sigma_rad_s[0], SPEC.short_term_drift_correlation_time_s, 900.0, 0.0
+    )
+    assert wander > 10 * chart * DEG_PER_H_RAD_S  # the wander, not the chart, limits the run
+    limit = bound + chart + 4 * wander / DEG_PER_H_RAD_S + 1e-4
+    assert abs(r["drift_estimate_deg_per_h"] - true) <= limit
+
+
+@pytest.fixture
+def quiet_gyros(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Units without short-term drift: the loops see constant inputs (the closed forms)."""
+    quiet = dataclasses.replace(SPEC, gyro_short_term_sigma_rad_s=(0.0, 0.0, 0.0))
+    monkeypatch.setitem(PLATFORM_MODELS, "LN-12", quiet)
 
 
 def _budget_terms(truth: dict, azimuth_rad: float) -> tuple[float, float, float]:
@@ -142,6 +160,7 @@ def _budget_terms(truth: dict, azimuth_rad: float) -> tuple[float, float, float]
 
 
 @pytest.mark.parametrize("seed", [8, 9, 10])
+@pytest.mark.usefixtures("quiet_gyros")
 def test_gyrocompass_alignment_ends_at_error_budget_steady_state(seed: int) -> None:
     d = _aligned(seed, f"G{seed}", align_s=8 * 3600.0)
     truth = d.bench.truth()
@@ -153,6 +172,7 @@ def test_gyrocompass_alignment_ends_at_error_budget_steady_state(seed: int) -> N
     assert att["level_east_west_arcsec"] == pytest.approx(theta_e, abs=1e-3)
 
 
+@pytest.mark.usefixtures("quiet_gyros")
 def test_east_gyro_test_after_slew_is_insensitive_to_azimuth_error() -> None:
     """Thesis 6.1–6.2: unslewed the east run sees ψ Ω cos φ, slewed only ψ²/2 Ω cos φ."""
     d = Driver(BenchConfig(latitude_deg=40.0, seed=12))
@@ -209,52 +229,98 @@ def test_spirit_level_reversal_recovers_base_tilt(seed: int) -> None:
     assert vial == pytest.approx(truth["spirit_level_vial_zero_div"], abs=0.3)
 
 
-def _difference_angle(seed: int, device: str) -> float:
+def _validated(seed: int, device: str) -> Driver:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed, readout_device=device))
     validate_platform(d, f"M{seed}")
-    d("set_mode", mode="caged")  # shut down and re-align (thesis VI.B)
+    return d
+
+
+def _final_difference_angle(d: Driver, *, shut_down: bool) -> float:
+    """Re-align (after a shut-down, thesis VI.B, or without one), navigate, read azimuth."""
+    if shut_down:
+        d("set_mode", mode="caged")  # shut down and re-align (thesis VI.B)
     d("align", duration_s=3 * 3600.0)
     d("navigate")
     reading = d("read_synchros")["azimuth_arcmin"]
     return float(reading - d.bench.truth()["table_azimuth_misalignment_arcmin"])
 
 
-def _predicted_sigma_x_arcmin(device: str) -> float:
-    """σ_x from the closed forms: budget 5.55–5.64 + readout 6.3–6.4, spec 1σ values.
+MC_BENCHES = 300
+"""Validated benches of the σ_x Monte Carlo (per readout device)."""
 
-    The drifts acting in the re-aligned run are the run's short-term drift minus the previous
-    run's, which the trim removed: √2 × the Table II short-term σ.
+
+def _both_procedures(seed: int, device: str) -> tuple[float, float]:
+    """One validated unit, forked: (thesis: shut down and re-aligned, re-aligned without)."""
+    d = _validated(seed, device)
+    fork = Driver(d.config)
+    fork.bench = Bench.from_snapshot(d.config, d.bench.to_snapshot())
+    fork.sequence = d.sequence
+    return _final_difference_angle(d, shut_down=True), _final_difference_angle(
+        fork, shut_down=False
+    )
+
+
+@pytest.fixture(scope="module")
+def difference_angles() -> dict[str, np.ndarray]:
+    """Per device, the (thesis, skipped) difference angles of MC_BENCHES validated units."""
+    out = {}
+    for device in ("synchro_bridge", "angle_indicator"):
+        if device == "synchro_bridge":
+            pairs = [_both_procedures(50_000 + i, device) for i in range(MC_BENCHES)]
+        else:  # only the thesis procedure is compared on the angle indicator
+            pairs = [
+                (_final_difference_angle(_validated(50_000 + i, device), shut_down=True), math.nan)
+                for i in range(MC_BENCHES)
+            ]
+        out[device] = np.array(pairs)
+    return out
+
+
+def _predicted_sigma_x_arcmin(device: str) -> float:
+    """σ_x from the drift model's statistics, the budget 5.55–5.64 and the readout 6.3–6.4.
+
+    :func:`app.sim.expected.table_azimuth_sigma`: the final run's fresh short-term drift
+    process through the gyrocompass loop, the trims' residual (the last 600 s drift run's
+    wander), the other sources at their spec 1σ, pickoff, device and mounting.
     """
-    st = [x * math.sqrt(2.0) for x in SPEC.gyro_short_term_sigma_rad_s]
-    sources = ErrorSources(
-        accel_bias_north_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
-        accel_bias_east_m_s2=SPEC.accel_bias_run_sigma_m_s2 * math.sqrt(2.0),
-        gyro_drift_north_rad_s=st[0],
-        gyro_drift_east_rad_s=st[1],
-        gyro_drift_azimuth_rad_s=st[2],
-        latitude_error_rad=ARCMIN_RAD,
-        lambda_a_rad=SPEC.gyro_misalignment_sigma_rad,
-        lambda_n_rad=SPEC.gyro_misalignment_sigma_rad * math.sqrt(2.0),  # two gyros' λ_n
-        lambda_e_rad=SPEC.gyro_misalignment_sigma_rad,
-    )
-    budget = error_budget(40.0, sources, GAINS)
-    mounting_sigma_arcsec = TABLE_MODELS["PI-2"].mounting_repeatability_rad / ARCSEC_RAD / 3**0.5
-    readout = readout_error_budget(
-        budget,
-        device,
-        pickoff_synchro_arcmin=SPEC.pickoff_sigma_rad / ARCMIN_RAD,
-        readout_device_arcmin=READOUT_DEVICES[device].sigma_rad / ARCMIN_RAD,
-        mounting_repeatability_arcsec=mounting_sigma_arcsec,
-    )
-    return readout.azimuth.total_arcmin
+    return table_azimuth_sigma(device, drift_run_s=600.0).total_arcmin
 
 
 @pytest.mark.parametrize("device", ["synchro_bridge", "angle_indicator"])
-def test_table_azimuth_misalignment_spread_emerges_from_the_draws(device: str) -> None:
+def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
+    device: str, difference_angles: dict[str, np.ndarray]
+) -> None:
     """DESIGN §3 "Where σ_x comes from": Monte Carlo over validated units vs closed forms."""
-    n = 300
-    e = np.array([_difference_angle(50_000 + i, device) for i in range(n)])
+    e = difference_angles[device][:, 0]
+    n = e.size
     predicted = _predicted_sigma_x_arcmin(device)
     sigma = float(e.std(ddof=1))
     assert sigma == pytest.approx(predicted, rel=4.0 / math.sqrt(2 * n))
     assert abs(float(e.mean())) < 4.0 * predicted / math.sqrt(n)
+
+
+def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure(
+    difference_angles: dict[str, np.ndarray],
+) -> None:
+    """VI.B: "shut down and re-aligned"; skipping it must not make the table more accurate.
+
+    Each validated unit is forked: one copy shut down and re-aligned (the thesis), the other
+    re-aligned in the run it was trimmed in. The trims are hours old by the final alignment,
+    aged to the stationary spread either way (:func:`app.stats.gauss_markov.trim_residual_std`),
+    so both read the same σ_x; the test is one-sided on the paired difference of the squared
+    difference angles, with its Monte Carlo standard error, and the skipped procedure's σ_x
+    is also the closed form's.
+    """
+    t, k = difference_angles["synchro_bridge"].T
+    n = t.size
+    diff = k**2 - t**2
+    se = float(diff.std(ddof=1)) / math.sqrt(n)
+    assert float(diff.mean()) > -4.0 * se
+    predicted = _predicted_sigma_x_arcmin("synchro_bridge")
+    assert float(k.std(ddof=1)) == pytest.approx(predicted, rel=4.0 / math.sqrt(2 * n))
+    # and the trims have aged: 3 h after the last drift run, m(a) − b has its stationary spread
+    corr = SPEC.short_term_drift_correlation_time_s
+    sigma = SPEC.gyro_short_term_sigma_rad_s[1]
+    aged = trim_residual_std(sigma, corr, 600.0, 600.0 + 3 * 3600.0)
+    stationary = math.sqrt(sigma**2 + slope_average_variance(sigma, corr, 600.0))
+    assert aged == pytest.approx(stationary, rel=1e-6)

@@ -15,6 +15,7 @@ MODULES = [
     "app.stats.control",
     "app.stats.drift",
     "app.stats.platform_tests",
+    "app.stats.gauss_markov",
     "app.stats.thesis",
 ]
 
