@@ -20,6 +20,7 @@ from app.db.session import end_read, writing
 from app.db.sites import insert_site
 from app.db.users import get_user_by_username
 from app.services.accounts import add_user
+from app.services.benches import draw_seed
 from app.sim import SIMULATION_VERSION
 
 __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
@@ -27,7 +28,6 @@ __all__ = ["DEMO_SITE_NAME", "DEMO_USERS", "DemoLogin", "seed_demo"]
 DEMO_SITE_NAME = "Demo site — Rolla, Missouri"
 DEMO_SITE_LATITUDE_DEG = 37.9514
 DEMO_BENCH_NAME = "Demo bench 1"
-DEMO_BENCH_SEED = 1971
 DEMO_PLATFORM_MODEL = "LN-12"
 #: Four platforms ready to validate (distinct serials, so four distinct simulated units).
 DEMO_PLATFORM_SERIALS = ("SN-1001", "SN-1002", "SN-1003", "SN-1004")
@@ -53,8 +53,10 @@ def seed_demo(session: Session) -> list[DemoLogin]:
 
     The users through the accounts service (their passwords hashed outside any transaction);
     the site, bench and shelf in one write transaction (the demo's fixed values need no
-    validation). A demo bench stored by another simulation version, which this server cannot
-    replay, is renamed aside and a new one made.
+    validation). The demo bench's seed is drawn from the secure random source when the bench is
+    made (a constant seed would let anyone rebuild its hidden truth from the open simulation),
+    and kept: seeding again finds the bench and changes nothing. A demo bench stored by another
+    simulation version, which this server cannot replay, is renamed aside and a new one made.
     """
     for login in DEMO_USERS:
         exists = get_user_by_username(session, login.username) is not None
@@ -109,7 +111,7 @@ def _seed(session: Session) -> None:
             session,
             name=DEMO_BENCH_NAME,
             latitude_deg=site.latitude_deg,
-            seed=DEMO_BENCH_SEED,
+            seed=draw_seed(),  # never a constant: a technician could rebuild the truth
             readout_device=site.readout_device.value,
             earth_preset="wgs84",
             site_id=site.id,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import Float, ForeignKey, Index, Integer, String, Text, UniqueConstraint
+from sqlalchemy import BigInteger, Float, ForeignKey, Index, Integer, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db.base import Base, UTCDateTime, utcnow
@@ -27,7 +27,9 @@ class BenchRecord(Base):
         ForeignKey("sites.id", ondelete="SET NULL"), nullable=True, index=True
     )
     latitude_deg: Mapped[float] = mapped_column(Float)
-    seed: Mapped[int] = mapped_column(Integer)
+    #: Seed of every hidden draw, 0 to 2⁶³−1 (signed 64-bit on SQLite and PostgreSQL); never
+    #: shown to a technician (``app.services.benches.may_see_seed``).
+    seed: Mapped[int] = mapped_column(BigInteger)
     readout_device: Mapped[str] = mapped_column(String(32))
     earth_preset: Mapped[str] = mapped_column(String(32), default="wgs84")
     #: Sequence number of the newest event (0 before any); the optimistic-concurrency version.

@@ -22,7 +22,9 @@ __all__ = [
     "PlatformPublic",
 ]
 
-MAX_SEED = 2**31 - 1
+MAX_SEED = 2**63 - 1
+"""Largest seed: a signed 64-bit integer (the ``BigInteger`` column on SQLite and PostgreSQL).
+2⁶³ seeds cannot be searched by replaying a log offline (2³¹ could, in days on a laptop)."""
 
 
 class BenchCreate(RequestModel):
@@ -36,7 +38,8 @@ class BenchCreate(RequestModel):
         default=None,
         ge=0,
         le=MAX_SEED,
-        description="seed of every hidden draw of this bench; without one the server draws it "
+        description="seed of every hidden draw of this bench (a supervisor's or admin's, for "
+        "training replays: a technician who sets it gets 403); without one the server draws it "
         "from a secure random source",
     )
     readout_device: Literal["synchro_bridge", "angle_indicator"] = "synchro_bridge"
@@ -52,7 +55,8 @@ class PlatformPublic(ApiModel):
 
 class BenchSummary(ApiModel):
     """A bench as every user sees it. The seed is not shown: with the (open) simulation it
-    would give away the hidden truth; the creator gets it back once, supervisors in /truth."""
+    would give away the hidden truth; supervisors and admins see it (``seed`` of the created
+    bench and of ``GET /benches/{id}``, and in /truth), a technician never."""
 
     id: int
     name: str
@@ -65,8 +69,14 @@ class BenchSummary(ApiModel):
     created_by: str | None
 
 
+SEED_DESCRIPTION = (
+    "the bench's seed, shown to a supervisor or admin (training replays); null for a "
+    "technician, who never sees it"
+)
+
+
 class BenchCreated(BenchSummary):
-    seed: int
+    seed: int | None = Field(default=None, description=SEED_DESCRIPTION)
 
 
 class BenchesPublic(ApiModel):
@@ -84,6 +94,7 @@ class BenchPublic(BenchSummary):
     last_action: str | None
     last_readings: dict[str, Any] | None
     platforms_on_hand: list[PlatformPublic]
+    seed: int | None = Field(default=None, description=SEED_DESCRIPTION)
 
 
 class ActionOut(ApiModel):

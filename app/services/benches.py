@@ -32,6 +32,7 @@ from sqlalchemy.orm.attributes import set_committed_value
 from app.db import benches as store
 from app.db import sites as site_store
 from app.db.bench_models import BenchEvent, BenchRecord
+from app.db.models import Role
 from app.db.session import end_read, writing
 from app.schemas.benches import (
     MAX_SEED,
@@ -41,7 +42,7 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
-from app.services.errors import Conflict, Invalid, NotAllowedNow, NotFound, Stale
+from app.services.errors import Conflict, Forbidden, Invalid, NotAllowedNow, NotFound, Stale
 from app.sim import (
     SIMULATION_VERSION,
     ActionNotAllowed,
@@ -58,11 +59,13 @@ __all__ = [
     "act",
     "bench_public",
     "create_bench",
+    "draw_seed",
     "event_public",
     "events_public",
     "get_bench",
     "list_summaries",
     "load",
+    "may_see_seed",
     "state_cache",
     "summary",
     "truth",
@@ -265,8 +268,19 @@ def _public_state(session: Session, record: BenchRecord) -> dict[str, Any]:
     return load(session, record).bench.public_state()
 
 
-def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
-    """What a technician can see on a bench (never the hidden truth)."""
+def may_see_seed(role: Role | None) -> bool:
+    """Whether a user of ``role`` may set and see bench seeds (supervisors and admins).
+
+    A seed with the open simulation rebuilds the hidden truth, so a technician never has it.
+    """
+    return role is not None and role.at_least(Role.supervisor)
+
+
+def bench_public(session: Session, record: BenchRecord, *, with_seed: bool = False) -> BenchPublic:
+    """What a technician can see on a bench (never the hidden truth).
+
+    ``with_seed`` (a supervisor's or admin's view, :func:`may_see_seed`) adds the seed.
+    """
     platforms = [
         PlatformPublic(id=p.id, model=p.model, serial=p.serial)
         for p in store.list_platforms(session, record.id)
@@ -281,6 +295,7 @@ def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
         last_action=state.get("last_action"),
         last_readings=state.get("last_readings"),
         platforms_on_hand=platforms,
+        seed=record.seed if with_seed else None,
     )
 
 
@@ -316,17 +331,35 @@ def events_public(
 # --- writing ------------------------------------------------------------------------------
 
 
-def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> BenchRecord:
+def draw_seed() -> int:
+    """A bench seed from the operating system's secure random source, in [0, MAX_SEED]."""
+    return secrets.randbelow(MAX_SEED + 1)
+
+
+def create_bench(
+    session: Session, body: BenchCreate, *, actor: str | None, role: Role | None = None
+) -> BenchRecord:
     """Create a bench from the validated create request (the API and the page).
+
+    ``role`` is the acting user's: the interfaces always pass it. Only a supervisor or admin
+    may choose the seed (training replays); without one it is drawn by :func:`draw_seed`.
+    ``role=None`` is an internal caller acting for no user (tests, tools), which may.
 
     Raises
     ------
+    Forbidden
+        A technician gave a seed.
     Invalid
         The site does not exist, or the configuration cannot be simulated.
     """
+    if body.seed is not None and role is not None and not may_see_seed(role):
+        raise Forbidden(
+            "seed: only a supervisor or admin may choose a bench's seed; leave it out and "
+            "the server draws one"
+        )
     if body.site_id is not None and site_store.get_site(session, body.site_id) is None:
         raise Invalid(f"site_id: no site with id {body.site_id}", field="site_id")
-    seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
+    seed = body.seed if body.seed is not None else draw_seed()
     record = BenchRecord(
         name=body.name,
         latitude_deg=body.latitude_deg,

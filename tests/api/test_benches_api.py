@@ -24,8 +24,14 @@ def tech(db: Session, technician: User) -> dict[str, str]:
 
 
 @pytest.fixture
-def bench_id(client: TestClient, tech: dict[str, str]) -> int:
-    r = client.post("/api/v1/benches", json=BENCH, headers=tech)
+def sup(db: Session, supervisor: User) -> dict[str, str]:
+    return bearer(db, supervisor)
+
+
+@pytest.fixture
+def bench_id(client: TestClient, sup: dict[str, str]) -> int:
+    """A bench of known seed: only a supervisor may set one (technicians act on it)."""
+    r = client.post("/api/v1/benches", json=BENCH, headers=sup)
     assert r.status_code == 201, r.text
     return int(r.json()["id"])
 
@@ -48,13 +54,14 @@ def test_create_list_and_view(client: TestClient, tech: dict[str, str], bench_id
         assert hidden not in text
 
 
-def test_create_validation(client: TestClient, tech: dict[str, str]) -> None:
-    r = client.post("/api/v1/benches", json={**BENCH, "latitude_deg": 89}, headers=tech)
+def test_create_validation(client: TestClient, tech: dict[str, str], sup: dict[str, str]) -> None:
+    r = client.post("/api/v1/benches", json={**BENCH, "latitude_deg": 89}, headers=sup)
     assert r.status_code == 422
     assert "latitude_deg" in r.json()["message"] and "85" in r.json()["message"]
-    r = client.post("/api/v1/benches", json={**BENCH, "seed": -1}, headers=tech)
-    assert r.status_code == 422 and "seed" in r.json()["message"]
-    r = client.post("/api/v1/benches", json={**BENCH, "site_id": 999}, headers=tech)
+    for seed in (-1, 2**63):
+        r = client.post("/api/v1/benches", json={**BENCH, "seed": seed}, headers=sup)
+        assert r.status_code == 422 and "seed" in r.json()["message"]
+    r = client.post("/api/v1/benches", json={**BENCH, "seed": None, "site_id": 999}, headers=tech)
     assert r.status_code == 422 and "site_id" in r.json()["message"]
     assert client.get("/api/v1/benches/9999", headers=tech).status_code == 404
 
@@ -184,16 +191,21 @@ def test_action_catalogue(client: TestClient, tech: dict[str, str]) -> None:
     assert required <= names
 
 
-def test_seed_is_optional_and_drawn_by_the_server(client: TestClient, tech: dict[str, str]) -> None:
-    """API.md: without a seed the server draws one from a secure random source."""
+def test_seed_is_optional_and_drawn_by_the_server(
+    client: TestClient, tech: dict[str, str], sup: dict[str, str]
+) -> None:
+    """API.md: without a seed the server draws one from a secure random source; a supervisor
+    sees it, a technician does not."""
     seeds = set()
     for k in range(3):
         r = client.post(
-            "/api/v1/benches", json={"name": f"no seed {k}", "latitude_deg": 40.0}, headers=tech
+            "/api/v1/benches", json={"name": f"no seed {k}", "latitude_deg": 40.0}, headers=sup
         )
         assert r.status_code == 201, r.text
         seeds.add(r.json()["seed"])
-    assert len(seeds) == 3 and all(0 <= s < 2**31 for s in seeds)
+    assert len(seeds) == 3 and all(0 <= s < 2**63 for s in seeds)
+    r = client.post("/api/v1/benches", json={"name": "tech's", "latitude_deg": 40.0}, headers=tech)
+    assert r.status_code == 201 and r.json()["seed"] is None
 
 
 def test_action_errors_name_the_field_and_its_range(

@@ -65,14 +65,13 @@ def test_list_page_shows_benches_and_form(
     assert f'href="/benches/{record.id}"' in page.text
     assert "Van 3" in page.text and "40.0000°" in page.text
     assert "Synchro bridge" in page.text
-    for name in ("name", "latitude_deg", "seed", "readout_device", "earth_preset", "site_id"):
+    for name in ("name", "latitude_deg", "readout_device", "earth_preset", "site_id"):
         assert f'name="{name}"' in page.text
-    seed = re.search(r'name="seed" type="text" value="(\d+)"', page.text)
-    assert seed, "a random seed is filled in"
+    assert 'name="seed"' not in page.text, "the seed is a supervisor's"
 
 
-def test_create_bench_via_form(client: TestClient, technician: User, db: Session) -> None:
-    login(client, "tech")
+def test_create_bench_via_form(client: TestClient, supervisor: User, db: Session) -> None:
+    login(client, "super")
     token = csrf_from(client.get("/benches").text)
     response = client.post(
         "/benches",
@@ -94,7 +93,7 @@ def test_create_bench_via_form(client: TestClient, technician: User, db: Session
         "angle_indicator",
         "bott1971",
     )
-    assert record.created_by == "tech"
+    assert record.created_by == "super"
     assert client.get(response.headers["location"]).status_code == 200
 
 
@@ -129,9 +128,9 @@ def test_create_bench_from_site_latitude(client: TestClient, supervisor: User, d
     ],
 )
 def test_create_bench_validation(
-    client: TestClient, technician: User, db: Session, field: str, value: str, message: str
+    client: TestClient, supervisor: User, db: Session, field: str, value: str, message: str
 ) -> None:
-    login(client, "tech")
+    login(client, "super")
     token = csrf_from(client.get("/benches").text)
     data = {"name": "Bad", "latitude_deg": "40", "seed": "1", "csrf_token": token, field: value}
     response = client.post("/benches", data=data)

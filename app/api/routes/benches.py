@@ -61,10 +61,17 @@ def get_benches(
     response_model=BenchCreated,
     status_code=status.HTTP_201_CREATED,
     summary="Create a bench (a simulated tilt table with its instruments)",
+    description=(
+        "The seed is a supervisor's or admin's (training replays): a technician who sends one "
+        "gets 403, and never sees a bench's seed (with the open simulation it would rebuild the "
+        "hidden truth). Without one the server draws it from a secure random source. The "
+        "response carries the seed for a supervisor or admin, null for a technician."
+    ),
 )
 def post_bench(body: BenchCreate, user: ApiUser, session: SessionDep) -> BenchCreated:
-    record = svc.create_bench(session, body, actor=user.username)
-    return BenchCreated(**svc.summary(record).model_dump(), seed=record.seed)
+    record = svc.create_bench(session, body, actor=user.username, role=user.role)
+    seed = record.seed if svc.may_see_seed(user.role) else None
+    return BenchCreated(**svc.summary(record).model_dump(), seed=seed)
 
 
 @router.get("/bench-actions", summary="Every bench action with its parameters and ranges")
@@ -77,8 +84,9 @@ def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
     response_model=BenchPublic,
     summary="What a technician can see on a bench (never the hidden truth)",
 )
-def get_bench(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchPublic:
-    return svc.bench_public(session, svc.get_bench(session, bench_id))
+def get_bench(bench_id: int, user: ApiUser, session: SessionDep) -> BenchPublic:
+    record = svc.get_bench(session, bench_id)
+    return svc.bench_public(session, record, with_seed=svc.may_see_seed(user.role))
 
 
 @router.get(

@@ -14,7 +14,6 @@ A page reads a bounded number of rows (:mod:`app.web.benches.panels`), never the
 
 from __future__ import annotations
 
-import secrets
 from collections.abc import Mapping
 from typing import Annotated, Any
 
@@ -34,7 +33,7 @@ from app.schemas.sites import SitePublic
 from app.services import bench_views
 from app.services import benches as svc
 from app.services import sites as site_service
-from app.services.errors import DomainError, Invalid, NotFound, Stale
+from app.services.errors import DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS, READOUT_LABELS
 from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
 from app.web.benches.drawing import table_drawing
@@ -240,6 +239,7 @@ def bench_action(
 def _benches_page(
     request: Request,
     session: Session,
+    user: User,
     *,
     errors: dict[str, str] | None = None,
     values: dict[str, str] | None = None,
@@ -247,10 +247,12 @@ def _benches_page(
 ) -> Response:
     rows = [{"record": r.bench, "platform": r.platform} for r in bench_views.bench_list(session)]
     sites = site_service.list_sites(session)
+    # The seed field is a supervisor's or admin's (training replays); blank draws one at random.
+    can_seed = svc.may_see_seed(user.role)
     defaults = {
         "name": "",
         "latitude_deg": "",
-        "seed": str(secrets.randbelow(MAX_SEED + 1)),
+        "seed": "",
         "readout_device": "synchro_bridge",
         "earth_preset": "wgs84",
         "site_id": "",
@@ -268,6 +270,7 @@ def _benches_page(
             "readout_labels": READOUT_LABELS,
             "earth_labels": {k: EARTH_LABELS.get(k, k) for k in PRESETS},
             "max_seed": MAX_SEED,
+            "can_seed": can_seed,
         },
         status_code=status_code,
         hx_block="content",
@@ -276,7 +279,7 @@ def _benches_page(
 
 @router.get("/benches")
 def benches_page(request: Request, user: PageUser, session: SessionDep) -> Response:
-    return _benches_page(request, session)
+    return _benches_page(request, session, user)
 
 
 def _create_errors(exc: ValidationError) -> dict[str, str]:
@@ -333,7 +336,7 @@ def benches_create(
     payload: dict[str, Any] = {
         "name": name.strip(),
         "latitude_deg": latitude_raw,
-        "seed": seed.strip(),
+        "seed": seed.strip() or None,  # blank: the server draws one
         "readout_device": readout_device,
         "earth_preset": earth_preset,
         "site_id": site.id if site is not None else None,
@@ -346,10 +349,18 @@ def benches_create(
             errors.setdefault(key, message)
     if not latitude_raw:
         errors["latitude_deg"] = "Enter the latitude in degrees (north positive), or choose a site."
+    status_code = 422
     if body is not None and not errors:
         try:
-            record = svc.create_bench(session, body, actor=user.username)
+            record = svc.create_bench(session, body, actor=user.username, role=user.role)
             return RedirectResponse(f"/benches/{record.id}", status_code=303)
+        except Forbidden as exc:  # a technician posted a seed (the form has no such field)
+            errors["seed"], status_code = exc.message, status_for(exc)
+            values["seed"] = ""
         except Invalid as exc:
             errors[exc.field if exc.field in values else "latitude_deg"] = exc.message
-    return _benches_page(request, session, errors=errors, values=values, status_code=422)
+    if not svc.may_see_seed(user.role):
+        values["seed"] = ""  # never echo a seed into a technician's page
+    return _benches_page(
+        request, session, user, errors=errors, values=values, status_code=status_code
+    )
