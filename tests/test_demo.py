@@ -42,3 +42,18 @@ def test_a_demo_bench_of_another_simulation_version_is_made_anew(db: Session) ->
     ]
     assert benches[1].simulation_version == SIMULATION_VERSION
     bench_service.bench_public(db, benches[1])  # the new one can be replayed
+
+
+def test_the_demo_bench_seed_is_drawn_not_constant_and_kept(db: Session) -> None:
+    """A constant demo seed would let anyone rebuild the demo bench's truth offline."""
+    seed_demo(db)
+    first = _benches(db)[0]
+    seed = first.seed
+    seed_demo(db)  # idempotent: the same bench, the same seed
+    assert [(b.id, b.seed) for b in _benches(db)] == [(first.id, seed)]
+    first.simulation_version = 0  # made anew: a fresh draw
+    db.commit()
+    seed_demo(db)
+    old, new = _benches(db)
+    assert old.seed == seed and new.seed != seed
+    assert len(str(new.seed)) >= 12  # shorter only once in 10⁸ draws of 63 bits
