@@ -16,7 +16,7 @@ Examples
 ...     check_simulation_version(SIMULATION_VERSION + 1)
 ... except UnsupportedSimulationVersion as e:
 ...     print(e.message)
-this bench was created by simulation version 2; this server runs version 1 and cannot replay it
+this bench was created by simulation version 3; this server runs version 2 and cannot replay it
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from app.sim.actions import BenchError
 
 __all__ = ["SIMULATION_VERSION", "UnsupportedSimulationVersion", "check_simulation_version"]
 
-SIMULATION_VERSION: int = 1
+SIMULATION_VERSION: int = 2
 """Version of the simulation's rules. Bump it whenever a change alters the replay of stored
 events (then regenerate the fixture: ``python -m tests.sim.make_fixture``)."""
 

@@ -3,7 +3,8 @@
 The fixture (``tests/sim/fixtures/replay_bench.json``) is a stored bench: its configuration
 and seed, a realistic session of actions touching every subsystem (spirit-level reversal and
 leveling, compass and barrel, bias nulling, tilted reading, alignment, drift runs with the
-east-gyro slew, control transformer, synchros, unmount), the simulation version it was made
+east-gyro slew, control transformer, synchros, a re-alignment from 25° off on the nonlinear
+loops, unmount), the simulation version it was made
 with and the SHA-256 of the canonical JSON of every reading. ``tests/sim/test_fixture.py``
 replays the stored actions and fails when the readings change while
 :data:`app.sim.SIMULATION_VERSION` has not: bump the version, then run this script.
@@ -110,6 +111,13 @@ def _session() -> list[dict[str, Any]]:
     d("drift_run", gyro="azimuth", duration_s=300)
     d("read_control_transformer")
     d("read_synchros")
+    # Re-aligned from a rough azimuth 25° off: finite angles, the nonlinear loops (issue 8).
+    d("set_mode", mode="caged")
+    d("rotate_barrel", degrees=25)
+    d("align", duration_s=1800)
+    d("read_synchros")
+    d("navigate")
+    d("drift_run", gyro="north", duration_s=120)
     d("unmount_platform")
     return d.events
 

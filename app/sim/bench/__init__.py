@@ -35,12 +35,11 @@ Examples
 """
 
 from app.sim.bench.core import Bench
-from app.sim.bench.platform import MAX_ROUGH_AZIMUTH_DEG, MAX_ROUGH_TILT_DEG
+from app.sim.bench.platform import MAX_ROUGH_TILT_DEG
 from app.sim.bench.rig import SEGMENT_S
 from app.sim.bench.state import SNAPSHOT_VERSION, ActionResult, BenchConfig
 
 __all__ = [
-    "MAX_ROUGH_AZIMUTH_DEG",
     "MAX_ROUGH_TILT_DEG",
     "SEGMENT_S",
     "SNAPSHOT_VERSION",

@@ -34,7 +34,7 @@ from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed, ActionSpec
 from app.sim.bench.rig import LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
-from app.sim.dynamics import trajectory, world_inputs
+from app.sim.dynamics import needs_nonlinear, nonlinear_trajectory, trajectory, world_inputs
 from app.sim.geometry import rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import DVM, STRIP_CHART
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
@@ -45,7 +45,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "HANDLERS",
-    "MAX_ROUGH_AZIMUTH_DEG",
     "MAX_ROUGH_TILT_DEG",
     "adjust_bias_pot",
     "adjust_drift_pot",
@@ -59,10 +58,12 @@ __all__ = [
     "unmount_platform",
 ]
 
-MAX_ROUGH_AZIMUTH_DEG: float = 10.0
-"""Largest azimuth error a self-alignment may start from (small-angle loops, thesis IV)."""
 MAX_ROUGH_TILT_DEG: float = 1.0
-"""Largest case tilt a self-alignment may start from (rough level slaved to the case, IV)."""
+"""Largest platen tilt *setting* from which the loops may be started: the rough alignment
+slaves the gimbals to a level case (thesis IV). It checks the technician's own setting of the
+table, never a hidden value; a self-alignment starts from any case attitude (a rough azimuth
+far from north, an unleveled table) and the nonlinear loops of :mod:`app.sim.dynamics` take
+it from there."""
 
 Params = dict[str, Any]
 Readings = dict[str, Any]
@@ -88,22 +89,14 @@ def _start_run(rig: Rig, action: str) -> None:
             f"{action} needs the platen level for the rough alignment "
             f"(it is tilted {s.platen_tilt_set_deg:g}°): set_table tilt_deg=0 first"
         )
+    # The gimbals were slaved to the case: the stable element starts at the case attitude,
+    # however far that is from level and north. A real platform does not know its error and
+    # does not refuse: from a large one it aligns along the nonlinear dynamics and may end the
+    # alignment wrong (app.sim.dynamics, NONLINEAR_AZIMUTH_RAD); the readings show it.
     c = rig.case_dcm()
     yaw, _, _ = zyx_angles(c)
     psi0 = wrap_pi(yaw - s.platen_azimuth_set_deg * DEG_RAD)
-    if abs(psi0) > MAX_ROUGH_AZIMUTH_DEG * DEG_RAD:
-        raise ActionNotAllowed(
-            f"{action}: the rough azimuth alignment (table 0° line assumed north) is "
-            f"{abs(psi0) / DEG_RAD:.0f}° off, beyond the ±{MAX_ROUGH_AZIMUTH_DEG:g}° the "
-            "small-angle self-alignment handles: read_compass and rotate_barrel toward "
-            "north first"
-        )
     _, pitch, roll = zyx_angles(c @ rot_z(-yaw))
-    if max(abs(pitch), abs(roll)) > MAX_ROUGH_TILT_DEG * DEG_RAD:
-        raise ActionNotAllowed(
-            f"{action}: the case is tilted more than {MAX_ROUGH_TILT_DEG:g}°: level the "
-            "table with the leveling screws first"
-        )
     s.run_index += 1
     s.aligned_time_s = 0.0
     s.slew_deg = 0.0
@@ -273,8 +266,13 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
         open_ns, open_ew = m.open_ns, m.navigate_ew
     else:
         open_ns, open_ew = m.navigate_ns, m.open_ew
-    xs_ns = trajectory(open_ns, x_ns0, u_ns, dt, n)
-    xs_ew = trajectory(open_ew, x_ew0, u_ew, dt, n)
+    if needs_nonlinear(x_ns0, x_ew0):  # navigating far off (a short alignment): finite angles
+        xs_ns, xs_ew = nonlinear_trajectory(
+            open_ns, open_ew, rig.true_latitude_deg, errors, heading, rig.gains, x_ns0, x_ew0, dt, n
+        )
+    else:
+        xs_ns = trajectory(open_ns, x_ns0, u_ns, dt, n)
+        xs_ew = trajectory(open_ew, x_ew0, u_ew, dt, n)
     theta_n, theta_e, psi = xs_ns[:, 1], xs_ew[:, 1], xs_ew[:, 2]
     g = rig.earth.gravity_m_s2
     v_nom = pspec.accel_volts_per_m_s2

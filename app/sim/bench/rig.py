@@ -24,7 +24,14 @@ from app.physics.loops import MAX_LATITUDE_DEG, design_loop_gains
 from app.physics.units import DEG_RAD
 from app.sim.actions import ActionNotAllowed
 from app.sim.bench.state import BenchConfig, BenchState, UnitSettings
-from app.sim.dynamics import GyroErrors, LoopMatrices, evolve, world_inputs
+from app.sim.dynamics import (
+    GyroErrors,
+    LoopMatrices,
+    evolve,
+    needs_nonlinear,
+    nonlinear_evolve,
+    world_inputs,
+)
 from app.sim.geometry import rot_x, rot_y, rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import READOUT_DEVICES
 from app.sim.platform import PLATFORM_MODELS, PlatformSpec, PlatformUnit, RunErrors
@@ -188,7 +195,12 @@ class Rig:
     # -- time ----------------------------------------------------------------------------------
 
     def advance(self, dt_s: float) -> None:
-        """Advance the clock by ``dt_s``; the loops evolve while they run (exact solutions)."""
+        """Advance the clock by ``dt_s``; the loops evolve while they run.
+
+        Exact closed-form linear solutions while the angles are small; beyond the small-angle
+        thresholds of :mod:`app.sim.dynamics` (e.g. a rough alignment 25° off) the nonlinear
+        loops are integrated instead, stretch by stretch, until the angles are back within them.
+        """
         s = self.state
         if dt_s <= 0:
             return
@@ -202,6 +214,20 @@ class Rig:
             x_ew = np.array(s.x_ew)
             while remaining > 0:
                 step = min(SEGMENT_S, remaining)
+                if needs_nonlinear(x_ns, x_ew):  # finite angles (dynamics.NONLINEAR_AZIMUTH_RAD)
+                    x_ns, x_ew = nonlinear_evolve(
+                        ns_model,
+                        ew_model,
+                        self.true_latitude_deg,
+                        errors,
+                        s.slew_deg * DEG_RAD,
+                        self.gains,
+                        x_ns,
+                        x_ew,
+                        step,
+                    )
+                    remaining -= step
+                    continue
                 u_ns, u_ew = world_inputs(
                     self.true_latitude_deg, errors, s.slew_deg * DEG_RAD, float(x_ew[2]), self.gains
                 )
