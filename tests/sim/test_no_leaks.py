@@ -11,7 +11,7 @@ benches of several seeds, whose hidden truths differ. Between them:
 * no reading, and nothing in the technician's view of the bench, equals a true value: a reading
   is an instrument's consequence of the truth, never the truth itself.
 
-At four checkpoints (nothing mounted, caged, aligning, navigating, manual) every action of
+At five checkpoints (nothing mounted, caged, aligning, navigating, manual) every action of
 :data:`app.sim.ACTIONS` — those added later too — is also tried on a copy of the bench, with no
 parameters and with a valid set, so its messages are checked as well.
 """
@@ -24,6 +24,7 @@ import re
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
 import pytest
 
 from app.sim import ACTIONS, ActionNotAllowed, Bench, BenchConfig, InvalidAction, actions_table
@@ -126,6 +127,7 @@ def _run(seed: int) -> tuple[list[tuple[str, str, Any]], list[dict[str, Any]], l
     seq = 0
     steps: list[tuple[str, str, Any]] = []
     truths = [bench.truth()]
+    views = [bench.public_state()]
     for i, (action, params) in enumerate(SCRIPT):
         if action == "probe":
             for name, spec in ACTIONS.items():
@@ -140,7 +142,8 @@ def _run(seed: int) -> tuple[list[tuple[str, str, Any]], list[dict[str, Any]], l
             seq += 1
         steps.append((f"{i} {action} {params}", kind, out))
         truths.append(bench.truth())
-    return steps, truths, [bench.public_state()]
+        views.append(bench.public_state())
+    return steps, truths, views
 
 
 @pytest.fixture(scope="module")
@@ -238,15 +241,15 @@ def test_no_message_carries_a_formatted_true_value(runs: dict[int, Any]) -> None
 
 def test_no_reading_or_view_is_a_true_value(runs: dict[int, Any]) -> None:
     for seed, (steps, truths, views) in runs.items():
-        hidden = sorted(_true_values(truths))
+        hidden = np.array(sorted(_true_values(truths)))
+        scaled = np.sort(np.concatenate([hidden * scale for scale in SCALES]))
         readings = [out for _, kind, out in steps if kind == "ok"] + views
-        for value in _numbers(readings):
-            if value == 0.0:
-                continue
-            close = [
-                t
-                for t in hidden
-                for scale in SCALES
-                if math.isclose(value, t * scale, rel_tol=1e-9, abs_tol=0.0)
-            ]
-            assert not close, (seed, value, close)
+        values = np.array([v for v in _numbers(readings) if v != 0.0])
+        # the nearest true value on either side: |value − true| ≤ 1e-9 |true| is the same
+        # number, not an instrument's consequence of it
+        i = np.searchsorted(scaled, values)
+        lo, hi = scaled[np.clip(i - 1, 0, scaled.size - 1)], scaled[np.clip(i, 0, scaled.size - 1)]
+        same = (np.abs(values - lo) <= 1e-9 * np.abs(lo)) | (
+            np.abs(values - hi) <= 1e-9 * np.abs(hi)
+        )
+        assert not same.any(), (seed, values[same][:5])
