@@ -34,8 +34,12 @@ def _reading_deg_per_h(r: dict, scale_v_per_rad: float) -> float:
 
 def _footnote_measurement(seed: int) -> tuple[float, float]:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed))
+    # Measured as the footnote means it: on an aligned platform. (Navigating far off north, the
+    # full Earth-rate projections torque the level loops and swamp the drift readings.)
+    heading = d("read_compass")["heading_deg"]
+    d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
     d("mount_platform", model="LN-12", serial=f"F{seed}")
-    d("align", duration_s=120.0)
+    d("align", duration_s=3 * 3600.0)
     d("navigate")
     out = []
     for gyro, k in (

@@ -27,6 +27,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from functools import lru_cache
@@ -40,7 +41,13 @@ from app.sim.actions import ActionNotAllowed, ActionSpec
 from app.sim.bench.instruments import synchro_readings
 from app.sim.bench.rig import DRIFT_STEP_S, LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
-from app.sim.dynamics import drift_input_maps, trajectory_piecewise, world_inputs
+from app.sim.dynamics import (
+    drift_input_maps,
+    needs_nonlinear,
+    nonlinear_trajectory,
+    trajectory_piecewise,
+    world_inputs,
+)
 from app.sim.geometry import rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import DVM, STRIP_CHART
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, backlash_update
@@ -52,7 +59,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "HANDLERS",
-    "MAX_ROUGH_AZIMUTH_DEG",
     "MAX_ROUGH_TILT_DEG",
     "adjust_bias_pot",
     "adjust_drift_pot",
@@ -69,10 +75,12 @@ __all__ = [
     "wait",
 ]
 
-MAX_ROUGH_AZIMUTH_DEG: float = 10.0
-"""Largest azimuth error a self-alignment may start from (small-angle loops, thesis IV)."""
 MAX_ROUGH_TILT_DEG: float = 1.0
-"""Largest case tilt a self-alignment may start from (rough level slaved to the case, IV)."""
+"""Largest platen tilt *setting* from which the loops may be started: the rough alignment
+slaves the gimbals to a level case (thesis IV). It checks the technician's own setting of the
+table, never a hidden value; a self-alignment starts from any case attitude (a rough azimuth
+far from north, an unleveled table) and the nonlinear loops of :mod:`app.sim.dynamics` take
+it from there."""
 
 Params = dict[str, Any]
 Readings = dict[str, Any]
@@ -99,22 +107,14 @@ def _start_run(rig: Rig, action: str) -> None:
             f"{action} needs the platen level for the rough alignment "
             f"(it is tilted {s.platen_tilt_set_deg:g}°): set_table tilt_deg=0 first"
         )
+    # The gimbals were slaved to the case: the stable element starts at the case attitude,
+    # however far that is from level and north. A real platform does not know its error and
+    # does not refuse: from a large one it aligns along the nonlinear dynamics and may end the
+    # alignment wrong (app.sim.dynamics, NONLINEAR_AZIMUTH_RAD); the readings show it.
     c = rig.case_dcm()
     yaw, _, _ = zyx_angles(c)
     psi0 = wrap_pi(yaw - s.platen_azimuth_set_deg * DEG_RAD)
-    if abs(psi0) > MAX_ROUGH_AZIMUTH_DEG * DEG_RAD:
-        raise ActionNotAllowed(
-            f"{action}: the rough azimuth alignment (table 0° line assumed north) is "
-            f"{abs(psi0) / DEG_RAD:.0f}° off, beyond the ±{MAX_ROUGH_AZIMUTH_DEG:g}° the "
-            "small-angle self-alignment handles: read_compass and rotate_barrel toward "
-            "north first"
-        )
     _, pitch, roll = zyx_angles(c @ rot_z(-yaw))
-    if max(abs(pitch), abs(roll)) > MAX_ROUGH_TILT_DEG * DEG_RAD:
-        raise ActionNotAllowed(
-            f"{action}: the case is tilted more than {MAX_ROUGH_TILT_DEG:g}°: level the "
-            "table with the leveling screws first"
-        )
     s.run_index += 1
     rig.start_short_term_drift()
     s.aligned_time_s = 0.0
@@ -353,10 +353,29 @@ def drift_run(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -
     edges = [*range(0, n - 1, per_block), n - 1]
     counts = np.diff(edges)
     drift = rig.short_term_drift_path(counts * dt, len(counts)).average
-    l_ns, l_ew = drift_input_maps(heading)
-    starts = edges[:-1]
-    xs_ns = trajectory_piecewise(open_ns, x_ns0, u_ns, drift @ l_ns.T, starts, dt, n)
-    xs_ew = trajectory_piecewise(open_ew, x_ew0, u_ew, drift @ l_ew.T, starts, dt, n)
+    if needs_nonlinear(x_ns0, x_ew0):  # navigating far off (a short alignment): finite angles
+        # The nonlinear loops under the run's average short-term drift (held over the run: the
+        # small-angle blocks below follow its wander; far off, the finite angles dominate).
+        run_drift = tuple(
+            float(a + b) for a, b in zip(errors.gyro_drift_rad_s, drift.mean(axis=0), strict=True)
+        )
+        xs_ns, xs_ew = nonlinear_trajectory(
+            open_ns,
+            open_ew,
+            rig.true_latitude_deg,
+            dataclasses.replace(errors, gyro_drift_rad_s=run_drift),
+            heading,
+            rig.gains,
+            x_ns0,
+            x_ew0,
+            dt,
+            n,
+        )
+    else:
+        l_ns, l_ew = drift_input_maps(heading)
+        starts = edges[:-1]
+        xs_ns = trajectory_piecewise(open_ns, x_ns0, u_ns, drift @ l_ns.T, starts, dt, n)
+        xs_ew = trajectory_piecewise(open_ew, x_ew0, u_ew, drift @ l_ew.T, starts, dt, n)
     theta_n, theta_e, psi = xs_ns[:, 1], xs_ew[:, 1], xs_ew[:, 2]
     g = rig.earth.gravity_m_s2
     v_nom = pspec.accel_volts_per_m_s2

@@ -17,6 +17,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -31,6 +32,8 @@ from app.sim.dynamics import (
     LoopMatrices,
     drift_input_maps,
     evolve_piecewise,
+    needs_nonlinear,
+    nonlinear_evolve,
     world_inputs,
 )
 from app.sim.geometry import rot_x, rot_y, rot_z, wrap_pi, zyx_angles
@@ -255,6 +258,9 @@ class Rig:
         While the loops run, the short-term drift process advances in sub-steps of at most
         :data:`DRIFT_STEP_S` (exact Gauss–Markov draws) and the loops see each sub-step's
         exact average drift, held over the sub-step (:func:`app.sim.dynamics.evolve_piecewise`).
+        Beyond the small-angle thresholds of :mod:`app.sim.dynamics` (e.g. a rough alignment 25°
+        off) the nonlinear loops are integrated instead, segment by segment, until the angles
+        are back within them.
         """
         s = self.state
         if dt_s <= 0:
@@ -276,6 +282,25 @@ class Rig:
             k = 0
             while k < n:
                 j = min(n, k + per_segment)
+                if needs_nonlinear(x_ns, x_ew):  # finite angles (dynamics.NONLINEAR_AZIMUTH_RAD)
+                    # The nonlinear loops, sub-step by sub-step, each with its average drift.
+                    base = np.asarray(errors.gyro_drift_rad_s, dtype=np.float64)
+                    for i in range(k, j):
+                        x_ns, x_ew = nonlinear_evolve(
+                            ns_model,
+                            ew_model,
+                            self.true_latitude_deg,
+                            dataclasses.replace(
+                                errors, gyro_drift_rad_s=tuple(float(v) for v in base + drift[i])
+                            ),
+                            heading,
+                            self.gains,
+                            x_ns,
+                            x_ew,
+                            h,
+                        )
+                    k = j
+                    continue
                 u_ns, u_ew = world_inputs(
                     self.true_latitude_deg, errors, heading, float(x_ew[2]), self.gains
                 )
