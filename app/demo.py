@@ -1,5 +1,10 @@
 """Demo data so a newcomer can start at once: a demo site, one user of each role, and a demo
-bench at the site with four platforms ready to validate.
+bench at the site with a shelf of repaired units to install the table with and then maintain.
+
+The demo bench's shelf holds :data:`DEMO_SHELF_SIZE` units and is stocked with
+``shelf_one_of_each_fault`` (:mod:`app.sim.shelf`): by construction at least one unit has each
+fault kind of :mod:`app.sim.faults`, so every acceptance test of VII.A fails on some unit of
+the demo shelf whatever the bench's seed; the other units are drawn at the model's rates.
 
 The demo logins are fixed and printed at every ``surveyless serve --demo``; demo data is
 refused in production mode.
@@ -14,7 +19,7 @@ from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit
 from app.db.bench_models import BenchRecord
-from app.db.benches import insert_bench, register_platform
+from app.db.benches import insert_bench
 from app.db.models import ReadoutDevice, Role, Site
 from app.db.session import end_read, writing
 from app.db.sites import insert_site
@@ -28,9 +33,9 @@ DEMO_SITE_NAME = "Demo site — Rolla, Missouri"
 DEMO_SITE_LATITUDE_DEG = 37.9514
 DEMO_BENCH_NAME = "Demo bench 1"
 DEMO_BENCH_SEED = 1971
-DEMO_PLATFORM_MODEL = "LN-12"
-#: Four platforms ready to validate (distinct serials, so four distinct simulated units).
-DEMO_PLATFORM_SERIALS = ("SN-1001", "SN-1002", "SN-1003", "SN-1004")
+#: Units on the demo bench's shelf: four to install the table (VI.D), the rest for maintenance
+#: (one of each fault kind among them, by construction).
+DEMO_SHELF_SIZE = 16
 
 
 @dataclass(frozen=True)
@@ -52,7 +57,7 @@ def seed_demo(session: Session) -> list[DemoLogin]:
     """Create whatever of the demo data is missing (idempotent); return the demo logins.
 
     The users through the accounts service (their passwords hashed outside any transaction);
-    the site, bench and shelf in one write transaction (the demo's fixed values need no
+    the site and bench (with its shelf) in one write transaction (the demo's fixed values need no
     validation). A demo bench stored by another simulation version, which this server cannot
     replay, is renamed aside and a new one made.
     """
@@ -115,6 +120,6 @@ def _seed(session: Session) -> None:
             site_id=site.id,
             actor="demo",
             simulation_version=SIMULATION_VERSION,
+            shelf_size=DEMO_SHELF_SIZE,
+            shelf_one_of_each_fault=True,
         )
-    for serial in DEMO_PLATFORM_SERIALS:
-        register_platform(session, bench.id, DEMO_PLATFORM_MODEL, serial, actor="demo")

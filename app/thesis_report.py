@@ -14,6 +14,8 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from app.physics.thesis import chapter_v_values, chapter_vi_values
+from app.sim.faults import fault_values
+from app.sim.platform import PLATFORM_MODELS
 from app.stats.thesis import chapter_vii_a_values, chapter_vii_values
 
 __all__ = ["render"]
@@ -88,6 +90,12 @@ def render() -> str:
     parts.extend(_table(chapter_vii_a_values()))
     parts.append("\n## VI.D, VII.B, VIII — averaging, acceptance probabilities and conclusions\n")
     parts.extend(_table(chapter_vii_values()))
+    for model, spec in PLATFORM_MODELS.items():
+        parts.append(
+            f"\n## III.B, VII.A — faults of repaired units ({model}; the rates are this "
+            "simulation's choice)\n"
+        )
+        parts.extend(_table(fault_values(spec)))
     return "\n".join(parts).rstrip() + "\n"
 
 

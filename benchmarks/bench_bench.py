@@ -27,6 +27,7 @@ from app.db.migrate import upgrade
 from app.db.session import make_engine
 from app.schemas.benches import BenchCreate
 from app.services.benches import act, create_bench, load, state_cache
+from app.sim import Bench, BenchConfig
 
 CYCLE = [
     ("read_synchros", {}),
@@ -44,8 +45,9 @@ def _populate(factory: sessionmaker[Session], n_events: int) -> int:
     with factory() as session:
         body = BenchCreate(name="bench", latitude_deg=40.0, seed=3)
         bench_id = create_bench(session, body, actor="bench").id
+    serial = Bench.new(BenchConfig(latitude_deg=40.0, seed=3)).shelf()[0]["serial"]
     setup = [
-        ("mount_platform", {"model": "LN-12", "serial": "B-1"}),
+        ("mount_platform", {"model": "LN-12", "serial": serial}),
         ("set_mode", {"mode": "align"}),
         ("align", {"duration_s": 3600}),
     ]

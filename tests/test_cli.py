@@ -85,8 +85,8 @@ def test_demo_is_idempotent(cli_db: str, capsys: pytest.CaptureFixture[str]) -> 
         site = session.execute(select(Site).where(Site.name == DEMO_SITE_NAME)).scalar_one()
         bench = session.execute(select(BenchRecord)).scalar_one()
         assert bench.site_id == site.id
-        serials = {p.serial for p in list_platforms(session, bench.id)}
-        assert len(serials) == 4
+        assert list_platforms(session, bench.id) == []  # none mounted yet
+        assert (bench.shelf_size, bench.shelf_one_of_each_fault) == (16, True)
 
 
 def test_demo_refused_in_production(

@@ -8,9 +8,10 @@ from sqlalchemy.orm import Session
 
 from app.db.bench_models import BenchRecord
 from app.db.models import User
-from app.demo import DEMO_BENCH_NAME, DEMO_PLATFORM_SERIALS, DEMO_USERS, seed_demo
+from app.demo import DEMO_BENCH_NAME, DEMO_SHELF_SIZE, DEMO_USERS, seed_demo
 from app.services import benches as bench_service
 from app.sim import SIMULATION_VERSION
+from app.sim.faults import FAULT_KINDS
 
 
 def _benches(db: Session) -> list[BenchRecord]:
@@ -26,7 +27,18 @@ def test_seed_is_idempotent(db: Session) -> None:
     users = {u.username for u in db.execute(select(User)).scalars()}
     assert users == {login.username for login in DEMO_USERS}
     view = bench_service.bench_public(db, benches[0])
-    assert sorted(p.serial for p in view.platforms_on_hand) == sorted(DEMO_PLATFORM_SERIALS)
+    assert len(view.shelf) == DEMO_SHELF_SIZE >= 12
+    assert view.platforms_on_hand == []  # none mounted yet
+
+
+def test_the_demo_shelf_has_a_unit_with_each_fault(db: Session) -> None:
+    """By construction (shelf_one_of_each_fault), whatever the demo bench's seed."""
+    seed_demo(db)
+    shelf = bench_service.truth(db, _benches(db)[0])["shelf"]
+    for kind in FAULT_KINDS:
+        assert any(kind in u["faults"] for u in shelf), kind
+    in_spec = [u for u in shelf if not u["faults"]]
+    assert len(in_spec) >= 4  # enough to install the table (VI.D)
 
 
 def test_a_demo_bench_of_another_simulation_version_is_made_anew(db: Session) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.api.routes import analysis, audit, benches, me, sites
+from app.api.routes import analysis, audit, benches, me, shelf, sites
 from app.api.schemas import ERROR_RESPONSES
 
 __all__ = ["router"]
@@ -13,5 +13,6 @@ router = APIRouter(prefix="/api/v1", responses=ERROR_RESPONSES)
 router.include_router(me.router)
 router.include_router(sites.router)
 router.include_router(benches.router)
+router.include_router(shelf.router)
 router.include_router(audit.router)
 router.include_router(analysis.router)

@@ -8,7 +8,17 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import Float, ForeignKey, Index, Integer, String, Text, UniqueConstraint
+from sqlalchemy import (
+    Boolean,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    String,
+    Text,
+    UniqueConstraint,
+    false,
+)
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db.base import Base, UTCDateTime, utcnow
@@ -30,6 +40,9 @@ class BenchRecord(Base):
     seed: Mapped[int] = mapped_column(Integer)
     readout_device: Mapped[str] = mapped_column(String(32))
     earth_preset: Mapped[str] = mapped_column(String(32), default="wgs84")
+    #: The shelf's stock (``app.sim.BenchConfig.shelf_size``, ``shelf_one_of_each_fault``).
+    shelf_size: Mapped[int] = mapped_column(Integer, server_default="12")
+    shelf_one_of_each_fault: Mapped[bool] = mapped_column(Boolean, server_default=false())
     #: Sequence number of the newest event (0 before any); the optimistic-concurrency version.
     last_sequence: Mapped[int] = mapped_column(Integer, default=0)
     #: The simulation version whose rules created this bench's history
@@ -78,9 +91,9 @@ class BenchSnapshot(Base):
 
 
 class PlatformRecord(Base):
-    """An inertial platform known to a bench (model + serial): the shelf of units to test.
-
-    A unit is registered when first mounted, or beforehand (the demo registers four).
+    """An inertial platform mounted on a bench at least once (model + serial): the logbook's
+    record of the units tested there. The units on hand are the simulated bench's shelf
+    (``app.sim.shelf``, replayed from the events); a unit is registered here when mounted.
     """
 
     __tablename__ = "platforms"

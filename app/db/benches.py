@@ -24,6 +24,7 @@ from sqlalchemy.orm import Session
 from app.db.audit import append_audit, canonical_json
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
 from app.sim import BenchConfig
+from app.sim.shelf import DEFAULT_SHELF_SIZE
 
 __all__ = [
     "SNAPSHOT_EVERY",
@@ -60,6 +61,8 @@ def bench_config(record: BenchRecord) -> BenchConfig:
         seed=record.seed,
         readout_device=record.readout_device,
         earth_preset=record.earth_preset,
+        shelf_size=record.shelf_size,
+        shelf_one_of_each_fault=bool(record.shelf_one_of_each_fault),
     )
 
 
@@ -92,10 +95,14 @@ def insert_bench(
     site_id: int | None,
     actor: str | None,
     simulation_version: int,
+    shelf_size: int = DEFAULT_SHELF_SIZE,
+    shelf_one_of_each_fault: bool = False,
 ) -> BenchRecord:
     """Insert a bench row (with its audit entry). The caller has validated the configuration."""
     record = BenchRecord(
         simulation_version=simulation_version,
+        shelf_size=shelf_size,
+        shelf_one_of_each_fault=shelf_one_of_each_fault,
         name=name,
         latitude_deg=latitude_deg,
         seed=seed,
@@ -121,6 +128,8 @@ def insert_bench(
             "earth_preset": earth_preset,
             "site_id": site_id,
             "simulation_version": simulation_version,
+            "shelf_size": shelf_size,
+            "shelf_one_of_each_fault": shelf_one_of_each_fault,
         },
     )
     return record
@@ -139,7 +148,7 @@ def list_platforms(session: Session, bench_id: int) -> list[PlatformRecord]:
 def register_platform(
     session: Session, bench_id: int, model: str, serial: str, *, actor: str | None = None
 ) -> PlatformRecord:
-    """Put a unit on the bench's shelf (idempotent)."""
+    """Record that a unit was mounted on the bench (idempotent)."""
     existing = session.execute(
         select(PlatformRecord).where(
             PlatformRecord.bench_id == bench_id,

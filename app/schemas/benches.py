@@ -9,17 +9,28 @@ from pydantic import Field
 
 from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.base import ApiModel, RequestModel
+from app.sim import PLATFORM_MODELS
+from app.sim.shelf import DEFAULT_SHELF_SIZE, MAX_SHELF_SIZE
 
 __all__ = [
     "ActionOut",
     "BenchCreate",
     "BenchCreated",
+    "BenchDataSheet",
     "BenchEventPublic",
     "BenchEventsPublic",
     "BenchPublic",
     "BenchSummary",
     "BenchesPublic",
+    "DataSheet",
+    "DataSheetRow",
+    "DataSheetSection",
+    "PlatformModelsPublic",
     "PlatformPublic",
+    "ShelfPublic",
+    "ShelfUnitCreate",
+    "ShelfUnitPublic",
+    "ShelfUnitView",
 ]
 
 MAX_SEED = 2**31 - 1
@@ -42,6 +53,89 @@ class BenchCreate(RequestModel):
     readout_device: Literal["synchro_bridge", "angle_indicator"] = "synchro_bridge"
     earth_preset: Literal["wgs84", "bott1971"] = "wgs84"
     site_id: int | None = Field(default=None, ge=1)
+    shelf_size: int = Field(
+        default=DEFAULT_SHELF_SIZE,
+        ge=0,
+        le=MAX_SHELF_SIZE,
+        description="units on the bench's shelf at creation (serials drawn from the seed)",
+    )
+    shelf_one_of_each_fault: bool = Field(
+        default=False,
+        description="give one distinct stock unit each fault kind (a training shelf; needs "
+        "shelf_size ≥ 5); which unit has which fault stays hidden",
+    )
+
+
+class ShelfUnitPublic(ApiModel):
+    """One unit on a bench's shelf: what a technician may know of it (never its faults)."""
+
+    model: str
+    serial: str
+    location: Literal["shelf", "mounted"]
+    origin: Literal["stock", "added"]
+    bias_pot_turns: dict[str, float] | None = Field(
+        description="knob positions left on the unit (north/east/vertical), turns; null when "
+        "never mounted on this bench"
+    )
+    drift_pot_turns: dict[str, float] | None = Field(
+        description="knob positions left on the unit (north/east/azimuth), turns; null when "
+        "never mounted on this bench"
+    )
+
+
+class ShelfUnitView(ShelfUnitPublic):
+    """A unit in ``GET /benches/{id}/shelf``: ``faults`` filled for a supervisor or admin."""
+
+    faults: list[str] | None = Field(
+        default=None,
+        description="the unit's hidden faults: only in a supervisor's or admin's view, null "
+        "for a technician",
+    )
+
+
+class ShelfPublic(ApiModel):
+    data: list[ShelfUnitView]
+    count: int
+
+
+class ShelfUnitCreate(RequestModel):
+    """A unit a supervisor puts on the shelf (stored as an ``add_shelf_unit`` bench event)."""
+
+    model: Literal[tuple(PLATFORM_MODELS)]  # type: ignore[valid-type]
+    serial: str = Field(min_length=1, max_length=64, pattern=r"\S")
+
+
+class DataSheetRow(ApiModel):
+    key: str
+    quantity: str
+    value: float | str
+    unit: str
+    note: str
+
+
+class DataSheetSection(ApiModel):
+    key: str
+    title: str
+    rows: list[DataSheetRow]
+
+
+class DataSheet(ApiModel):
+    """A data sheet as a maintenance manual gives it, read from the spec sheets."""
+
+    model: str
+    kind: Literal["platform", "table"]
+    title: str
+    sections: list[DataSheetSection]
+
+
+class PlatformModelsPublic(ApiModel):
+    data: list[DataSheet]
+    count: int
+
+
+class BenchDataSheet(ApiModel):
+    table: DataSheet
+    platforms: list[DataSheet]
 
 
 class PlatformPublic(ApiModel):
@@ -83,7 +177,12 @@ class BenchPublic(BenchSummary):
     table: dict[str, Any]
     last_action: str | None
     last_readings: dict[str, Any] | None
-    platforms_on_hand: list[PlatformPublic]
+    platforms_on_hand: list[PlatformPublic] = Field(
+        description="units mounted on this bench at least once (the logbook's record)"
+    )
+    shelf: list[ShelfUnitPublic] = Field(
+        default_factory=list, description="the units on hand (GET /benches/{id}/shelf)"
+    )
 
 
 class ActionOut(ApiModel):

@@ -25,6 +25,7 @@ from app.schemas.benches import BenchEventPublic, BenchPublic, BenchSummary
 from app.services import analysis
 from app.services import benches as bench_service
 from app.services.grading import GradeRow, grade
+from app.sim.datasheet import bench_data_sheet
 
 __all__ = [
     "INSTRUMENT_ACTIONS",
@@ -73,6 +74,8 @@ class BenchPageData:
     grade: list[GradeRow] | None
     acceptance: dict[str, Any] = field(default_factory=dict)
     """Each VII.A test's newest reading analysed (:func:`analysis.acceptance_results_of_readings`)."""
+    data_sheet: dict[str, Any] = field(default_factory=dict)
+    """The bench's data sheets (its table's and every platform model's, app.sim.datasheet)."""
 
 
 def bench_page_data(
@@ -124,6 +127,7 @@ def bench_page_data(
             record.latitude_deg,
             record.earth_preset,
         ),
+        data_sheet=bench_data_sheet(store.bench_config(record).table_model),
     )
 
 

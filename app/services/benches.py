@@ -32,6 +32,7 @@ from sqlalchemy.orm.attributes import set_committed_value
 from app.db import benches as store
 from app.db import sites as site_store
 from app.db.bench_models import BenchEvent, BenchRecord
+from app.db.models import Role
 from app.db.session import end_read, writing
 from app.schemas.benches import (
     MAX_SEED,
@@ -41,8 +42,9 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
-from app.services.errors import Conflict, Invalid, NotAllowedNow, NotFound, Stale
+from app.services.errors import Conflict, Forbidden, Invalid, NotAllowedNow, NotFound, Stale
 from app.sim import (
+    ACTIONS,
     SIMULATION_VERSION,
     ActionNotAllowed,
     Bench,
@@ -281,6 +283,7 @@ def bench_public(session: Session, record: BenchRecord) -> BenchPublic:
         last_action=state.get("last_action"),
         last_readings=state.get("last_readings"),
         platforms_on_hand=platforms,
+        shelf=state.get("shelf") or [],
     )
 
 
@@ -333,11 +336,14 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
         seed=seed,
         readout_device=body.readout_device,
         earth_preset=body.earth_preset,
+        shelf_size=body.shelf_size,
+        shelf_one_of_each_fault=body.shelf_one_of_each_fault,
     )
     try:
         Bench.new(store.bench_config(record))
     except ValueError as exc:
-        raise Invalid(str(exc), field="latitude_deg") from None
+        field = "shelf_size" if "shelf_size" in str(exc) else "latitude_deg"
+        raise Invalid(str(exc), field=field) from None
     with writing(session):
         created = store.insert_bench(
             session,
@@ -349,6 +355,8 @@ def create_bench(session: Session, body: BenchCreate, *, actor: str | None) -> B
             site_id=body.site_id,
             actor=actor,
             simulation_version=SIMULATION_VERSION,
+            shelf_size=body.shelf_size,
+            shelf_one_of_each_fault=body.shelf_one_of_each_fault,
         )
     return created
 
@@ -380,7 +388,7 @@ def _compute(loaded: LoadedBench, action: str, params: dict[str, Any]) -> _Compu
     try:
         result = loaded.bench.apply(action, params, sequence)
     except InvalidAction as exc:
-        raise Invalid(exc.message) from None
+        raise Invalid(exc.message, field=exc.field) from None
     except ActionNotAllowed as exc:
         raise NotAllowedNow(exc.message) from None
     return _Computed(
@@ -403,8 +411,13 @@ def act(
     params: dict[str, Any],
     actor: str | None,
     expected_sequence: int | None = None,
+    role: Role | None = None,
 ) -> AppliedAction:
     """Apply one action to a bench and store its event.
+
+    ``role`` is the acting user's: a supervisor's action (an :class:`~app.sim.ActionSpec`
+    with ``role="supervisor"``, e.g. ``add_shelf_unit``) is refused without a supervisor's or
+    admin's role.
 
     The state is loaded and the action computed with no transaction open; then one short write
     transaction advances the bench's sequence by compare-and-set and appends the event. When
@@ -418,6 +431,8 @@ def act(
         No such bench.
     Invalid
         Unknown action or bad parameter (the message lists what is allowed).
+    Forbidden
+        A supervisor's action by a technician (or with no role given).
     NotAllowedNow
         The bench is not in the state the action needs (the message says what comes first).
     Stale
@@ -429,6 +444,10 @@ def act(
         params = validate_params(action, params)
     except InvalidAction as exc:
         raise Invalid(exc.message) from None
+    if ACTIONS[action].role == "supervisor" and (
+        role is None or not role.at_least(Role.supervisor)
+    ):
+        raise Forbidden(f"{action} is a supervisor's or admin's action")
     with _serialised(bench_id):
         for attempt in range(OPTIMISTIC_ATTEMPTS):
             record = get_bench(session, bench_id, refresh=True)

@@ -52,7 +52,20 @@ class ActionNotAllowed(BenchError):
 
 
 class InvalidAction(BenchError, ValueError):
-    """Unknown action or bad parameter (HTTP 422); names the parameter and what is allowed."""
+    """Unknown action or bad parameter (HTTP 422); names the parameter and what is allowed.
+
+    Parameters
+    ----------
+    message : str
+        The text to show.
+    field : str, optional
+        The parameter at fault, when the bench (not the parameter's spec) refused its value
+        (e.g. a ``serial`` not on the shelf).
+    """
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 @dataclass(frozen=True)
@@ -146,6 +159,9 @@ class ActionSpec:
         Where its handler lives: ``HANDLERS`` of :mod:`app.sim.bench.platform`,
         :mod:`app.sim.bench.table` or :mod:`app.sim.bench.instruments` (bound once in
         :mod:`app.sim.bench.handlers`).
+    role : {"technician", "supervisor"}
+        Who may take it: ``"supervisor"`` actions (stocking the shelf) are refused to a
+        technician by the services (403); the bench itself applies any action it replays.
     """
 
     name: str
@@ -154,6 +170,7 @@ class ActionSpec:
     time_s: float | None = 10.0
     thesis: str = ""
     subsystem: Literal["platform", "table", "instruments"] = "platform"
+    role: Literal["technician", "supervisor"] = "technician"
 
     def param(self, name: str) -> ParamSpec | None:
         """The parameter called ``name``, or None."""
@@ -167,6 +184,7 @@ class ActionSpec:
             "params": [p.to_dict() for p in self.params],
             "time_s": self.time_s,
             "thesis": self.thesis,
+            "role": self.role,
         }
 
 
@@ -183,7 +201,7 @@ _SPECS: tuple[ActionSpec, ...] = (
         "Bolt a platform to the adapter plate (mounting repeatability ≤ 20″) and power it, caged.",
         (
             ParamSpec("model", "choice", "Platform model", choices=tuple(PLATFORM_MODELS)),
-            ParamSpec("serial", "string", "Serial number", max_length=64),
+            ParamSpec("serial", "string", "Serial number of a unit on the shelf", max_length=64),
         ),
         600.0,
         "VI.E",
@@ -196,6 +214,18 @@ _SPECS: tuple[ActionSpec, ...] = (
         300.0,
         "VI.E",
         subsystem="platform",
+    ),
+    ActionSpec(
+        "add_shelf_unit",
+        "Put another repaired unit on the bench's shelf (a supervisor's action).",
+        (
+            ParamSpec("model", "choice", "Platform model", choices=tuple(PLATFORM_MODELS)),
+            ParamSpec("serial", "string", "Serial number", max_length=64),
+        ),
+        0.0,
+        "III.B",
+        subsystem="platform",
+        role="supervisor",
     ),
     ActionSpec(
         "set_table",

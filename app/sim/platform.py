@@ -11,8 +11,9 @@ The Table I and II values come from :data:`app.sim.limits.TABLE_I` and
 :data:`~app.sim.limits.TABLE_II` (the limits the supervisor's grade uses too).
 
 Accelerometers, Kearfott C70 2401 005 (Table I)
-    scale factor 4.9475 mA/g, per-unit error σ 2e-4 (Table I "scale factor variation
-    0.03 % per year"); threshold 2e-7 g; fixed bias σ 1e-5 g before nulling (Table I "zero
+    scale factor 4.9475 mA/g, per-unit error σ 1e-4 (Table I's "scale factor variation
+    0.03 % per year" taken as the 3σ bound of a repaired, calibrated unit; beyond it is the
+    ``scale_factor`` fault, :mod:`app.sim.faults`); threshold 2e-7 g; fixed bias σ 1e-5 g before nulling (Table I "zero
     stability 0.00001 g"); turn-on to turn-on bias repeatability σ 1e-6 g (my choice: one
     tenth of the zero stability, so nulling is worth doing); output noise σ 1e-7 g. The output
     current drives a 1 kΩ load resistor at the test point (Fig 14), 4.9475 V/g.
@@ -35,6 +36,14 @@ Gyro pickoff synchros
     and second harmonics of the gimbal angle (σ 3′ each), so σ² = 18 + 9 + 9 = 36 arcmin².
 Control transformer (azimuth gyro drift test, Fig 18)
     gradient 1 V per degree.
+Serials
+    ``12-`` and four digits (the thesis's LN-12 unit ``12-3714`` is this format); a bench's
+    shelf draws its units' serials in this format (:mod:`app.sim.shelf`).
+Faults of repaired units (:mod:`app.sim.faults`)
+    each fault kind is present with its rate (:attr:`PlatformSpec.fault_rates`, this
+    simulation's choice: the thesis gives no failure rate), independently; a faulty quantity
+    is drawn beyond its criterion by a factor from the spec's range, a healthy one from its
+    spec distribution conditioned on meeting the criterion. In-spec fraction Π (1 − rate).
 
 Examples
 --------
@@ -47,10 +56,12 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN
 from app.physics.readout import PICKOFF_SYNCHRO_ERROR_ARCMIN
 from app.physics.units import (
     ARCMIN_RAD,
@@ -58,6 +69,12 @@ from app.physics.units import (
     DEG_PER_H_RAD_S,
     DEG_RAD,
     STANDARD_GRAVITY_M_S2,
+)
+from app.sim.faults import (
+    FAULT_KINDS,
+    bias_pot_reach_m_s2,
+    drift_pot_reach_rad_s,
+    pickoff_null_error_rad,
 )
 from app.sim.limits import TABLE_I, TABLE_II
 
@@ -135,6 +152,27 @@ class PlatformSpec:
         synchro error, rad (each harmonic then contributes this σ at every angle).
     control_transformer_v_per_rad : float
         Control-transformer gradient, V/rad.
+    serial_format : str
+        The model's serial format (``str.format`` of one integer), e.g. ``"12-{:04d}"``.
+    serial_number_range : tuple of int
+        Smallest and largest number of a serial.
+    fault_rates : tuple of (str, float)
+        Probability that a repaired unit has each fault kind (:data:`app.sim.faults.FAULT_KINDS`),
+        independently.
+    scale_factor_limit : float
+        Largest accepted relative accelerometer scale factor error (±0.0003 g at 1 g, VII.A.2).
+    synchro_null_tolerance_rad : float
+        Largest accepted pickoff synchro error at its null, rad (VII.A.4: the gyrocompass test's
+        ±17′).
+    pot_fault_excess_range : tuple of float
+        A ``bias_beyond_pot`` / ``drift_beyond_pot`` fault: |bias| or |drift| = this factor ×
+        the pot's reach, drawn uniformly.
+    scale_factor_fault_range : tuple of float
+        A ``scale_factor`` fault: |error| = this factor × :attr:`scale_factor_limit`.
+    synchro_null_fault_range : tuple of float
+        A ``synchro_null`` fault: |null error| = this factor × :attr:`synchro_null_tolerance_rad`.
+    unstable_gyro_factor_range : tuple of float
+        An ``unstable_gyro`` fault: that gyro's short-term drift σ = this factor × the spec's.
 
     Examples
     --------
@@ -144,7 +182,7 @@ class PlatformSpec:
 
     model: str
     accel_scale_factor_a_per_m_s2: float = TABLE_I["scale_factor_ma_per_g"].value / 1000 / _G
-    accel_scale_factor_error_sigma: float = 2e-4
+    accel_scale_factor_error_sigma: float = TABLE_I["scale_factor_variation_per_year"].value / 3
     accel_threshold_m_s2: float = TABLE_I["threshold_g"].value * _G
     accel_bias_sigma_m_s2: float = TABLE_I["zero_stability_g"].value * _G
     accel_bias_run_sigma_m_s2: float = 1e-6 * _G
@@ -178,6 +216,48 @@ class PlatformSpec:
     pickoff_offset_sigma_rad: float = math.sqrt(PICKOFF_SYNCHRO_ERROR_ARCMIN**2 / 2) * ARCMIN_RAD
     pickoff_harmonic_sigma_rad: float = PICKOFF_SYNCHRO_ERROR_ARCMIN / 2 * ARCMIN_RAD
     control_transformer_v_per_rad: float = 1.0 / DEG_RAD
+    serial_format: str = "12-{:04d}"
+    serial_number_range: tuple[int, int] = (1000, 9999)
+    # This simulation's choice (the thesis gives no failure rate of repaired units): a few per
+    # cent per kind, so that about one unit in six fails an acceptance test or a validation
+    # step (docs/thesis-vs-computed.md, "Faults of repaired units").
+    fault_rates: tuple[tuple[str, float], ...] = (
+        ("bias_beyond_pot", 0.03),
+        ("drift_beyond_pot", 0.04),
+        ("synchro_null", 0.03),
+        ("scale_factor", 0.04),
+        ("unstable_gyro", 0.05),
+    )
+    scale_factor_limit: float = TABLE_I["scale_factor_variation_per_year"].value
+    synchro_null_tolerance_rad: float = ACCEPTANCE_LIMIT_ARCMIN * ARCMIN_RAD
+    pot_fault_excess_range: tuple[float, float] = (1.3, 3.0)
+    scale_factor_fault_range: tuple[float, float] = (2.5, 5.0)
+    synchro_null_fault_range: tuple[float, float] = (1.3, 2.5)
+    unstable_gyro_factor_range: tuple[float, float] = (3.0, 6.0)
+
+    def __post_init__(self) -> None:
+        kinds = tuple(k for k, _ in self.fault_rates)
+        if kinds != tuple(FAULT_KINDS):
+            raise ValueError(
+                f"fault_rates must give every fault kind in order: {tuple(FAULT_KINDS)}"
+            )
+        if not all(0.0 <= r < 1.0 for _, r in self.fault_rates):
+            raise ValueError("each fault rate must be in [0, 1)")
+
+    def serial(self, number: int) -> str:
+        """The serial of unit ``number`` in the model's format.
+
+        Parameters
+        ----------
+        number : int
+            Within :attr:`serial_number_range`.
+
+        Returns
+        -------
+        str
+            E.g. ``"12-3714"``.
+        """
+        return self.serial_format.format(number)
 
     @property
     def accel_volts_per_g(self) -> float:
@@ -194,8 +274,14 @@ class PlatformSpec:
         """1σ pickoff synchro error at any angle, rad (offset and harmonics combined)."""
         return math.sqrt(self.pickoff_offset_sigma_rad**2 + 2 * self.pickoff_harmonic_sigma_rad**2)
 
-    def draw(self, rng: np.random.Generator, model: str, serial: str) -> PlatformUnit:
-        """Draw one unit's fixed true errors.
+    def draw(
+        self,
+        rng: np.random.Generator,
+        model: str,
+        serial: str,
+        faults: Iterable[str] | None = None,
+    ) -> PlatformUnit:
+        """Draw one unit's fixed true errors and its faults (:mod:`app.sim.faults`).
 
         Parameters
         ----------
@@ -205,45 +291,122 @@ class PlatformSpec:
             Model name recorded in the unit.
         serial : str
             Serial number recorded in the unit.
+        faults : iterable of str, optional
+            The unit's faults, given (a shelf that guarantees one unit of each kind,
+            :mod:`app.sim.shelf`); default: each kind drawn with its rate.
 
         Returns
         -------
         PlatformUnit
             The unit's hidden true errors.
+
+        Raises
+        ------
+        ValueError
+            For an unknown fault kind.
         """
         n = rng.standard_normal
+        bias = n(3) * self.accel_bias_sigma_m_s2
+        scale = n(3) * self.accel_scale_factor_error_sigma
+        bias_gain = 1.0 + n(3) * self.pot_gain_error_sigma
+        drift = n(3) * np.asarray(self.gyro_fixed_drift_sigma_rad_s)
+        drift_gain = 1.0 + n(3) * self.pot_gain_error_sigma
+        misalignment = n((3, 2)) * self.gyro_misalignment_sigma_rad
+        torquer = float(n() * self.torquer_scale_factor_error_sigma)
+
+        def pickoff_channel() -> list[float]:
+            return [
+                float(n() * self.pickoff_offset_sigma_rad),
+                *(float(x) for x in n(4) * self.pickoff_harmonic_sigma_rad),
+            ]
+
+        pickoff = [pickoff_channel() for _ in PICKOFF_CHANNELS]
+        short_term = np.asarray(self.gyro_short_term_sigma_rad_s, dtype=float)
+        if faults is None:
+            present = {k for k, rate in self.fault_rates if rng.random() < rate}
+        else:
+            present = set(faults)
+            unknown = present - set(FAULT_KINDS)
+            if unknown:
+                raise ValueError(
+                    f"unknown fault kind {sorted(unknown)}; allowed: {', '.join(FAULT_KINDS)}"
+                )
+
+        def faulty_index(factor_range: tuple[float, float]) -> tuple[int, float]:
+            """The axis, gyro or channel at fault and its signed excess factor."""
+            i = int(rng.integers(3))
+            sign = 1.0 if rng.random() < 0.5 else -1.0
+            return i, sign * float(rng.uniform(*factor_range))
+
+        # Each kind: the faulty quantity beyond its criterion, the healthy ones redrawn from
+        # their spec distribution until they meet it (conditioning; rarely needed).
+        bad = -1
+        if "bias_beyond_pot" in present:
+            bad, k = faulty_index(self.pot_fault_excess_range)
+            bias[bad] = k * bias_pot_reach_m_s2(self, bias_gain[bad])
+        for i in range(3):
+            while i != bad and abs(bias[i]) > bias_pot_reach_m_s2(self, bias_gain[i]):
+                bias[i] = n() * self.accel_bias_sigma_m_s2
+        bad = -1
+        if "drift_beyond_pot" in present:
+            bad, k = faulty_index(self.pot_fault_excess_range)
+            drift[bad] = k * drift_pot_reach_rad_s(self, drift_gain[bad])
+        for i in range(3):
+            while i != bad and abs(drift[i]) > drift_pot_reach_rad_s(self, drift_gain[i]):
+                drift[i] = n() * self.gyro_fixed_drift_sigma_rad_s[i]
+        bad = -1
+        tol = self.synchro_null_tolerance_rad
+        if "synchro_null" in present:
+            bad, k = faulty_index(self.synchro_null_fault_range)
+            c = pickoff[bad]
+            c[0] = k * tol - (c[2] + c[4])  # the error at null, c0 + c1 + c2, is k × tol
+        for i in range(3):
+            while i != bad and abs(pickoff_null_error_rad(tuple(pickoff[i]))) > tol:
+                pickoff[i] = pickoff_channel()
+        bad = -1
+        if "scale_factor" in present:
+            bad, k = faulty_index(self.scale_factor_fault_range)
+            scale[bad] = k * self.scale_factor_limit
+        for i in range(3):
+            while i != bad and abs(scale[i]) > self.scale_factor_limit:
+                scale[i] = n() * self.accel_scale_factor_error_sigma
+        if "unstable_gyro" in present:
+            bad, k = faulty_index(self.unstable_gyro_factor_range)
+            short_term[bad] *= abs(k)
         return PlatformUnit(
             model=model,
             serial=serial,
-            accel_bias_m_s2=tuple(float(x) for x in n(3) * self.accel_bias_sigma_m_s2),
-            accel_scale_factor_error=tuple(
-                float(x) for x in n(3) * self.accel_scale_factor_error_sigma
+            accel_bias_m_s2=tuple(float(x) for x in bias),
+            accel_scale_factor_error=tuple(float(x) for x in scale),
+            bias_pot_gain=tuple(float(x) for x in bias_gain),
+            gyro_fixed_drift_rad_s=tuple(float(x) for x in drift),
+            drift_pot_gain=tuple(float(x) for x in drift_gain),
+            gyro_misalignment_rad=tuple((float(a), float(b)) for a, b in misalignment),
+            torquer_scale_factor_error=torquer,
+            pickoff_coefficients_rad=tuple(tuple(c) for c in pickoff),
+            short_term_drift_sigma_rad_s=(
+                float(short_term[0]),
+                float(short_term[1]),
+                float(short_term[2]),
             ),
-            bias_pot_gain=tuple(float(x) for x in 1.0 + n(3) * self.pot_gain_error_sigma),
-            gyro_fixed_drift_rad_s=tuple(
-                float(x) for x in n(3) * np.asarray(self.gyro_fixed_drift_sigma_rad_s)
-            ),
-            drift_pot_gain=tuple(float(x) for x in 1.0 + n(3) * self.pot_gain_error_sigma),
-            gyro_misalignment_rad=tuple(
-                (float(a), float(b)) for a, b in n((3, 2)) * self.gyro_misalignment_sigma_rad
-            ),
-            torquer_scale_factor_error=float(n() * self.torquer_scale_factor_error_sigma),
-            pickoff_coefficients_rad=tuple(
-                (
-                    float(n() * self.pickoff_offset_sigma_rad),
-                    *(float(x) for x in n(4) * self.pickoff_harmonic_sigma_rad),
-                )
-                for _ in PICKOFF_CHANNELS
-            ),
+            faults=tuple(k for k in FAULT_KINDS if k in present),
         )
 
-    def draw_run(self, rng: np.random.Generator) -> RunErrors:
+    def draw_run(
+        self,
+        rng: np.random.Generator,
+        short_term_sigma_rad_s: tuple[float, float, float] | None = None,
+    ) -> RunErrors:
         """Draw the random parts of one power-on run.
 
         Parameters
         ----------
         rng : numpy.random.Generator
             Source of the draws (see :func:`app.sim.rng.run_rng`).
+        short_term_sigma_rad_s : tuple of float, optional
+            The unit's short-term drift σ per gyro
+            (:attr:`PlatformUnit.short_term_drift_sigma_rad_s`, larger for an unstable gyro);
+            default the spec's.
 
         Returns
         -------
@@ -254,7 +417,13 @@ class PlatformSpec:
         return RunErrors(
             accel_bias_m_s2=tuple(float(x) for x in n(3) * self.accel_bias_run_sigma_m_s2),
             gyro_drift_rad_s=tuple(
-                float(x) for x in n(3) * np.asarray(self.gyro_short_term_sigma_rad_s)
+                float(x)
+                for x in n(3)
+                * np.asarray(
+                    self.gyro_short_term_sigma_rad_s
+                    if short_term_sigma_rad_s is None
+                    else short_term_sigma_rad_s
+                )
             ),
         )
 
@@ -288,6 +457,12 @@ class PlatformUnit:
     pickoff_coefficients_rad : tuple of tuple of float
         Per channel (:data:`PICKOFF_CHANNELS`) ``(c0, s1, c1, s2, c2)``: error(θ) =
         c0 + s1 sin θ + c1 cos θ + s2 sin 2θ + c2 cos 2θ, rad.
+    short_term_drift_sigma_rad_s : tuple of float
+        1σ of the short-term random drift of the (north, east, azimuth) gyros, rad/s: the
+        spec's (:attr:`PlatformSpec.gyro_short_term_sigma_rad_s`), several times larger for an
+        unstable gyro.
+    faults : tuple of str
+        The unit's faults (:data:`app.sim.faults.FAULT_KINDS`; empty: in spec). Hidden truth.
     """
 
     model: str
@@ -300,6 +475,8 @@ class PlatformUnit:
     gyro_misalignment_rad: tuple[tuple[float, float], ...]
     torquer_scale_factor_error: float
     pickoff_coefficients_rad: tuple[tuple[float, ...], ...] = field(repr=False)
+    short_term_drift_sigma_rad_s: tuple[float, float, float]
+    faults: tuple[str, ...]
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,9 @@ integers naming what is drawn, so a state is a pure function of (configuration, 
 * a platform unit's hidden true errors: ``[seed, STREAM_UNIT, crc32(model:serial)]``;
 * the per-run (turn-on) random parts of that unit: ``[seed, STREAM_RUN, crc32(...), run]``;
 * the site's hidden truth (table placement, instrument errors): ``[seed, STREAM_SITE]``;
-* the randomness of one action (noise, taps, mounting): ``[seed, STREAM_EVENT, sequence]``.
+* the randomness of one action (noise, taps, mounting): ``[seed, STREAM_EVENT, sequence]``;
+* the bench's initial shelf of units (serials, which units carry a guaranteed fault):
+  ``[seed, STREAM_SHELF]``.
 
 Examples
 --------
@@ -26,10 +28,12 @@ import numpy as np
 __all__ = [
     "STREAM_EVENT",
     "STREAM_RUN",
+    "STREAM_SHELF",
     "STREAM_SITE",
     "STREAM_UNIT",
     "event_rng",
     "run_rng",
+    "shelf_rng",
     "site_rng",
     "stable_hash",
     "unit_rng",
@@ -43,6 +47,8 @@ STREAM_SITE: int = 3
 """Stream id of the site's hidden truth."""
 STREAM_EVENT: int = 4
 """Stream id of one action's randomness."""
+STREAM_SHELF: int = 5
+"""Stream id of the bench's initial shelf of units."""
 
 
 def _seed_word(seed: int) -> int:
@@ -147,3 +153,19 @@ def event_rng(seed: int, sequence: int) -> np.random.Generator:
         A fresh generator.
     """
     return np.random.default_rng([_seed_word(seed), STREAM_EVENT, int(sequence) % (1 << 64)])
+
+
+def shelf_rng(seed: int) -> np.random.Generator:
+    """Generator of the bench's initial shelf (serials, guaranteed faults; :mod:`app.sim.shelf`).
+
+    Parameters
+    ----------
+    seed : int
+        Bench seed.
+
+    Returns
+    -------
+    numpy.random.Generator
+        A fresh generator.
+    """
+    return np.random.default_rng([_seed_word(seed), STREAM_SHELF])

@@ -16,6 +16,8 @@ from app.sim import Bench, BenchConfig
 from tests.conftest import bearer
 
 BENCH = {"name": "Bench A", "latitude_deg": 40.0, "seed": 11}
+#: The serials on that bench's shelf (drawn from its seed).
+SHELF = [u["serial"] for u in Bench.new(BenchConfig(latitude_deg=40.0, seed=11)).shelf()]
 
 
 @pytest.fixture
@@ -70,14 +72,14 @@ def test_actions_and_errors(client: TestClient, tech: dict[str, str], bench_id: 
     assert bad.status_code == 422 and "LN-12" in bad.json()["message"]
     missing = client.post(f"/api/v1/benches/{bench_id}/actions", json={}, headers=tech)
     assert missing.status_code == 422 and "action" in missing.json()["message"]
-    mounted = _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-1")
+    mounted = _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial=SHELF[0])
     assert mounted.status_code == 200, mounted.text
     body = mounted.json()
-    assert body["sequence"] == 1 and body["readings"]["serial"] == "S-1"
+    assert body["sequence"] == 1 and body["readings"]["serial"] == SHELF[0]
     assert body["sim_time_s"] > 0
     view = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
-    assert view["platform"]["serial"] == "S-1"
-    assert [p["serial"] for p in view["platforms_on_hand"]] == ["S-1"]
+    assert view["platform"]["serial"] == SHELF[0]
+    assert [p["serial"] for p in view["platforms_on_hand"]] == [SHELF[0]]
     assert view["sequence"] == 1  # failed actions stored nothing
 
 
@@ -93,7 +95,7 @@ def test_expected_sequence(client: TestClient, tech: dict[str, str], bench_id: i
 
 def _session_of_actions(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
     steps = [
-        {"action": "mount_platform", "model": "LN-12", "serial": "S-7"},
+        {"action": "mount_platform", "model": "LN-12", "serial": SHELF[1]},
         {"action": "read_compass"},
         {"action": "set_mode", "mode": "align"},
         {"action": "align", "duration_s": 3600},
@@ -140,7 +142,7 @@ def test_truth_for_supervisors_only(
     client: TestClient, db: Session, tech: dict[str, str], bench_id: int, supervisor: User
 ) -> None:
     assert client.get(f"/api/v1/benches/{bench_id}/truth", headers=tech).status_code == 403
-    _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial="S-2")
+    _act(client, tech, bench_id, action="mount_platform", model="LN-12", serial=SHELF[2])
     truth = client.get(f"/api/v1/benches/{bench_id}/truth", headers=bearer(db, supervisor)).json()
     assert truth["seed"] == 11
     assert set(truth["accel_bias_g"]) == {"north", "east", "vertical"}

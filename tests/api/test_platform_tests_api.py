@@ -12,7 +12,7 @@ from app.sim import Bench, BenchConfig
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
 from app.stats.platform_tests import AccelReading, accel_scale_factor_test
 from tests.conftest import bearer
-from tests.sim.helpers import Driver, validate_platform
+from tests.sim.helpers import Driver, in_spec_serial, validate_platform
 
 
 @pytest.fixture
@@ -22,7 +22,7 @@ def auth(db: Session, technician: User) -> dict[str, str]:
 
 def test_scale_factor_endpoint_on_bench_readings(client: TestClient, auth: dict[str, str]) -> None:
     b = Bench.new(BenchConfig(latitude_deg=40.0, seed=5))
-    b.apply("mount_platform", {"model": "LN-12", "serial": "A"}, 1)
+    b.apply("mount_platform", {"model": "LN-12", "serial": in_spec_serial(b)}, 1)
     readings = []
     for seq, az in enumerate((0.0, 180.0), start=2):
         r = b.apply("accel_scale_factor_test", {"tilt_deg": 30.0, "azimuth_deg": az}, seq).readings
@@ -50,7 +50,7 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
     client: TestClient, auth: dict[str, str]
 ) -> None:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=6))
-    validate_platform(d, "B", drift_s=300.0, iterations=1)
+    validate_platform(d, in_spec_serial(d.bench), drift_s=300.0, iterations=1)
     null = d("synchro_null_test")
     channels = ("azimuth_arcmin", "level_north_south_arcmin", "level_east_west_arcmin")
     r = client.post(

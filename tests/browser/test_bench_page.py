@@ -40,7 +40,7 @@ def test_bench_flow_and_strip_chart(admin_page, live_server: str, artifacts: Pat
     alert = page.locator("#fb-align [role=alert]")
     assert "mount_platform first" in alert.inner_text()
 
-    page.get_by_label("Serial number").fill("SN-1001")
+    page.locator("#mount_platform-serial").select_option(index=0)  # a unit on the shelf
     _act(page, "mount_platform")
     assert "Done" in page.locator("#fb-mount_platform").inner_text()
     assert page.locator("#fb-align").inner_text() == ""  # old messages cleared
@@ -115,6 +115,25 @@ def test_bench_flow_and_strip_chart(admin_page, live_server: str, artifacts: Pat
     _act(page, "read_synchros")
     assert "AZ" in page.locator(".instrument").nth(1).inner_text()
     page.screenshot(path=str(artifacts / "bench.png"), full_page=True)
+
+    # the shelf: the mounted unit marked, the supervisor adds one and may mount it next
+    shelf = page.locator("#shelf")
+    mounted_row = shelf.locator("tbody tr", has_text="mounted")
+    assert mounted_row.count() == 1
+    options = page.locator("#mount_platform-serial option")
+    before = options.count()
+    page.locator("#add_shelf_unit-serial").fill("12-0042")
+    _act(page, "add_shelf_unit")
+    assert "Done" in page.locator("#fb-add_shelf_unit").inner_text()
+    assert page.locator("#shelf tbody tr[data-serial='12-0042']").is_visible()
+    assert page.locator("#mount_platform-serial option").count() == before + 1
+    page.locator("#shelf").screenshot(path=str(artifacts / "shelf.png"))
+    # the data sheets, as the API gives them
+    sheet = page.locator("#data-sheet")
+    for summary in sheet.locator("details summary").all():
+        summary.click()
+    assert "a positive turn raises" in sheet.inner_text()
+    sheet.screenshot(path=str(artifacts / "data-sheet.png"))
 
 
 def test_controls_are_labelled_and_keyboard_reachable(admin_page, live_server: str) -> None:  # type: ignore[no-untyped-def]

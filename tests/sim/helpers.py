@@ -6,7 +6,7 @@ from typing import Any
 
 from app.sim import Bench, BenchConfig
 
-__all__ = ["Driver", "validate_platform"]
+__all__ = ["Driver", "in_spec_serial", "shelf_serial", "validate_platform"]
 
 
 class Driver:
@@ -22,6 +22,18 @@ class Driver:
         self.sequence += 1
         self.log.append((action, params, self.sequence))
         return self.bench.apply(action, params, self.sequence).readings
+
+
+def shelf_serial(bench: Bench, index: int = 0) -> str:
+    """The serial of the ``index``-th unit on the bench's shelf (as a technician sees it)."""
+    return str(bench.shelf()[index]["serial"])
+
+
+def in_spec_serial(bench: Bench, index: int = 0) -> str:
+    """The serial of the ``index``-th unit on the shelf that has no fault (read from the
+    truth: the tests of in-spec physics, e.g. σ_x, need units that meet their spec)."""
+    good = [u["serial"] for u in bench.truth()["shelf"] if not u["faults"]]
+    return str(good[index])
 
 
 def validate_platform(

@@ -28,7 +28,9 @@ __all__ = ["FIXTURE", "build_fixture", "canonical_json", "replay", "sha256"]
 
 FIXTURE = Path(__file__).with_name("fixtures") / "replay_bench.json"
 CONFIG = BenchConfig(latitude_deg=38.9, seed=1971, readout_device="synchro_bridge")
-SERIAL = "12-3714"
+#: The first unit on the fixture bench's shelf, and the unit a supervisor adds to it.
+SERIAL = str(Bench.new(CONFIG).shelf()[0]["serial"])
+ADDED_SERIAL = "12-3714"
 
 
 def canonical_json(value: Any) -> str:
@@ -75,6 +77,8 @@ class _Session:
 
 def _session() -> list[dict[str, Any]]:
     d = _Session()
+    # A supervisor puts the thesis's unit on the shelf (the one added unit).
+    d("add_shelf_unit", model="LN-12", serial=ADDED_SERIAL)
     # Level the plate by spirit-level reversal (VII.A.2), platen clear.
     r = {az: d("read_spirit_level", azimuth_deg=az)["divisions"] for az in (0, 180, 90, 270)}
     arcsec_per_div = 5.0
@@ -130,6 +134,9 @@ def _session() -> list[dict[str, Any]]:
     d("read_control_transformer")
     d("read_synchros")
     d("unmount_platform")
+    # The added unit: mounted and its vertical accelerometer read.
+    d("mount_platform", model="LN-12", serial=ADDED_SERIAL)
+    d("read_accelerometer", axis="vertical")
     return d.events
 
 

@@ -75,9 +75,12 @@ class RigDriver:
         self.rig.true_latitude_deg = self.rig.config.latitude_deg
         self.rig.matrices = LoopMatrices.build(self.rig.true_latitude_deg, self.rig.gains)
 
-    def mount(self, serial: str = "U1", **unit_changes: Any) -> None:
-        """Mount a unit; ``unit_changes`` replace fields of its drawn PlatformUnit."""
-        self("mount_platform", model="LN-12", serial=serial)
+    def mount(self, index: int = 0, **unit_changes: Any) -> None:
+        """Mount the ``index``-th in-spec unit of the shelf; ``unit_changes`` replace fields of
+        its drawn PlatformUnit."""
+        rig = self.rig
+        good = [u for u in rig.shelf() if not rig.unit_of(u.model, u.serial).faults]
+        self("mount_platform", model="LN-12", serial=good[index].serial)
         if unit_changes:
             rig = self.rig
             rig._units[rig.key] = dataclasses.replace(rig.unit(), **unit_changes)
@@ -156,7 +159,7 @@ def test_caged_readings_are_gravity_rotated_into_the_case(
 ) -> None:
     """Each axis, any setting, a real site and unit: (1 + k)(g·axis + b) within the DVM."""
     d = RigDriver(seed=seed)
-    d.mount(serial=f"S{seed}")
+    d.mount()
     r = d("accel_scale_factor_test", tilt_deg=tilt, azimuth_deg=az)
     assert r["tilt_deg"] == tilt and r["azimuth_deg"] == az % 360.0
     f = _gravity_components_g(d.rig)
@@ -180,7 +183,7 @@ def _full_test(d: RigDriver) -> list[AccelReading]:
 def test_true_scale_factor_error_is_recovered_by_the_thesis_method(seed: int) -> None:
     d = RigDriver(seed=seed)
     d.level_site()
-    d.mount(serial=f"K{seed}")
+    d.mount()
     result = accel_scale_factor_test(_full_test(d), LIMITS["accel_scale_factor_g"].value)
     truth = d.rig.unit().accel_scale_factor_error
     # Bound: every reading is off by at most the tilt setting error (|d sin/dT|, |d cos/dT| ≤ 1)
@@ -200,7 +203,7 @@ def test_true_scale_factor_error_is_recovered_by_the_thesis_method(seed: int) ->
 def test_a_unit_out_of_the_scale_factor_tolerance_fails(k: float, verdict: str) -> None:
     d = RigDriver(seed=8)
     d.level_site()
-    d.mount(serial="F1", accel_scale_factor_error=(k, 0.0, 0.0))
+    d.mount(accel_scale_factor_error=(k, 0.0, 0.0))
     result = accel_scale_factor_test(_full_test(d), LIMITS["accel_scale_factor_g"].value)
     north = result.axes[0]
     assert north.axis == "north" and north.verdict == verdict

@@ -23,7 +23,7 @@ from app.sim import Bench, BenchConfig
 from app.sim.bench.state import state_to_snapshot
 from app.sim.instruments import DVM, SPIRIT_LEVEL
 from app.sim.table import TABLE_MODELS, screw_tilt_rad
-from tests.sim.helpers import Driver
+from tests.sim.helpers import Driver, in_spec_serial
 
 PI2 = TABLE_MODELS["PI-2"]
 B = PI2.screw_backlash_turns
@@ -172,7 +172,7 @@ def _aligning(seed: int, barrel_deg: float = 0.0) -> Driver:
     d = _bench(seed)
     if barrel_deg:
         d("rotate_barrel", degrees=barrel_deg)
-    d("mount_platform", model="LN-12", serial=f"R{seed}")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     return d
 
 

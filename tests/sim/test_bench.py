@@ -10,14 +10,16 @@ import numpy as np
 import pytest
 
 from app.sim import ACTIONS, ActionNotAllowed, Bench, BenchConfig, InvalidAction, actions_table
-from tests.sim.helpers import Driver, validate_platform
+from tests.sim.helpers import Driver, in_spec_serial, shelf_serial, validate_platform
 
 CONFIG = BenchConfig(latitude_deg=40.0, seed=99)
+SERIAL_A = shelf_serial(Bench.new(CONFIG), 0)
+SERIAL_B = shelf_serial(Bench.new(CONFIG), 1)
 
 
 def _session() -> Driver:
     d = Driver(CONFIG)
-    validate_platform(d, "12-3714", drift_s=300.0, iterations=1)
+    validate_platform(d, in_spec_serial(d.bench), drift_s=300.0, iterations=1)
     d("read_synchros")
     d("read_control_transformer")
     d("set_mode", mode="caged")
@@ -44,8 +46,9 @@ def test_same_config_and_actions_give_identical_readings() -> None:
     d = _session()
     first = _replay(CONFIG, d.log)
     assert first == _replay(CONFIG, d.log)
-    other = _replay(BenchConfig(latitude_deg=40.0, seed=100), d.log)
-    assert first != other
+    # another seed: another site (and another shelf, so only the actions before the mount)
+    other = _replay(BenchConfig(latitude_deg=40.0, seed=100), d.log[:2])
+    assert first[:2] != other
 
 
 @pytest.mark.parametrize("cut", [1, 5, 17, 30])
@@ -66,7 +69,8 @@ def test_snapshot_and_tail_replay_equal_full_replay(cut: int) -> None:
 
 def test_readings_state_and_truth_are_json_serialisable_and_separate() -> None:
     d = _session()
-    d("mount_platform", model="LN-12", serial="12-3714")
+    serial = shelf_serial(d.bench, 2)
+    d("mount_platform", model="LN-12", serial=serial)
     public = json.dumps(d.bench.public_state())
     truth = d.bench.truth()
     json.dumps(truth)
@@ -74,7 +78,8 @@ def test_readings_state_and_truth_are_json_serialisable_and_separate() -> None:
         assert key in truth and key not in public
     assert "table_azimuth_misalignment_arcmin" in truth
     assert "misalignment" not in public and "vial" not in public
-    assert d.bench.public_state()["platform"]["serial"] == "12-3714"
+    assert d.bench.public_state()["platform"]["serial"] == serial
+    assert "faults" in truth["platform"] and "fault" not in public
 
 
 def test_action_errors_name_what_is_needed() -> None:
@@ -89,20 +94,20 @@ def test_action_errors_name_what_is_needed() -> None:
         b.apply("read_accelerometer", {"axis": "up"}, 1)
     with pytest.raises(ActionNotAllowed, match="mount_platform first"):
         b.apply("align", {"duration_s": 60}, 1)
-    b.apply("mount_platform", {"model": "LN-12", "serial": "A"}, 1)
+    b.apply("mount_platform", {"model": "LN-12", "serial": SERIAL_A}, 1)
     with pytest.raises(ActionNotAllowed, match="drift_run needs an aligned platform"):
         b.apply("drift_run", {"gyro": "north", "duration_s": 600}, 2)
     with pytest.raises(ActionNotAllowed, match="run align first"):
         b.apply("navigate", {}, 2)
     with pytest.raises(ActionNotAllowed, match="already mounted"):
-        b.apply("mount_platform", {"model": "LN-12", "serial": "B"}, 2)
+        b.apply("mount_platform", {"model": "LN-12", "serial": SERIAL_B}, 2)
     with pytest.raises(ActionNotAllowed, match="unmount_platform first"):
         b.apply("read_spirit_level", {"azimuth_deg": 0}, 2)
 
 
 def test_failed_action_changes_nothing() -> None:
     b = Bench.new(CONFIG)
-    b.apply("mount_platform", {"model": "LN-12", "serial": "A"}, 1)
+    b.apply("mount_platform", {"model": "LN-12", "serial": SERIAL_A}, 1)
     before = json.dumps(b.to_snapshot(), sort_keys=True)
     b.apply("set_table", {"tilt_deg": 45.0}, 2)
     after_set = json.dumps(b.to_snapshot(), sort_keys=True)
@@ -114,7 +119,7 @@ def test_failed_action_changes_nothing() -> None:
 def test_time_advances_only_with_actions() -> None:
     b = Bench.new(CONFIG)
     assert b.public_state()["sim_time_s"] == 0.0
-    b.apply("mount_platform", {"model": "LN-12", "serial": "A"}, 1)
+    b.apply("mount_platform", {"model": "LN-12", "serial": SERIAL_A}, 1)
     t = b.apply("align", {"duration_s": 3600}, 2).sim_time_s
     assert t == pytest.approx(ACTIONS["mount_platform"].time_s + 3600)
     r = b.apply("navigate", {}, 3)
@@ -152,7 +157,7 @@ def test_drift_run_estimate_and_its_standard_error_come_from_the_chart(gyro: str
     from app.sim.platform import PLATFORM_MODELS
 
     b = Bench.new(CONFIG)
-    b.apply("mount_platform", {"model": "LN-12", "serial": "D1"}, 1)
+    b.apply("mount_platform", {"model": "LN-12", "serial": in_spec_serial(b)}, 1)
     b.apply("align", {"duration_s": 3600}, 2)
     b.apply("navigate", {}, 3)
     r = b.apply("drift_run", {"gyro": gyro, "duration_s": 600}, 4).readings

@@ -20,7 +20,7 @@ from app.sim import BenchConfig
 from app.sim.instruments import DVM, READOUT_DEVICES, SPIRIT_LEVEL
 from app.sim.platform import PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
-from tests.sim.helpers import Driver, validate_platform
+from tests.sim.helpers import Driver, in_spec_serial, validate_platform
 
 SPEC = PLATFORM_MODELS["LN-12"]
 EARTH = earth_model()
@@ -31,7 +31,7 @@ OMEGA_DEG_PER_H = EARTH.earth_rate_rad_s / DEG_PER_H_RAD_S
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
 def test_reversal_recovers_true_bias_within_dvm_resolution(seed: int) -> None:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed))
-    d("mount_platform", model="LN-12", serial=f"B{seed}")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("set_mode", mode="manual")
     resolution_g = DVM.resolution_v / SPEC.accel_volts_per_g
     for axis in ("north", "east", "vertical"):
@@ -43,18 +43,18 @@ def test_reversal_recovers_true_bias_within_dvm_resolution(seed: int) -> None:
         assert abs(up - down) / 2.0 / SPEC.accel_volts_per_g == pytest.approx(1.0, abs=1e-3)
 
 
-def _aligned(seed: int, serial: str, align_s: float = 4 * 3600.0) -> Driver:
+def _aligned(seed: int, align_s: float = 4 * 3600.0) -> Driver:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed))
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
-    d("mount_platform", model="LN-12", serial=serial)
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("align", duration_s=align_s)
     return d
 
 
 @pytest.mark.parametrize("seed", [5, 6, 7])
 def test_north_drift_run_recovers_true_drift_within_earth_rate_coupling(seed: int) -> None:
-    d = _aligned(seed, f"N{seed}")
+    d = _aligned(seed)
     d("navigate")
     truth = d.bench.truth()
     psi = truth["platform"]["attitude_error"]["azimuth_arcmin"] * ARCMIN_RAD
@@ -143,7 +143,7 @@ def _budget_terms(truth: dict, azimuth_rad: float) -> tuple[float, float, float]
 
 @pytest.mark.parametrize("seed", [8, 9, 10])
 def test_gyrocompass_alignment_ends_at_error_budget_steady_state(seed: int) -> None:
-    d = _aligned(seed, f"G{seed}", align_s=8 * 3600.0)
+    d = _aligned(seed, align_s=8 * 3600.0)
     truth = d.bench.truth()
     att = truth["platform"]["attitude_error"]
     theta_n, theta_e, psi = _budget_terms(truth, att["azimuth_arcmin"] * ARCMIN_RAD)
@@ -158,7 +158,7 @@ def test_east_gyro_test_after_slew_is_insensitive_to_azimuth_error() -> None:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=12))
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0) + 1.0)  # ≈ 1° off
-    d("mount_platform", model="LN-12", serial="E1")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("align", duration_s=120.0)  # levels (τ = 10 s); ψ barely starts to gyrocompass
     d("navigate")
     t = d.bench.truth()
@@ -211,7 +211,7 @@ def test_spirit_level_reversal_recovers_base_tilt(seed: int) -> None:
 
 def _difference_angle(seed: int, device: str) -> float:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed, readout_device=device))
-    validate_platform(d, f"M{seed}")
+    validate_platform(d, in_spec_serial(d.bench))
     d("set_mode", mode="caged")  # shut down and re-align (thesis VI.B)
     d("align", duration_s=3 * 3600.0)
     d("navigate")

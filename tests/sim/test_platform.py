@@ -33,7 +33,8 @@ def test_streams_are_independent_of_each_other() -> None:
 
 def test_draws_have_the_spec_statistics() -> None:
     rng = np.random.default_rng(20240601)
-    units = [SPEC.draw(rng, "LN-12", str(i)) for i in range(4000)]
+    # in-spec units (no fault: each quantity from its spec distribution, app.sim.faults)
+    units = [SPEC.draw(rng, "LN-12", str(i), faults=()) for i in range(4000)]
     bias = np.array([u.accel_bias_m_s2 for u in units])
     drift = np.array([u.gyro_fixed_drift_rad_s for u in units])
     runs = [SPEC.draw_run(rng) for _ in range(4000)]
@@ -48,7 +49,9 @@ def test_draws_have_the_spec_statistics() -> None:
 def test_pickoff_error_is_six_arcmin_at_every_angle(angle_deg: float) -> None:
     rng = np.random.default_rng(5)
     errors = [
-        pickoff_error_rad(SPEC.draw(rng, "LN-12", "x").pickoff_coefficients_rad[0], angle_deg)
+        pickoff_error_rad(
+            SPEC.draw(rng, "LN-12", "x", faults=()).pickoff_coefficients_rad[0], angle_deg
+        )
         for _ in range(3000)
     ]
     assert SPEC.pickoff_sigma_rad / ARCMIN_RAD == pytest.approx(6.0)

@@ -41,7 +41,8 @@ def test_acceptance_controls_and_card(client: TestClient, technician: User, db: 
     def act(action: str, **params: object) -> dict:
         return svc.act(db, record.id, action=action, params=params, actor="tech").readings
 
-    act("mount_platform", model="LN-12", serial="SN-7")
+    serial = next(u["serial"] for u in svc.truth(db, record)["shelf"] if not u["faults"])
+    act("mount_platform", model="LN-12", serial=serial)
     acc = act("accel_scale_factor_test", tilt_deg=30.0, azimuth_deg=0.0)
     act("set_table", tilt_deg=0.0, azimuth_deg=0.0)
     act("align", duration_s=3 * 3600)

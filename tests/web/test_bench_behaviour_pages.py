@@ -18,6 +18,11 @@ from tests.conftest import csrf_from, login
 HX = {"HX-Request": "true"}
 
 
+def _in_spec(db: Session, record: BenchRecord) -> str:
+    """A unit on the bench's shelf that meets its spec (read from the truth)."""
+    return str(next(u["serial"] for u in svc.truth(db, record)["shelf"] if not u["faults"]))
+
+
 def _bench(db: Session, seed: int = 21) -> BenchRecord:
     return svc.create_bench(
         db, BenchCreate(name="Van 8", latitude_deg=40.0, seed=seed), actor="tech"
@@ -67,7 +72,7 @@ def test_ready_indication_and_early_navigate_warning(
     record = _bench(db)
     login(client, "tech")
     token = csrf_from(client.get(f"/benches/{record.id}").text)
-    _act(client, record.id, token, "mount_platform", model="LN-12", serial="12-3714")
+    _act(client, record.id, token, "mount_platform", model="LN-12", serial=_in_spec(db, record))
     text = _act(client, record.id, token, "align", duration_s="11")
     assert 'id="platform-ready"' in text and "not ready" in text
     assert "0:00:11 in align of the 1:56:18 the loop design needs" in text
@@ -85,7 +90,7 @@ def test_control_transformer_over_range_is_shown(
     record = _bench(db)
     login(client, "tech")
     token = csrf_from(client.get(f"/benches/{record.id}").text)
-    _act(client, record.id, token, "mount_platform", model="LN-12", serial="12-3714")
+    _act(client, record.id, token, "mount_platform", model="LN-12", serial=_in_spec(db, record))
     _act(client, record.id, token, "align", duration_s="600")
     text = _act(client, record.id, token, "read_control_transformer")
     assert 'id="ct-over-range"' not in text and "from the null (+: the case turned" in text

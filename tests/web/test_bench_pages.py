@@ -26,12 +26,21 @@ from app.schemas.benches import BenchCreate
 from app.services import benches as svc
 from app.services.bench_views import INSTRUMENT_ACTIONS
 from app.services.grading import grade
-from app.sim import ACTIONS
+from app.sim import ACTIONS, Bench, BenchConfig
 from app.web.benches import format_hms, parse_action_form, table_drawing
 from app.web.benches.drawing import SCREW_EXAGGERATION, SCREW_RADIUS_IN
 from tests.conftest import bearer, csrf_from, login
 
 HX = {"HX-Request": "true"}
+
+
+#: The action forms on a technician's page (a supervisor's action has none there).
+TECH_FORMS = sum(1 for spec in ACTIONS.values() if spec.role != "supervisor")
+
+
+def _serial(seed: int = 11, index: int = 0) -> str:
+    """A unit on the shelf of a bench with this seed (drawn from the seed)."""
+    return str(Bench.new(BenchConfig(latitude_deg=40.0, seed=seed)).shelf()[index]["serial"])
 
 
 def _bench(db: Session, name: str = "Van 3", seed: int = 11) -> BenchRecord:
@@ -165,6 +174,9 @@ def test_bench_page_has_every_action_control(
     assert "Tilt table from above" in text and "Tilt table from the side" in text
     assert "0:00:00" in text
     for name, spec in ACTIONS.items():
+        if spec.role == "supervisor":  # a technician's page has no control for it
+            assert f'id="form-{name}"' not in text, name
+            continue
         assert f'id="form-{name}"' in text, name
         assert f'<input type="hidden" name="action" value="{name}">' in text
         assert f'id="fb-{name}"' in text
@@ -181,7 +193,7 @@ def test_bench_page_has_every_action_control(
                 assert control.group(1) == "select"
                 for c in p.choices:
                     assert f'<option value="{c}"' in text
-    assert text.count('name="expected_sequence" value="0"') == len(ACTIONS)
+    assert text.count('name="expected_sequence" value="0"') == TECH_FORMS
 
 
 def test_bench_page_404(client: TestClient, technician: User) -> None:
@@ -203,7 +215,7 @@ def test_action_via_htmx_form_updates_log(
         token,
         "mount_platform",
         model="LN-12",
-        serial="SN-7",
+        serial=_serial(11, 1),
         expected_sequence=0,
     )
     assert response.status_code == 200
@@ -211,7 +223,9 @@ def test_action_via_htmx_form_updates_log(
     assert "<html" not in text
     assert text.lstrip().startswith('<div id="bench-live"')
     assert 'data-sequence="1"' in text
-    assert "mount platform" in text and "model=LN-12, serial=SN-7" in text  # the log row
+    assert (
+        "mount platform" in text and f"model=LN-12, serial={_serial(11, 1)}" in text
+    )  # the log row
     assert 'id="fb-mount_platform" class="action-feedback" hx-swap-oob="true"' in text
     assert "Done" in text and "event #1" in text
     assert "0:10:00" in text  # mounting takes 600 s of sim time
@@ -220,8 +234,8 @@ def test_action_via_htmx_form_updates_log(
     assert record.last_sequence == 1
     # the page itself now shows the platform and the new sequence everywhere
     page = client.get(f"/benches/{record.id}").text
-    assert "SN-7" in page
-    assert page.count('name="expected_sequence" value="1"') == len(ACTIONS)
+    assert _serial(11, 1) in page
+    assert page.count('name="expected_sequence" value="1"') == TECH_FORMS
 
 
 def test_choice_and_number_params_are_converted(
@@ -353,7 +367,7 @@ def test_header_csrf_works_like_htmx(client: TestClient, technician: User, db: S
 
 def _drift_ready(client: TestClient, bench_id: int, token: str) -> None:
     for action, params in (
-        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("mount_platform", {"model": "LN-12", "serial": _serial()}),
         ("align", {"duration_s": 3600}),
         ("navigate", {}),
     ):
@@ -431,7 +445,7 @@ def test_truth_absent_for_technician(client: TestClient, technician: User, db: S
     token = csrf_from(page)
     responses = [page]
     for action, params in (
-        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("mount_platform", {"model": "LN-12", "serial": _serial()}),
         ("align", {"duration_s": 3600}),
         ("navigate", {}),
         ("drift_run", {"gyro": "north", "duration_s": 120}),
@@ -556,7 +570,7 @@ def _page_grade(text: str) -> list[tuple[str, str, str, str]]:
 def test_page_grade_equals_api_grade(client: TestClient, supervisor: User, db: Session) -> None:
     record = _bench(db)
     for action, params in (
-        ("mount_platform", {"model": "LN-12", "serial": "SN-1"}),
+        ("mount_platform", {"model": "LN-12", "serial": _serial()}),
         ("align", {"duration_s": 3600}),
         ("navigate", {}),
     ):
@@ -612,7 +626,7 @@ def _grow(db: Session, bench_id: int, until: int) -> None:
             db,
             bench_id,
             action="mount_platform",
-            params={"model": "LN-12", "serial": "SN-1"},
+            params={"model": "LN-12", "serial": _serial(record.seed)},
             actor="t",
         )
     cycle = ("read_compass", "read_synchros", "tap_barrel", "rotate_barrel")
@@ -718,7 +732,7 @@ def test_list_page_shows_the_mounted_platform_as_replayed(
         (
             mounted.id,
             (
-                ("mount_platform", {"model": "LN-12", "serial": "SN-9"}),
+                ("mount_platform", {"model": "LN-12", "serial": _serial(1)}),
                 ("align", {"duration_s": 600}),
                 ("read_compass", {}),
             ),
@@ -726,7 +740,7 @@ def test_list_page_shows_the_mounted_platform_as_replayed(
         (
             unmounted.id,
             (
-                ("mount_platform", {"model": "LN-12", "serial": "SN-8"}),
+                ("mount_platform", {"model": "LN-12", "serial": _serial(2)}),
                 ("unmount_platform", {}),
                 ("read_compass", {}),
             ),
@@ -748,7 +762,7 @@ def test_list_page_shows_the_mounted_platform_as_replayed(
         platform = state["platform"]
         cell = cells[str(record.id)]
         if platform is None:
-            assert "none" in cell and "SN-" not in cell, cell
+            assert "none" in cell and "12-" not in cell, cell
         else:
             assert f"{platform['model']} {platform['serial']}" in cell
             assert f"mode-{platform['mode']}" in cell and platform["mode"] == "align"
@@ -763,14 +777,23 @@ def test_state_prefilled_inputs_refresh_out_of_band(
     record = _bench(db)
     login(client, "tech")
     page = client.get(f"/benches/{record.id}").text
-    assert '<datalist id="serials"></datalist>' in page
+    select = re.search(r'<select id="mount_platform-serial"[^>]*>(.*?)</select>', page, re.S)
+    assert select, "the mount form chooses a serial from the shelf"
+    shelf = [u["serial"] for u in Bench.new(BenchConfig(latitude_deg=40.0, seed=11)).shelf()]
+    assert re.findall(r'<option value="([^"]+)"', select.group(1)) == shelf
     token = csrf_from(page)
-    mount = _act(client, record.id, token, "mount_platform", model="LN-12", serial="SN-7")
+    mount = _act(client, record.id, token, "mount_platform", model="LN-12", serial=shelf[1])
+    oob = re.search(
+        r'<select id="mount_platform-serial"[^>]*hx-swap-oob="true">(.*?)</select>',
+        mount.text,
+        re.S,
+    )
+    assert oob, "the select is refreshed out of band"
+    assert re.findall(r'<option value="([^"]+)"', oob.group(1)) == [shelf[0], *shelf[2:]]
     assert (
-        '<datalist id="serials" hx-swap-oob="true"><option value="SN-7">LN-12</option>'
+        f'<tr data-serial="{shelf[1]}"><td>{shelf[1]}</td><td>LN-12</td><td><strong>mounted'
         in mount.text
     )
-    assert re.search(r'<input id="mount_platform-serial"[^>]*list="serials"', page)
     moved = _act(client, record.id, token, "set_table", azimuth_deg="12.5", tilt_deg="30")
     assert moved.status_code == 200
     later = _act(client, record.id, token, "read_compass").text  # any action refreshes them

@@ -30,7 +30,7 @@ router = APIRouter(tags=["benches"])
 SupervisorUser = Annotated[Principal, Depends(require_api_role(Role.supervisor))]
 
 ACTION_EXAMPLES = {
-    "mount": {"value": {"action": "mount_platform", "model": "LN-12", "serial": "SN-1001"}},
+    "mount": {"value": {"action": "mount_platform", "model": "LN-12", "serial": "12-3714"}},
     "align": {"value": {"action": "align", "duration_s": 3600}},
     "drift run": {"value": {"action": "drift_run", "gyro": "north", "duration_s": 900}},
     "with version check": {
@@ -117,6 +117,7 @@ def post_action(
         params=params,
         actor=user.username,
         expected_sequence=expected,
+        role=user.role,
     )
     return ActionOut(
         event_id=applied.event.id,

@@ -20,13 +20,14 @@ Where things are
   :mod:`~app.sim.bench.instruments` — the action handlers per subsystem;
 * :mod:`~app.sim.bench.handlers` — each :class:`~app.sim.actions.ActionSpec` bound to its
   handler (the spec's ``subsystem`` names the module);
-* :mod:`~app.sim.bench.views` — the technician's view and the supervisor's truth;
+* :mod:`~app.sim.bench.views` — the technician's view, the shelf and the supervisor's truth;
 * :mod:`~app.sim.bench.core` — :class:`Bench` itself (validate, apply, roll back).
 
 Examples
 --------
 >>> b = Bench.new(BenchConfig(latitude_deg=40.0, seed=1))
->>> r = b.apply("mount_platform", {"model": "LN-12", "serial": "12-3714"}, 1)
+>>> serial = b.shelf()[0]["serial"]  # a unit on the bench's shelf
+>>> r = b.apply("mount_platform", {"model": "LN-12", "serial": serial}, 1)
 >>> b.public_state()["mode"]
 'caged'
 >>> r = b.apply("align", {"duration_s": 3600}, 2)

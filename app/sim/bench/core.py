@@ -140,6 +140,16 @@ class Bench:
         """
         return views.public_state(self._rig)
 
+    def shelf(self) -> list[dict[str, Any]]:
+        """The units on the bench's shelf, as a technician sees them (never their faults).
+
+        Returns
+        -------
+        list of dict
+            See :func:`app.sim.bench.views.shelf`.
+        """
+        return views.shelf(self._rig)
+
     def truth(self) -> dict[str, Any]:
         """The hidden true values now in effect (supervisor/trainer view, API.md).
 

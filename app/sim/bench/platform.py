@@ -18,7 +18,7 @@ Examples
 >>> from app.sim.bench.state import BenchConfig
 >>> rig = Rig(BenchConfig(latitude_deg=40.0, seed=1))
 >>> spec = ACTIONS["mount_platform"]
->>> params = {"model": "LN-12", "serial": "A"}
+>>> params = {"model": "LN-12", "serial": rig.shelf()[0].serial}
 >>> mount_platform(rig, spec, params, np.random.default_rng(0))["mode"]
 'caged'
 """
@@ -34,7 +34,7 @@ import numpy as np
 
 from app.physics.readiness import READY_FRACTION, alignment_ready_after_s
 from app.physics.units import DEG_RAD
-from app.sim.actions import ActionNotAllowed, ActionSpec
+from app.sim.actions import ActionNotAllowed, ActionSpec, InvalidAction
 from app.sim.bench.instruments import synchro_readings
 from app.sim.bench.rig import LOOP_MODES, Rig
 from app.sim.bench.state import zeros3
@@ -51,6 +51,7 @@ __all__ = [
     "HANDLERS",
     "MAX_ROUGH_AZIMUTH_DEG",
     "MAX_ROUGH_TILT_DEG",
+    "add_shelf_unit",
     "adjust_bias_pot",
     "adjust_drift_pot",
     "align",
@@ -187,23 +188,53 @@ def _navigate_readings(rig: Rig) -> Readings:
 # -- handlers -------------------------------------------------------------------------------------
 
 
+def _shelf_list(rig: Rig) -> str:
+    on_shelf = [u for u in rig.shelf() if u.serial != rig.state.platform_serial]
+    if not on_shelf:
+        return "none (the shelf is empty: a supervisor may add a unit)"
+    return ", ".join(f"{u.model} {u.serial}" for u in on_shelf)
+
+
 def mount_platform(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
-    """Bolt a unit to the adapter plate (a new mounting error) and power it, caged (VI.E)."""
+    """Bolt a unit from the shelf to the adapter plate (a new mounting error) and power it,
+    caged (VI.E). Only a unit on the bench's shelf can be mounted (:mod:`app.sim.shelf`)."""
     s = rig.state
+    model, serial = p["model"], p["serial"]
     if s.platform_serial is not None:
+        if (s.platform_model, s.platform_serial) == (model, serial):
+            raise ActionNotAllowed(
+                f"{model} {serial} is already mounted on this bench: it is not on the shelf"
+            )
         raise ActionNotAllowed(
             f"a platform ({s.platform_model} {s.platform_serial}) is already mounted: "
             "unmount_platform first"
         )
+    if rig.shelf_unit(model, serial) is None:
+        raise InvalidAction(
+            f"mount_platform: serial must be a unit on this bench's shelf; got {model} "
+            f"{serial!r}. On the shelf: {_shelf_list(rig)}",
+            field="serial",
+        )
     rep = rig.table_spec.mounting_repeatability_rad
-    s.platform_model = p["model"]
-    s.platform_serial = p["serial"]
+    s.platform_model = model
+    s.platform_serial = serial
     s.mount_error_rad = [float(x) for x in rng.uniform(-rep, rep, 3)]
     rig.settings()
     _end_run(rig)
     s.mode = "caged"
     rig.advance(spec.time_s or 0.0)
-    return {"model": p["model"], "serial": p["serial"], "mode": "caged"}
+    return {"model": model, "serial": serial, "mode": "caged"}
+
+
+def add_shelf_unit(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
+    """Put another unit on the shelf (a supervisor's event; its truth is drawn from the seed
+    and serial, its faults at the model's rates)."""
+    model, serial = p["model"], p["serial"]
+    if rig.shelf_unit(model, serial) is not None:
+        raise ActionNotAllowed(f"{model} {serial} is already on this bench's shelf")
+    rig.state.shelf_added.append([model, serial])
+    rig.advance(spec.time_s or 0.0)
+    return {"model": model, "serial": serial, "shelf_units": len(rig.shelf())}
 
 
 def unmount_platform(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
@@ -265,7 +296,8 @@ def _turn_pot(
     new = max(-rng_turns, min(rng_turns, target))
     knob[i] = float(new)
     wiper[i] = float(backlash_update(wiper[i], new, backlash))
-    return float(new), new != target
+    # at_stop: the knob stands at an end stop (a bias or drift beyond the pot's range shows so)
+    return float(new), new != target or abs(new) >= rng_turns
 
 
 def adjust_bias_pot(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Generator) -> Readings:
@@ -481,6 +513,7 @@ def gyro_drift_test(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Genera
 HANDLERS: Mapping[str, Handler] = {
     "mount_platform": mount_platform,
     "unmount_platform": unmount_platform,
+    "add_shelf_unit": add_shelf_unit,
     "set_mode": set_mode,
     "navigate": navigate,
     "align": align,

@@ -29,6 +29,7 @@ from app.sim.geometry import rot_x, rot_y, rot_z, wrap_pi, zyx_angles
 from app.sim.instruments import READOUT_DEVICES
 from app.sim.platform import PLATFORM_MODELS, PlatformSpec, PlatformUnit, RunErrors
 from app.sim.rng import run_rng, site_rng, unit_rng
+from app.sim.shelf import ShelfUnit, initial_shelf
 from app.sim.table import TABLE_MODELS, case_dcm, draw_site, level_dcm, screw_tilt_rad
 
 __all__ = ["LOOP_MODES", "SEGMENT_S", "Rig"]
@@ -64,6 +65,7 @@ class Rig:
         self.state = state if state is not None else BenchState()
         self._units: dict[str, PlatformUnit] = {}
         self._runs: dict[tuple[str, int], RunErrors] = {}
+        self._stock: tuple[ShelfUnit, ...] | None = None
 
     # -- the mounted unit ------------------------------------------------------------------------
 
@@ -75,18 +77,41 @@ class Rig:
 
     def unit(self) -> PlatformUnit:
         """The mounted unit's fixed true errors (drawn from the seed and serial)."""
-        key = self.key
+        s = self.state
+        assert s.platform_model is not None and s.platform_serial is not None
+        return self.unit_of(s.platform_model, s.platform_serial)
+
+    def unit_of(self, model: str, serial: str) -> PlatformUnit:
+        """A shelf unit's fixed true errors and faults (drawn from the seed and serial; a
+        stock unit of a ``shelf_one_of_each_fault`` bench with its guaranteed fault)."""
+        key = f"{model}:{serial}"
         unit = self._units.get(key)
         if unit is None:
-            s = self.state
-            assert s.platform_model is not None and s.platform_serial is not None
-            unit = self.spec().draw(
-                unit_rng(self.config.seed, s.platform_model, s.platform_serial),
-                s.platform_model,
-                s.platform_serial,
+            entry = self.shelf_unit(model, serial)
+            unit = PLATFORM_MODELS[model].draw(
+                unit_rng(self.config.seed, model, serial),
+                model,
+                serial,
+                faults=entry.faults if entry is not None else None,
             )
             self._units[key] = unit
         return unit
+
+    # -- the shelf -------------------------------------------------------------------------------
+
+    def shelf(self) -> tuple[ShelfUnit, ...]:
+        """The units on hand: the stock drawn from the configuration, then those added."""
+        if self._stock is None:
+            c = self.config
+            self._stock = initial_shelf(
+                c.seed, c.shelf_size, one_of_each_fault=c.shelf_one_of_each_fault
+            )
+        added = tuple(ShelfUnit(m, sn, "added") for m, sn in self.state.shelf_added)
+        return self._stock + added
+
+    def shelf_unit(self, model: str, serial: str) -> ShelfUnit | None:
+        """The shelf entry of a unit, or None when it is not on this bench's shelf."""
+        return next((u for u in self.shelf() if u.model == model and u.serial == serial), None)
 
     def run(self) -> RunErrors:
         """The random parts of the mounted unit's current power-on run."""
@@ -96,7 +121,8 @@ class Rig:
         if run is None:
             assert s.platform_model is not None and s.platform_serial is not None
             run = self.spec().draw_run(
-                run_rng(self.config.seed, s.platform_model, s.platform_serial, s.run_index)
+                run_rng(self.config.seed, s.platform_model, s.platform_serial, s.run_index),
+                self.unit().short_term_drift_sigma_rad_s,
             )
             self._runs[k] = run
         return run

@@ -20,7 +20,9 @@ from typing import Any
 
 from app.physics.earth import PRESETS
 from app.physics.loops import MAX_LATITUDE_DEG
+from app.sim.faults import FAULT_KINDS
 from app.sim.instruments import DEFAULT_READOUT_DEVICE, READOUT_DEVICES
+from app.sim.shelf import DEFAULT_SHELF_SIZE, MAX_SHELF_SIZE
 from app.sim.table import TABLE_MODELS
 
 __all__ = [
@@ -57,6 +59,10 @@ class BenchConfig:
         Earth constants (:mod:`app.physics.earth`).
     table_model : str
         Rotary tilt table model (``"PI-2"``).
+    shelf_size : int
+        Units on the bench's shelf when it is created (:mod:`app.sim.shelf`).
+    shelf_one_of_each_fault : bool
+        Give one distinct stock unit each fault kind (the demo bench; :mod:`app.sim.shelf`).
 
     Raises
     ------
@@ -74,6 +80,8 @@ class BenchConfig:
     readout_device: str = DEFAULT_READOUT_DEVICE
     earth_preset: str = "wgs84"
     table_model: str = "PI-2"
+    shelf_size: int = DEFAULT_SHELF_SIZE
+    shelf_one_of_each_fault: bool = False
 
     def __post_init__(self) -> None:
         lat = self.latitude_deg
@@ -95,6 +103,18 @@ class BenchConfig:
             raise ValueError(
                 f"earth_preset must be one of {', '.join(map(repr, PRESETS))}, "
                 f"got {self.earth_preset!r}"
+            )
+        size = self.shelf_size
+        if isinstance(size, bool) or not isinstance(size, int) or not 0 <= size <= MAX_SHELF_SIZE:
+            raise ValueError(
+                f"shelf_size must be an integer in [0, {MAX_SHELF_SIZE}], got {size!r}"
+            )
+        if not isinstance(self.shelf_one_of_each_fault, bool):
+            raise ValueError("shelf_one_of_each_fault must be true or false")
+        if self.shelf_one_of_each_fault and size < len(FAULT_KINDS):
+            raise ValueError(
+                f"shelf_size must be at least {len(FAULT_KINDS)} (one unit per fault kind) "
+                f"with shelf_one_of_each_fault, got {size}"
             )
         if self.table_model not in TABLE_MODELS:
             raise ValueError(
@@ -181,6 +201,8 @@ class BenchState:
     screw_rise_turns : list of float
         Leveling-screw rises since installation (what tilts the plate: the knob counts less
         the play taken up, :func:`app.sim.table.screw_rise_turns`), turns.
+    shelf_added : list of list of str
+        ``[model, serial]`` of each unit a supervisor added to the shelf, in order.
     last_action, last_sequence, last_readings
         The last action applied and what it returned.
     """
@@ -205,6 +227,7 @@ class BenchState:
     barrel_scale_deg: float = 0.0
     screw_turns: list[float] = field(default_factory=zeros3)
     screw_rise_turns: list[float] = field(default_factory=zeros3)
+    shelf_added: list[list[str]] = field(default_factory=list)
     last_action: str | None = None
     last_sequence: int | None = None
     last_readings: dict[str, Any] = field(default_factory=dict)
@@ -226,6 +249,7 @@ def copy_state(state: BenchState) -> BenchState:
     out = copy.copy(state)
     for name in ("mount_error_rad", "x_ns", "x_ew", "screw_turns", "screw_rise_turns"):
         setattr(out, name, list(getattr(state, name)))
+    out.shelf_added = [list(x) for x in state.shelf_added]
     out.units = {
         k: UnitSettings(
             list(u.bias_knob), list(u.bias_wiper), list(u.drift_knob), list(u.drift_wiper)

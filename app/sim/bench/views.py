@@ -31,7 +31,7 @@ from app.sim.dynamics import world_inputs
 from app.sim.geometry import wrap_pi
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, PICKOFF_CHANNELS, pickoff_error_rad
 
-__all__ = ["public_state", "truth"]
+__all__ = ["public_state", "shelf", "truth"]
 
 
 def _arcmin(x: float) -> float:
@@ -68,6 +68,14 @@ def public_state(rig: Rig) -> dict[str, Any]:
             "slewed_deg": s.slew_deg,
             "bias_pot_turns": dict(zip(ACCEL_AXES, st.bias_knob, strict=True)),
             "drift_pot_turns": dict(zip(GYRO_AXES, st.drift_knob, strict=True)),
+            "bias_pot_at_stop": {
+                a: abs(t) >= rig.spec().pot_range_turns
+                for a, t in zip(ACCEL_AXES, st.bias_knob, strict=True)
+            },
+            "drift_pot_at_stop": {
+                a: abs(t) >= rig.spec().pot_range_turns
+                for a, t in zip(GYRO_AXES, st.drift_knob, strict=True)
+            },
         }
     return {
         "sim_time_s": s.sim_time_s,
@@ -84,10 +92,48 @@ def public_state(rig: Rig) -> dict[str, Any]:
             "leveling_screw_backlash_turns": rig.table_spec.screw_backlash_turns,
             "leveling_screw_resolution_turns": rig.table_spec.screw_resolution_turns,
         },
+        "shelf": shelf(rig),
         "last_action": s.last_action,
         "last_sequence": s.last_sequence,
         "last_readings": copy_json(s.last_readings),
     }
+
+
+def shelf(rig: Rig, *, with_faults: bool = False) -> list[dict[str, Any]]:
+    """The units on the bench's shelf, what a technician may know of each (never its faults,
+    unless ``with_faults``: the supervisor's view).
+
+    Parameters
+    ----------
+    rig : Rig
+        The bench.
+    with_faults : bool, optional
+        Add each unit's hidden ``faults`` (supervisor's view).
+
+    Returns
+    -------
+    list of dict
+        Per unit: ``model``, ``serial``, ``location`` (``"shelf"`` or ``"mounted"``),
+        ``origin`` (``"stock"`` or ``"added"``), ``bias_pot_turns`` and ``drift_pot_turns``
+        (the knob positions the technician left, or None when never mounted here).
+    """
+    s = rig.state
+    out: list[dict[str, Any]] = []
+    for u in rig.shelf():
+        mounted = (u.model, u.serial) == (s.platform_model, s.platform_serial)
+        st = s.units.get(f"{u.model}:{u.serial}")
+        row: dict[str, Any] = {
+            "model": u.model,
+            "serial": u.serial,
+            "location": "mounted" if mounted else "shelf",
+            "origin": u.origin,
+            "bias_pot_turns": dict(zip(ACCEL_AXES, st.bias_knob, strict=True)) if st else None,
+            "drift_pot_turns": dict(zip(GYRO_AXES, st.drift_knob, strict=True)) if st else None,
+        }
+        if with_faults:
+            row["faults"] = list(rig.unit_of(u.model, u.serial).faults)
+        out.append(row)
+    return out
 
 
 def truth(rig: Rig) -> dict[str, Any]:
@@ -103,8 +149,9 @@ def truth(rig: Rig) -> dict[str, Any]:
     dict
         ``accel_bias_g``, ``gyro_drift_deg_per_h`` (fixed plus the short-term part acting
         now), ``table_azimuth_misalignment_arcmin``, ``table_level_error_arcsec`` and the
-        site's and mounted unit's other hidden errors; unit values are None when no
-        platform is mounted.
+        site's and mounted unit's other hidden errors, including its ``faults``
+        (:mod:`app.sim.faults`); unit values are None when no platform is mounted. ``shelf``
+        lists every unit on hand with its faults (:func:`shelf` with ``with_faults``).
     """
     s = rig.state
     site = rig.site
@@ -128,6 +175,7 @@ def truth(rig: Rig) -> dict[str, Any]:
         "platen_tilt_error_arcsec": _arcsec(s.platen_tilt_rad - s.platen_tilt_set_deg * DEG_RAD),
         "leveling_screw_rise_turns": {str(i + 1): t for i, t in enumerate(s.screw_rise_turns)},
         "platform": None,
+        "shelf": shelf(rig, with_faults=True),
     }
     if s.platform_serial is None:
         return out
@@ -141,6 +189,12 @@ def truth(rig: Rig) -> dict[str, Any]:
     platform: dict[str, Any] = {
         "model": unit.model,
         "serial": unit.serial,
+        "faults": list(unit.faults),
+        "in_spec": not unit.faults,
+        "short_term_drift_sigma_deg_per_h": {
+            a: unit.short_term_drift_sigma_rad_s[i] / DEG_PER_H_RAD_S
+            for i, a in enumerate(GYRO_AXES)
+        },
         "run_index": s.run_index,
         "accel_bias_fixed_g": {a: unit.accel_bias_m_s2[i] / g_n for i, a in enumerate(ACCEL_AXES)},
         "accel_bias_run_g": {a: run.accel_bias_m_s2[i] / g_n for i, a in enumerate(ACCEL_AXES)},

@@ -4,7 +4,7 @@ its parameter specs, and the parsing of a submitted form back into an action.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,6 +30,7 @@ ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Accelerometers (DVM)", ("read_accelerometer", "adjust_bias_pot")),
     ("Gyros (strip chart)", ("drift_run", "adjust_drift_pot", "read_control_transformer")),
     ("Synchro readout", ("read_synchros",)),
+    ("Shelf (supervisor)", ("add_shelf_unit",)),
     (
         "Acceptance tests (VII.A)",
         (
@@ -73,9 +74,10 @@ _PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
     ("turn_leveling_screw", "turns"): {"value": 0, "step": 0.001},
     ("wait", "duration_s"): {"value": 600},
 }
-#: Parameters prefilled from the bench's state (its table settings): refreshed after every
-#: action (out of band), so they show the bench as it now is.
+#: Parameters prefilled from the bench's state (its table settings, the shelf's units): refreshed
+#: after every action (out of band), so they show the bench as it now is.
 _FROM_TABLE = frozenset({("set_table", "azimuth_deg"), ("set_table", "tilt_deg")})
+_FROM_SHELF = frozenset({("mount_platform", "serial")})
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,9 @@ def _num(value: float) -> str:
     return f"{value:g}"
 
 
-def _param_control(action: str, p: ParamSpec, table: Mapping[str, Any]) -> ParamControl:
+def _param_control(
+    action: str, p: ParamSpec, table: Mapping[str, Any], shelf: Sequence[Mapping[str, Any]]
+) -> ParamControl:
     ui = _PARAM_UI.get((action, p.name), {})
     step = ui.get("step", _STEPS.get(p.unit or "", "any"))
     value: Any = ui.get("value", "")
@@ -136,6 +140,19 @@ def _param_control(action: str, p: ParamSpec, table: Mapping[str, Any]) -> Param
     if from_state and p.name in table:
         value = table[p.name]
     options: tuple[tuple[str, str], ...] = ()
+    if (action, p.name) in _FROM_SHELF:
+        # a select of the units on the shelf (the only ones the bench mounts)
+        on_shelf = [u for u in shelf if u.get("location") == "shelf"]
+        options = tuple((str(u["serial"]), f"{u['serial']} ({u['model']})") for u in on_shelf)
+        return ParamControl(
+            action=action,
+            spec=p,
+            input_id=f"{action}-{p.name}",
+            step="any",
+            value=options[0][0] if options else "",
+            options=options,
+            from_state=True,
+        )
     if p.kind == "choice":
         options = tuple((str(c), f"{c:+g} {p.unit}" if p.unit else str(c)) for c in p.choices)
         value = str(p.default if p.default is not None else p.choices[0])
@@ -150,21 +167,33 @@ def _param_control(action: str, p: ParamSpec, table: Mapping[str, Any]) -> Param
     )
 
 
-def action_groups(table: Mapping[str, Any]) -> list[tuple[str, list[ActionControl]]]:
-    """The controls of every action in ACTIONS, grouped; ``table`` prefills set_table."""
+def action_groups(
+    table: Mapping[str, Any],
+    shelf: Sequence[Mapping[str, Any]] = (),
+    *,
+    supervisor: bool = False,
+) -> list[tuple[str, list[ActionControl]]]:
+    """The controls of every action in ACTIONS, grouped; ``table`` prefills set_table,
+    ``shelf`` (the bench's units) the mount form's select of serials. A supervisor's action
+    (``add_shelf_unit``) has a control only for a supervisor or admin (``supervisor``)."""
     seen: set[str] = set()
     groups: list[tuple[str, list[ActionControl]]] = []
 
+    def allowed(name: str) -> bool:
+        return name in ACTIONS and (supervisor or ACTIONS[name].role != "supervisor")
+
     def control(name: str) -> ActionControl:
         spec = ACTIONS[name]
-        return ActionControl(spec, tuple(_param_control(name, p, table) for p in spec.params))
+        return ActionControl(
+            spec, tuple(_param_control(name, p, table, shelf) for p in spec.params)
+        )
 
     for title, names in ACTION_GROUPS:
-        items = [control(n) for n in names if n in ACTIONS]
-        seen.update(c.name for c in items)
+        items = [control(n) for n in names if allowed(n)]
+        seen.update(names)
         if items:
             groups.append((title, items))
-    rest = [control(n) for n in ACTIONS if n not in seen]
+    rest = [control(n) for n in ACTIONS if n not in seen and allowed(n)]
     if rest:
         groups.append(("Other", rest))
     return groups

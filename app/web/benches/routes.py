@@ -91,7 +91,14 @@ def _bench_context(
         "log_limit": LOG_ROWS,
         "chart": strip_chart(data.drift_run),
         "autoplay": autoplay,
-        "groups": action_groups(table),
+        "groups": action_groups(
+            table, [u.model_dump() for u in public.shelf], supervisor=show_truth
+        ),
+        "shelf": public.shelf,
+        "shelf_faults": {
+            (u["model"], u["serial"]): u["faults"] for u in (data.truth or {}).get("shelf", [])
+        },
+        "data_sheet": data.data_sheet,
         "feedback": feedback or {},
         "show_truth": show_truth,
         "acceptance": data.acceptance,
@@ -189,6 +196,7 @@ def bench_action(
             params=params,
             actor=user.username,
             expected_sequence=expected,
+            role=user.role,
         )
         feedback = {
             "ok": True,
