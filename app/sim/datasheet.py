@@ -35,7 +35,7 @@ from app.physics.units import (
 from app.sim.faults import FAULT_KINDS, in_spec_fraction
 from app.sim.instruments import COMPASS, DVM, READOUT_DEVICES, SPIRIT_LEVEL, STRIP_CHART
 from app.sim.limits import FACILITY_SPEC, TABLE_I, TABLE_II, SpecLimit
-from app.sim.platform import GYRO_AXES, PLATFORM_MODELS, PlatformSpec
+from app.sim.platform import GYRO_AXES, PICKOFF_CHANNELS, PLATFORM_MODELS, PlatformSpec
 from app.sim.table import TABLE_MODELS, TableSpec, screw_tilt_rad
 
 __all__ = [
@@ -249,12 +249,15 @@ def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
             "g",
             "VII.A.2: Table I's 0.03 % of the largest input, 1 g",
         ),
-        _row(
-            "synchro_null_tolerance_arcmin",
-            "Synchro null tolerance",
-            spec.synchro_null_tolerance_rad / ARCMIN_RAD,
-            "′",
-            "VII.A.4: the gyrocompass test's ±a",
+        *(
+            _row(
+                f"synchro_null_tolerance_{channel}_arcmin",
+                f"Synchro null tolerance, {channel.replace('_', ' ')} (±)",
+                tol / ARCMIN_RAD,
+                "′",
+                "VII.A.4: the gyrocompass test's ±2σ",
+            )
+            for channel, tol in zip(PICKOFF_CHANNELS, spec.synchro_null_tolerance_rad, strict=True)
         ),
     ]
     rates = dict(spec.fault_rates)

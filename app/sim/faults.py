@@ -15,8 +15,9 @@ fails and the VII.A test (or VI.A validation step) that finds it:
 ``synchro_null``
     A gimbal pickoff synchro's error at its null (gimbal angle 0) exceeds the synchro null
     tolerance. The synchro null test (VII.A.4: table at zero azimuth and level) uses "the same
-    acceptance criteria as for the gyrocompass test": ±17′, the 2σ acceptance interval of
-    Table III (:data:`app.physics.defaults.ACCEPTANCE_LIMIT_ARCMIN`), for every channel. The
+    acceptance criteria as for the gyrocompass test": the 2σ interval, ±17′ in azimuth (Table
+    III) and ±12′ in level (2 × 6′, 6.3), the limits of
+    :data:`app.sim.limits.ACCEPTANCE_TEST_LIMITS` the synchro null test's verdict uses. The
     offset is in the error at every gimbal angle, so such a unit usually fails the synchro
     linearity test (VII.A.5, same criterion) too.
 ``scale_factor``
@@ -126,7 +127,8 @@ FAULT_KINDS: Mapping[str, FaultKind] = MappingProxyType(
             FaultKind(
                 "synchro_null",
                 "gimbal pickoff synchro out of its null tolerance",
-                "|pickoff error at 0| ≤ the synchro null tolerance (±17′, VII.A.4)",
+                "|pickoff error at 0| ≤ the synchro null tolerance (±17′ azimuth, ±12′ level, "
+                "VII.A.4)",
                 "synchro null test, VII.A.4",
             ),
             FaultKind(
@@ -232,8 +234,10 @@ def failed_criteria(spec: PlatformSpec, unit: PlatformUnit) -> tuple[str, ...]:
     ):
         failed.append("drift_beyond_pot")
     if any(
-        abs(pickoff_null_error_rad(c)) > spec.synchro_null_tolerance_rad
-        for c in unit.pickoff_coefficients_rad
+        abs(pickoff_null_error_rad(c)) > tol
+        for c, tol in zip(
+            unit.pickoff_coefficients_rad, spec.synchro_null_tolerance_rad, strict=True
+        )
     ):
         failed.append("synchro_null")
     if any(abs(e) > spec.scale_factor_limit for e in unit.accel_scale_factor_error):
@@ -300,7 +304,7 @@ def fault_values(spec: PlatformSpec) -> list[dict[str, object]]:
         """Two-sided normal tail beyond k σ."""
         return math.erfc(k_sigma / math.sqrt(2.0))
 
-    null_tol = spec.synchro_null_tolerance_rad / ARCMIN_RAD
+    az_tol, level_tol = (t / ARCMIN_RAD for t in spec.synchro_null_tolerance_rad[:2])
     rows: list[dict[str, object]] = [
         {
             "equation": "VII.A.2",
@@ -313,12 +317,21 @@ def fault_values(spec: PlatformSpec) -> list[dict[str, object]]:
         },
         {
             "equation": "VII.A.4",
-            "quantity": "synchro null tolerance, ± (the gyrocompass test's acceptance)",
+            "quantity": "synchro null tolerance, azimuth, ± (the gyrocompass test's acceptance)",
             "printed": 17.0,
-            "computed": null_tol,
+            "computed": az_tol,
             "unit": "arcmin",
             "reason": "VII.A.4: 'the same as for the gyrocompass test', the 2σ interval of "
-            "Table III; used for all three pickoff channels",
+            "Table III (ACCEPTANCE_TEST_LIMITS, the synchro null test's own limit)",
+        },
+        {
+            "equation": "VII.A.4",
+            "quantity": "synchro null tolerance, level, ±",
+            "printed": None,
+            "computed": level_tol,
+            "unit": "arcmin",
+            "reason": "not printed: 2 × the 6′ level σ of 6.3, the gyrocompass test's level "
+            "criterion (ACCEPTANCE_TEST_LIMITS)",
         },
     ]
     for name, rate in spec.fault_rates:
@@ -346,9 +359,15 @@ def fault_values(spec: PlatformSpec) -> list[dict[str, object]]:
     pickoff_sigma = spec.pickoff_sigma_rad / ARCMIN_RAD
     conditioned = (
         (
-            "pickoff error at null beyond the tolerance, per channel",
-            beyond(null_tol / pickoff_sigma),
-            f"N(0, {pickoff_sigma:g}′) beyond ±{null_tol:g}′",
+            "azimuth pickoff error at null beyond the tolerance",
+            beyond(az_tol / pickoff_sigma),
+            f"N(0, {pickoff_sigma:g}′) beyond ±{az_tol:g}′",
+        ),
+        (
+            "level pickoff error at null beyond the tolerance, per channel",
+            beyond(level_tol / pickoff_sigma),
+            f"N(0, {pickoff_sigma:g}′) beyond ±{level_tol:g}′ (a 2σ bound: the level "
+            "channels' null errors of an in-spec unit are noticeably truncated)",
         ),
         (
             "scale factor error beyond 0.0003, per accelerometer",

@@ -61,7 +61,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN
 from app.physics.readout import PICKOFF_SYNCHRO_ERROR_ARCMIN
 from app.physics.units import (
     ARCMIN_RAD,
@@ -76,7 +75,7 @@ from app.sim.faults import (
     drift_pot_reach_rad_s,
     pickoff_null_error_rad,
 )
-from app.sim.limits import TABLE_I, TABLE_II
+from app.sim.limits import ACCEPTANCE_TEST_LIMITS, TABLE_I, TABLE_II
 
 __all__ = [
     "ACCEL_AXES",
@@ -161,9 +160,10 @@ class PlatformSpec:
         independently.
     scale_factor_limit : float
         Largest accepted relative accelerometer scale factor error (±0.0003 g at 1 g, VII.A.2).
-    synchro_null_tolerance_rad : float
-        Largest accepted pickoff synchro error at its null, rad (VII.A.4: the gyrocompass test's
-        ±17′).
+    synchro_null_tolerance_rad : tuple of float
+        Largest accepted pickoff synchro error at its null per channel (:data:`PICKOFF_CHANNELS`),
+        rad: the synchro null test's limits (VII.A.4: the gyrocompass test's ±17′ in azimuth,
+        ±12′ in level, :data:`app.sim.limits.ACCEPTANCE_TEST_LIMITS`).
     pot_fault_excess_range : tuple of float
         A ``bias_beyond_pot`` / ``drift_beyond_pot`` fault: |bias| or |drift| = this factor ×
         the pot's reach, drawn uniformly.
@@ -228,8 +228,13 @@ class PlatformSpec:
         ("scale_factor", 0.04),
         ("unstable_gyro", 0.05),
     )
-    scale_factor_limit: float = TABLE_I["scale_factor_variation_per_year"].value
-    synchro_null_tolerance_rad: float = ACCEPTANCE_LIMIT_ARCMIN * ARCMIN_RAD
+    # the scale factor test's ±0.0003 g per g of input (its largest input is 1 g)
+    scale_factor_limit: float = ACCEPTANCE_TEST_LIMITS["accel_scale_factor_g"].value / 1.0
+    synchro_null_tolerance_rad: tuple[float, float, float] = (
+        ACCEPTANCE_TEST_LIMITS["synchro_azimuth_arcmin"].value * ARCMIN_RAD,
+        ACCEPTANCE_TEST_LIMITS["synchro_level_arcmin"].value * ARCMIN_RAD,
+        ACCEPTANCE_TEST_LIMITS["synchro_level_arcmin"].value * ARCMIN_RAD,
+    )
     pot_fault_excess_range: tuple[float, float] = (1.3, 3.0)
     scale_factor_fault_range: tuple[float, float] = (2.5, 5.0)
     synchro_null_fault_range: tuple[float, float] = (1.3, 2.5)
@@ -359,9 +364,9 @@ class PlatformSpec:
         if "synchro_null" in present:
             bad, k = faulty_index(self.synchro_null_fault_range)
             c = pickoff[bad]
-            c[0] = k * tol - (c[2] + c[4])  # the error at null, c0 + c1 + c2, is k × tol
+            c[0] = k * tol[bad] - (c[2] + c[4])  # the error at null, c0 + c1 + c2, is k × tol
         for i in range(3):
-            while i != bad and abs(pickoff_null_error_rad(tuple(pickoff[i]))) > tol:
+            while i != bad and abs(pickoff_null_error_rad(tuple(pickoff[i]))) > tol[i]:
                 pickoff[i] = pickoff_channel()
         bad = -1
         if "scale_factor" in present:
