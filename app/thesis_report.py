@@ -16,6 +16,7 @@ from typing import Any
 from app.physics.thesis import chapter_v_values, chapter_vi_values
 from app.physics.units import DEG_PER_H_RAD_S
 from app.sim.expected import table_azimuth_sigma
+from app.sim.faults import fault_values
 from app.sim.limits import TABLE_II
 from app.sim.platform import PLATFORM_MODELS
 from app.stats.gauss_markov import (
@@ -232,6 +233,12 @@ def render() -> str:
     parts.extend(_table(chapter_vii_values()))
     parts.append(DRIFT_INTRO)
     parts.extend(_table(_drift_rows()))
+    for model, spec in PLATFORM_MODELS.items():
+        parts.append(
+            f"\n## III.B, VII.A — faults of repaired units ({model}; the rates are this "
+            "simulation's choice)\n"
+        )
+        parts.extend(_table(fault_values(spec)))
     return "\n".join(parts).rstrip() + "\n"
 
 

@@ -11,6 +11,8 @@ integers naming what is drawn, so a state is a pure function of (configuration, 
 * the increments of a run's short-term drift process, one draw per clock advance of the run:
   ``[seed, STREAM_DRIFT, crc32(model:serial), run, draw]`` (the draw counter lives in the
   bench state, so the path is a pure function of the actions too).
+* the bench's initial shelf of units (serials, which units carry a guaranteed fault):
+  ``[seed, STREAM_SHELF]``.
 
 Examples
 --------
@@ -30,11 +32,13 @@ __all__ = [
     "STREAM_DRIFT",
     "STREAM_EVENT",
     "STREAM_RUN",
+    "STREAM_SHELF",
     "STREAM_SITE",
     "STREAM_UNIT",
     "drift_rng",
     "event_rng",
     "run_rng",
+    "shelf_rng",
     "site_rng",
     "stable_hash",
     "unit_rng",
@@ -50,6 +54,8 @@ STREAM_EVENT: int = 4
 """Stream id of one action's randomness."""
 STREAM_DRIFT: int = 5
 """Stream id of the increments of a run's short-term drift process."""
+STREAM_SHELF: int = 6
+"""Stream id of the bench's initial shelf of units."""
 
 
 def _seed_word(seed: int) -> int:
@@ -192,3 +198,19 @@ def drift_rng(seed: int, model: str, serial: str, run_index: int, draw: int) -> 
             int(draw) % (1 << 64),
         ]
     )
+
+
+def shelf_rng(seed: int) -> np.random.Generator:
+    """Generator of the bench's initial shelf (serials, guaranteed faults; :mod:`app.sim.shelf`).
+
+    Parameters
+    ----------
+    seed : int
+        Bench seed.
+
+    Returns
+    -------
+    numpy.random.Generator
+        A fresh generator.
+    """
+    return np.random.default_rng([_seed_word(seed), STREAM_SHELF])

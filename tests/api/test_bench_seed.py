@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 from app.db.bench_models import BenchRecord
 from app.db.models import User
 from app.schemas.benches import MAX_SEED
-from app.sim import Bench, BenchConfig
+from app.sim import ActionNotAllowed, Bench, BenchConfig, InvalidAction
 from tests.conftest import bearer, csrf_from, login
 
 #: A seed long enough (19 digits) that its digits appear in a body only if the seed does.
@@ -25,7 +25,7 @@ assert SEED <= MAX_SEED
 
 SESSION = [
     {"action": "read_compass"},
-    {"action": "mount_platform", "model": "LN-12", "serial": "S-9"},
+    {"action": "mount_platform", "model": "LN-12", "serial": "SHELF"},  # the shelf's first unit
     {"action": "set_mode", "mode": "align"},
     {"action": "align", "duration_s": 1800},
     {"action": "read_synchros"},
@@ -42,10 +42,17 @@ def _post(client: TestClient, headers: dict[str, str], **body: object):  # type:
     return client.post("/api/v1/benches", json={"latitude_deg": 40.0, **body}, headers=headers)
 
 
+def _steps(client: TestClient, tech: dict[str, str], bench_id: int) -> list[dict[str, object]]:
+    """SESSION with the serial of the first unit on the bench's shelf."""
+    shelf = client.get(f"/api/v1/benches/{bench_id}/shelf", headers=tech).json()["data"]
+    serial = shelf[0]["serial"]
+    return [{**s, "serial": serial} if s.get("serial") == "SHELF" else s for s in SESSION]
+
+
 def _technician_bodies(client: TestClient, tech: dict[str, str], bench_id: int) -> list[str]:
     """Every body a technician gets while working a bench: API, CSV, pages, fragments, errors."""
     bodies = []
-    for step in SESSION:
+    for step in _steps(client, tech, bench_id):
         r = client.post(f"/api/v1/benches/{bench_id}/actions", json=step, headers=tech)
         assert r.status_code in (200, 409, 422), r.text
         bodies.append(r.text)
@@ -179,8 +186,9 @@ def test_replaying_the_log_with_a_guessed_seed_does_not_rebuild_the_truth(
     """What a technician can do offline with /events and the open simulation: guess seeds."""
     tech = bearer(db, technician)
     bench_id = _post(client, tech, name="guess me").json()["id"]
-    for step in SESSION[:7]:
-        client.post(f"/api/v1/benches/{bench_id}/actions", json=step, headers=tech)
+    for step in _steps(client, tech, bench_id)[:7]:
+        r = client.post(f"/api/v1/benches/{bench_id}/actions", json=step, headers=tech)
+        assert r.status_code == 200, r.text
     events = client.get(f"/api/v1/benches/{bench_id}/events", headers=tech).json()["data"]
     truth = client.get(f"/api/v1/benches/{bench_id}/truth", headers=bearer(db, supervisor)).json()
 
@@ -188,7 +196,12 @@ def test_replaying_the_log_with_a_guessed_seed_does_not_rebuild_the_truth(
         bench = Bench.new(BenchConfig(latitude_deg=40.0, seed=seed))
         same = True
         for e in events:
-            same &= bench.apply(e["action"], e["params"], e["sequence"]).readings == e["readings"]
+            try:
+                out = bench.apply(e["action"], e["params"], e["sequence"]).readings
+            except (InvalidAction, ActionNotAllowed):  # e.g. the unit is not on that shelf
+                same = False
+                continue
+            same &= out == e["readings"]
         return bench.truth(), same
 
     guessed, readings_match = replay(guess)

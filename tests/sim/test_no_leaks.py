@@ -35,6 +35,9 @@ SERIAL = "LK-7"
 
 #: (action, params); "probe" marks a checkpoint where every action is tried on a copy.
 SCRIPT: list[tuple[str, dict[str, Any]]] = [
+    # The benches' shelves start empty (their stock's serials come from the seed): the unit is
+    # put on each shelf by the same supervisor event, so every bench offers the same serial.
+    ("add_shelf_unit", {"model": "LN-12", "serial": SERIAL}),
     ("probe", {}),
     ("align", {"duration_s": 60}),
     ("read_synchros", {}),
@@ -122,7 +125,7 @@ def _outcome(bench: Bench, action: str, params: dict[str, Any], seq: int) -> tup
 
 def _run(seed: int) -> tuple[list[tuple[str, str, Any]], list[dict[str, Any]], list[Any]]:
     """(step label, outcome kind, message or readings) of every step, the truths, the views."""
-    config = BenchConfig(latitude_deg=38.9, seed=seed)
+    config = BenchConfig(latitude_deg=38.9, seed=seed, shelf_size=0)
     bench = Bench.new(config)
     seq = 0
     steps: list[tuple[str, str, Any]] = []
@@ -212,8 +215,8 @@ def test_the_script_reaches_every_kind_of_outcome(runs: dict[int, Any]) -> None:
     assert kinds == {"ok", "invalid", "not allowed"}
     by_label = {label: kind for label, kind, _ in steps}
     # the rough alignment 25° off is not refused: the platform aligns from where it is
-    assert by_label["22 set_mode {'mode': 'align'}"] == "ok"
-    assert by_label["23 align {'duration_s': 900}"] == "ok"
+    assert by_label["23 set_mode {'mode': 'align'}"] == "ok"
+    assert by_label["24 align {'duration_s': 900}"] == "ok"
 
 
 def test_what_is_allowed_and_every_message_are_the_same_on_every_bench(

@@ -21,7 +21,7 @@ from app.sim import READOUT_DEVICES, Bench, BenchConfig
 from app.sim.dynamics import stable_element_dcm
 from app.sim.geometry import zyx_angles
 from app.sim.platform import PLATFORM_MODELS
-from tests.sim.helpers import Driver
+from tests.sim.helpers import Driver, in_spec_serial
 
 LATITUDE = 40.0
 DURATION_S = 3600.0
@@ -31,7 +31,7 @@ def _started_off(seed: int, off_deg: float) -> Driver:
     d = Driver(BenchConfig(latitude_deg=LATITUDE, seed=seed))
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0) + off_deg)
-    d("mount_platform", model="LN-12", serial=f"R{seed}")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("set_mode", mode="align")  # not refused: the loops start from the case
     return d
 

@@ -20,7 +20,7 @@ from app.sim import BenchConfig
 from app.sim.limits import TABLE_II
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, PLATFORM_MODELS
 from app.stats.gauss_markov import FOOTNOTE_READINGS, FOOTNOTE_WINDOW_S
-from tests.sim.helpers import Driver
+from tests.sim.helpers import Driver, in_spec_serial
 
 SPEC = PLATFORM_MODELS["LN-12"]
 G = earth_model().gravity_m_s2
@@ -38,7 +38,7 @@ def _footnote_measurement(seed: int) -> tuple[float, float]:
     # full Earth-rate projections torque the level loops and swamp the drift readings.)
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
-    d("mount_platform", model="LN-12", serial=f"F{seed}")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("align", duration_s=3 * 3600.0)
     d("navigate")
     out = []
@@ -68,7 +68,7 @@ def test_table_ii_footnote_measurement_on_simulated_units_reads_table_ii() -> No
 
 def test_consecutive_drift_runs_scatter_and_the_wander_se_shrinks_with_run_length() -> None:
     d = Driver(BenchConfig(latitude_deg=40.0, seed=7))
-    d("mount_platform", model="LN-12", serial="S1")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("align", duration_s=3600.0)
     d("navigate")
     runs = [d("drift_run", gyro="north", duration_s=900.0) for _ in range(6)]
@@ -84,7 +84,7 @@ def test_consecutive_drift_runs_scatter_and_the_wander_se_shrinks_with_run_lengt
 def test_the_process_reads_its_sigma_from_the_unit() -> None:
     """A unit's own σ drives its process (a faulty unit may carry a larger one)."""
     d = Driver(BenchConfig(latitude_deg=40.0, seed=8))
-    d("mount_platform", model="LN-12", serial="Q1")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     rig = d.bench._rig
     unit = rig.unit()
     assert unit.short_term_drift_sigma_rad_s == SPEC.gyro_short_term_sigma_rad_s
@@ -112,7 +112,7 @@ def test_a_positive_bias_pot_turn_raises_the_accelerometer_output(axis: str) -> 
     i = ACCEL_AXES.index(axis)
     assert "accelerometer test-point output" in SPEC.bias_pot_raises[i]
     d = Driver(BenchConfig(latitude_deg=40.0, seed=11))
-    d("mount_platform", model="LN-12", serial="P1")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     before = d("read_accelerometer", axis=axis)["volts"]
     d("adjust_bias_pot", axis=axis, turns=1.0)
     after = d("read_accelerometer", axis=axis)["volts"]
@@ -135,7 +135,7 @@ def test_a_positive_drift_pot_turn_raises_the_drift_run_chart_slope(
     d = Driver(BenchConfig(latitude_deg=40.0, seed=12))
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))
-    d("mount_platform", model="LN-12", serial="P2")
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
     d("align", duration_s=3 * 3600.0)
     d("navigate")
     if slewed:

@@ -34,10 +34,12 @@ def test_a_technician_aligning_25_degrees_off_sees_readings_not_truth(
     assert heading.status_code == 200
     compass = svc.events_public(db, record.id)[-1].readings["heading_deg"]
     turn = round(-((compass + 180.0) % 360.0 - 180.0) + 25.0, 1)
+    shelf = svc.truth(db, svc.get_bench(db, record.id))["shelf"]
+    serial = next(u["serial"] for u in shelf if not u["faults"])  # an in-spec unit
     responses = []
     for action, params in (
         ("rotate_barrel", {"degrees": turn}),
-        ("mount_platform", {"model": "LN-12", "serial": "FO-1"}),
+        ("mount_platform", {"model": "LN-12", "serial": serial}),
         ("set_mode", {"mode": "align"}),
         ("align", {"duration_s": 3600}),
         ("read_synchros", {}),
