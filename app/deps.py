@@ -35,6 +35,7 @@ __all__ = [
     "cookie_session",
     "csrf_guard",
     "get_db",
+    "on_loop_if_local",
     "require_api_role",
     "require_page_role",
 ]
@@ -53,7 +54,7 @@ async def get_db(request: Request) -> AsyncIterator[Session]:
 
     The dependencies of this module are ``async``, so FastAPI does not hop to a worker thread
     for each of them; their one database lookup (the token or the session cookie) runs where
-    it cannot hold up the event loop (:func:`_on_loop_if_local`).
+    it cannot hold up the event loop (:func:`on_loop_if_local`).
     """
     session: Session = request.app.state.session_factory()
     try:
@@ -103,14 +104,14 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = await _on_loop_if_local(session, _token_user, session, token.strip())
+    user = await on_loop_if_local(session, _token_user, session, token.strip())
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
     request.state.user = user
     return user
 
 
-async def _on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) -> _T:
+async def on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) -> _T:
     """Run one short indexed lookup: on the event loop for SQLite, in a worker thread otherwise.
 
     A SQLite read is a local read that never waits for a writer (WAL), and the pool holds a
@@ -178,7 +179,7 @@ async def cookie_session(request: Request, session: Session) -> WebSession | Non
     cookie = request.cookies.get(SESSION_COOKIE)
     if not cookie:
         return None
-    return await _on_loop_if_local(session, _live_session, session, cookie)
+    return await on_loop_if_local(session, _live_session, session, cookie)
 
 
 async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:

@@ -18,7 +18,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import and_, func, select, update
+from sqlalchemy import and_, bindparam, func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
@@ -28,7 +28,9 @@ from app.sim.shelf import DEFAULT_SHELF_SIZE
 
 __all__ = [
     "SNAPSHOT_EVERY",
+    "STAMP_COLUMNS",
     "bench_config",
+    "bench_stamp",
     "chain_hash_at",
     "claim_next_sequence",
     "count_events",
@@ -78,6 +80,32 @@ def next_chain_hash(prev: str, action: str, params_json: str) -> str:
 
 def get_bench(session: Session, bench_id: int) -> BenchRecord | None:
     return session.get(BenchRecord, bench_id)
+
+
+#: The bench row's columns that everything shown of a bench depends on besides its events:
+#: ``last_sequence`` (advanced by every event, in the event's transaction) and the row's own
+#: fields (a reused id or a renamed bench changes them). Equal stamps, equal views.
+STAMP_COLUMNS = (
+    BenchRecord.id,
+    BenchRecord.last_sequence,
+    BenchRecord.name,
+    BenchRecord.latitude_deg,
+    BenchRecord.seed,
+    BenchRecord.readout_device,
+    BenchRecord.earth_preset,
+    BenchRecord.site_id,
+    BenchRecord.simulation_version,
+    BenchRecord.created_at,
+    BenchRecord.created_by,
+)
+_STAMP_LOOKUP = select(*STAMP_COLUMNS).where(BenchRecord.id == bindparam("bench_id"))
+
+
+def bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
+    """The bench row's :data:`STAMP_COLUMNS` (None if no such bench): one Core statement on the
+    primary key, compiled once, no ORM identity map; what a cache hit checks."""
+    row = session.connection().execute(_STAMP_LOOKUP, {"bench_id": bench_id}).one_or_none()
+    return tuple(row) if row is not None else None
 
 
 def list_benches(session: Session) -> list[BenchRecord]:

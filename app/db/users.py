@@ -273,21 +273,29 @@ def create_session(session: Session, *, user: User, lifetime_s: int) -> IssuedSe
     return IssuedSession(cookie_value=cookie_value, record=record)
 
 
+#: The session check of every page request: one statement, built once (so SQLAlchemy derives
+#: its cache key once, not on every request), on the unique ``token_hash`` index, joined to the
+#: user.
+_SESSION_LOOKUP = (
+    select(WebSession)
+    .join(User, WebSession.user_id == User.id)
+    .options(contains_eager(WebSession.user))
+    .where(
+        WebSession.token_hash == bindparam("token_hash"),
+        WebSession.revoked_at.is_(None),
+        WebSession.expires_at > bindparam("now"),
+        User.is_active.is_(True),
+    )
+)
+
+
 def resolve_session(session: Session, cookie_value: str) -> WebSession | None:
     """The live browser session for a cookie, with its user loaded, or None.
 
     One query on the unique ``token_hash`` index, joined to the user (no lazy load).
     """
     return session.execute(
-        select(WebSession)
-        .join(User, WebSession.user_id == User.id)
-        .options(contains_eager(WebSession.user))
-        .where(
-            WebSession.token_hash == hash_token(cookie_value),
-            WebSession.revoked_at.is_(None),
-            WebSession.expires_at > utcnow(),
-            User.is_active.is_(True),
-        )
+        _SESSION_LOOKUP, {"token_hash": hash_token(cookie_value), "now": utcnow()}
     ).scalar_one_or_none()
 
 

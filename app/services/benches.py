@@ -42,6 +42,7 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
+from app.services.caching import LRU
 from app.services.errors import Conflict, Forbidden, Invalid, NotAllowedNow, NotFound, Stale
 from app.sim import (
     ACTIONS,
@@ -56,9 +57,14 @@ from app.sim import (
 
 __all__ = [
     "AppliedAction",
+    "BenchStamp",
     "LoadedBench",
+    "PublicView",
     "act",
     "bench_public",
+    "bench_stamp",
+    "cached_public_view",
+    "clear_caches",
     "create_bench",
     "draw_seed",
     "event_public",
@@ -67,6 +73,8 @@ __all__ = [
     "list_summaries",
     "load",
     "may_see_seed",
+    "public_view",
+    "stamp_of",
     "state_cache",
     "summary",
     "truth",
@@ -277,11 +285,84 @@ def may_see_seed(role: Role | None) -> bool:
     return role is not None and role.at_least(Role.supervisor)
 
 
+#: What a bench's stored row says about everything shown of it (``app.db.benches.STAMP_COLUMNS``:
+#: its ``last_sequence``, which every event advances in the event's own transaction, and the
+#: row's fields). Equal stamps mean an equal history, so equal views.
+BenchStamp = tuple[Any, ...]
+
+
+def bench_stamp(session: Session, bench_id: int) -> BenchStamp:
+    """The bench's stamp as stored now: one indexed Core query, and the read ends.
+
+    What every cache hit of the read paths checks first, so no reader is ever answered from a
+    view older than the database's (another process may have stored an event meanwhile).
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    """
+    stamp = store.bench_stamp(session, bench_id)
+    end_read(session)
+    if stamp is None:
+        raise NotFound(f"no bench with id {bench_id}")
+    return stamp
+
+
+def stamp_of(record: BenchRecord) -> BenchStamp:
+    """The stamp of a loaded bench record (what a view computed from it is stored under)."""
+    return tuple(getattr(record, column.key) for column in store.STAMP_COLUMNS)
+
+
+@dataclass(frozen=True)
+class PublicView:
+    """A bench's public view as computed at one stamp, with its JSON (the API's answer)."""
+
+    stamp: BenchStamp
+    public: BenchPublic
+    json: bytes
+
+
+#: (stamp, with the seed) → the public view computed at it. Keyed on the stamp, so never stale:
+#: a newer event (from any process) changes the stamp and the old entry is not asked for again.
+_public_views: LRU[tuple[BenchStamp, bool], PublicView] = LRU(_CACHE_SIZE)
+
+
+def cached_public_view(stamp: BenchStamp, *, with_seed: bool = False) -> PublicView | None:
+    """The public view computed at exactly ``stamp``, if this process has it (no database);
+    ``with_seed`` as for :func:`bench_public` (a technician's and a supervisor's views are
+    kept apart: the seed is never in a technician's)."""
+    return _public_views.get((stamp, with_seed))
+
+
+def public_view(session: Session, record: BenchRecord, *, with_seed: bool = False) -> PublicView:
+    """The public view of ``record`` (from the cache when computed at its stamp already)."""
+    stamp = stamp_of(record)
+    cached = _public_views.get((stamp, with_seed))
+    if cached is not None:
+        end_read(session)
+        return cached
+    public = _bench_public(session, record, with_seed=with_seed)
+    view = PublicView(stamp=stamp, public=public, json=public.model_dump_json().encode())
+    _public_views.put((stamp, with_seed), view)
+    return view
+
+
+def clear_caches() -> None:
+    """Forget every cached state and view (as a new process would start)."""
+    state_cache.clear()
+    _public_views.clear()
+
+
 def bench_public(session: Session, record: BenchRecord, *, with_seed: bool = False) -> BenchPublic:
     """What a technician can see on a bench (never the hidden truth).
 
     ``with_seed`` (a supervisor's or admin's view, :func:`may_see_seed`) adds the seed.
     """
+    return public_view(session, record, with_seed=with_seed).public
+
+
+def _bench_public(session: Session, record: BenchRecord, *, with_seed: bool) -> BenchPublic:
     platforms = [
         PlatformPublic(id=p.id, model=p.model, serial=p.serial)
         for p in store.list_platforms(session, record.id)

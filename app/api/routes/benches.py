@@ -5,12 +5,14 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Depends, Query, status
+from fastapi import APIRouter, Body, Depends, Query, Response, status
+from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.csvout import csv_response
 from app.db.models import Role
 from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, require_api_role
+from app.deps import ApiUser, SessionDep, on_loop_if_local, require_api_role
 from app.schemas.bench_actions import BenchActionRequest, to_call
 from app.schemas.benches import (
     ActionOut,
@@ -84,9 +86,20 @@ def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
     response_model=BenchPublic,
     summary="What a technician can see on a bench (never the hidden truth)",
 )
-def get_bench(bench_id: int, user: ApiUser, session: SessionDep) -> BenchPublic:
-    record = svc.get_bench(session, bench_id)
-    return svc.bench_public(session, record, with_seed=svc.may_see_seed(user.role))
+async def get_bench(bench_id: int, user: ApiUser, session: SessionDep) -> Response:
+    # One indexed query for the bench's stored stamp (on the loop for SQLite, as the token
+    # check); the view computed at that stamp (with the seed only for a supervisor or admin)
+    # is answered as it is, else computed in a thread.
+    with_seed = svc.may_see_seed(user.role)
+    stamp = await on_loop_if_local(session, svc.bench_stamp, session, bench_id)
+    view = svc.cached_public_view(stamp, with_seed=with_seed)
+    if view is None:
+        view = await run_in_threadpool(_public_view, session, bench_id, with_seed)
+    return Response(view.json, media_type="application/json")
+
+
+def _public_view(session: Session, bench_id: int, with_seed: bool) -> svc.PublicView:
+    return svc.public_view(session, svc.get_bench(session, bench_id), with_seed=with_seed)
 
 
 @router.get(

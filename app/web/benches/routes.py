@@ -18,13 +18,14 @@ from collections.abc import Mapping
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Form, HTTPException, Request
-from fastapi.responses import RedirectResponse, Response
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from pydantic import ValidationError
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.csvout import csv_response
 from app.db.models import Role, User
-from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.deps import PageUser, SessionDep, csrf_guard, on_loop_if_local, require_page_role
 from app.errors import status_for
 from app.physics.defaults import MAX_LATITUDE_DEG
 from app.physics.earth import PRESETS
@@ -35,6 +36,7 @@ from app.services import benches as svc
 from app.services import sites as site_service
 from app.services.errors import DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS, READOUT_LABELS
+from app.web.benches import page_cache
 from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
 from app.web.benches.drawing import table_drawing
 from app.web.benches.formatting import format_hms, key_readings
@@ -108,19 +110,40 @@ def _bench_context(
 
 
 @router.get("/benches/{bench_id}")
-def bench_page(
+async def bench_page(
     request: Request,
     bench_id: int,
     user: PageUser,
     session: SessionDep,
     run: int | None = None,
 ) -> Response:
-    return render(
-        request,
-        "benches/bench.html",
-        _bench_context(request, session, bench_id, user, chart_sequence=run),
-        hx_block="content",
-    )
+    # The bench's stored stamp first (one indexed query; on the loop for SQLite, as the session
+    # check), then the render made at that stamp for this viewer, else a new one in a thread.
+    stamp = await on_loop_if_local(session, svc.bench_stamp, session, bench_id)
+    html = page_cache.pages.get(page_cache.page_key(stamp, user, request, "page", run))
+    if html is None:
+        html = await run_in_threadpool(_render_bench_page, request, session, bench_id, user, run)
+    response = HTMLResponse(page_cache.with_csrf(html, request))
+    response.headers["Vary"] = "HX-Request"
+    return response
+
+
+def _render_bench_page(
+    request: Request, session: Session, bench_id: int, user: User, run: int | None
+) -> str:
+    """Render the bench page with the CSRF placeholder and keep it under the stamp it was
+    computed at (which may be newer than the one checked before)."""
+    context = _bench_context(request, session, bench_id, user, chart_sequence=run)
+    token = getattr(request.state, "csrf_token", None)
+    request.state.csrf_token = page_cache.CSRF_PLACEHOLDER
+    try:
+        response = render(request, "benches/bench.html", context, hx_block="content")
+    finally:
+        request.state.csrf_token = token
+    html = bytes(response.body).decode()
+    key = page_cache.page_key(svc.stamp_of(context["record"]), user, request, "page", run)
+    page_cache.pages.put(key, html)
+    return html
 
 
 @router.get("/benches/{bench_id}/strip-chart")

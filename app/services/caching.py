@@ -1,0 +1,52 @@
+"""A bounded, thread-safe least-recently-used map: the per-process caches of what the bench
+read paths computed (``app/services/bench_views.py``, the bench page's renders).
+
+A cache here never decides on its own that an entry is still right: every key carries the
+stored state it was computed from (a bench's :func:`~app.services.bench_views.bench_stamp`,
+read from the database on every request), so another process's write changes the key and the
+old entry is simply never asked for again; it ages out. Memory is bounded by ``size``.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from collections.abc import Hashable
+from typing import Generic, TypeVar
+
+__all__ = ["LRU"]
+
+_K = TypeVar("_K", bound=Hashable)
+_V = TypeVar("_V")
+
+
+class LRU(Generic[_K, _V]):
+    """At most ``size`` entries; the least recently used one goes first."""
+
+    def __init__(self, size: int) -> None:
+        if size < 1:
+            raise ValueError("size must be at least 1")
+        self._size = size
+        self._data: OrderedDict[_K, _V] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: _K) -> _V | None:
+        with self._lock:
+            value = self._data.get(key)
+            if value is not None:
+                self._data.move_to_end(key)
+            return value
+
+    def put(self, key: _K, value: _V) -> None:
+        with self._lock:
+            self._data[key] = value
+            self._data.move_to_end(key)
+            while len(self._data) > self._size:
+                self._data.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+
+    def __len__(self) -> int:
+        return len(self._data)

@@ -1,0 +1,63 @@
+"""The bench page's renders, kept per process and keyed on everything the HTML depends on.
+
+A bench page is a function of the bench's stored history (its stamp,
+:func:`app.services.benches.bench_stamp`: ``last_sequence`` and the bench row's fields), the
+viewer (id, name, full name and role: the navigation names them, and a supervisor's page has
+the truth panel a technician's never gets), the query (``run``: which drift run's chart), the
+form of the answer (whole page or the htmx ``content`` block) and the session's CSRF token.
+The token alone differs between two sessions of one user, so the render is made with a
+placeholder in its place and each answer puts its own token in (one ``str.replace``).
+
+Every request reads the bench's stamp from the database first, so a page is never older than
+the stored bench, whichever process stored the newest event: a new event is a new key. A page
+that comes to show anything else must add it to :func:`page_key`.
+"""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Hashable
+from typing import Any
+
+from fastapi import Request
+
+from app.db.models import User
+from app.services.benches import BenchStamp
+from app.services.caching import LRU
+
+__all__ = ["CSRF_PLACEHOLDER", "PAGE_CACHE_SIZE", "page_key", "pages", "with_csrf"]
+
+#: Renders kept (each some tens of kB): a few per bench for the users looking at it now.
+PAGE_CACHE_SIZE = 128
+
+#: Stands for the session's CSRF token in a cached render; random per process, URL-safe (so
+#: Jinja's escaping leaves it as it is), so no content can spell it.
+CSRF_PLACEHOLDER = "csrf-" + secrets.token_urlsafe(24)
+
+#: page key → rendered HTML with :data:`CSRF_PLACEHOLDER` for the token.
+pages: LRU[Hashable, str] = LRU(PAGE_CACHE_SIZE)
+
+
+def wants_block(request: Request) -> bool:
+    """Whether :func:`app.web.templating.render` answers this request with its ``hx_block``."""
+    return bool(request.headers.get("hx-request")) and not request.headers.get("hx-boosted")
+
+
+def page_key(stamp: BenchStamp, user: User, request: Request, *extra: Any) -> tuple[Hashable, ...]:
+    """The key of one render: the bench's stamp, the viewer, the form of the answer and
+    ``extra`` (the route's name and query values)."""
+    return (
+        stamp,
+        user.id,
+        user.username,
+        user.full_name,
+        user.role,
+        wants_block(request),
+        *extra,
+    )
+
+
+def with_csrf(html: str, request: Request) -> str:
+    """The cached render with this session's CSRF token in place of the placeholder."""
+    token = getattr(request.state, "csrf_token", None) or ""
+    return html.replace(CSRF_PLACEHOLDER, token)
