@@ -23,6 +23,7 @@ from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
+from app.db.lookups import Lookup
 from app.sim import BenchConfig
 from app.sim.shelf import DEFAULT_SHELF_SIZE
 
@@ -98,14 +99,13 @@ STAMP_COLUMNS = (
     BenchRecord.created_at,
     BenchRecord.created_by,
 )
-_STAMP_LOOKUP = select(*STAMP_COLUMNS).where(BenchRecord.id == bindparam("bench_id"))
+_STAMP_CHECK = Lookup(select(*STAMP_COLUMNS).where(BenchRecord.id == bindparam("bench_id")))
 
 
 def bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
     """The bench row's :data:`STAMP_COLUMNS` (None if no such bench): one Core statement on the
-    primary key, compiled once, no ORM identity map; what a cache hit checks."""
-    row = session.connection().execute(_STAMP_LOOKUP, {"bench_id": bench_id}).one_or_none()
-    return tuple(row) if row is not None else None
+    primary key, at the driver's cost (``app/db/lookups.py``); what a cache hit checks."""
+    return _STAMP_CHECK.one_or_none(session, {"bench_id": bench_id})
 
 
 def list_benches(session: Session) -> list[BenchRecord]:

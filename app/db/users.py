@@ -15,6 +15,7 @@ from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_audit
 from app.db.base import utcnow
+from app.db.lookups import Lookup
 from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
 from app.security import hash_token, new_token
 
@@ -226,16 +227,16 @@ _TOKEN_LOOKUP = (
 )
 
 
+#: Run at the driver's cost, outside any transaction (``app/db/lookups.py``).
+_TOKEN_CHECK = Lookup(_TOKEN_LOOKUP)
+
+
 def resolve_token(session: Session, token: str) -> Principal | None:
     """The active user for a bearer token, or None (unknown, revoked, expired, inactive).
 
     Checked against the database on every request, so a revoked token is refused at once.
     """
-    row = (
-        session.connection()
-        .execute(_TOKEN_LOOKUP, {"token_hash": hash_token(token), "now": utcnow()})
-        .one_or_none()
-    )
+    row = _TOKEN_CHECK.one_or_none(session, {"token_hash": hash_token(token), "now": utcnow()})
     return Principal(*row) if row is not None else None
 
 

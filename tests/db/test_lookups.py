@@ -1,0 +1,143 @@
+"""The driver-level lookups (``app/db/lookups.py``) answer what the ordinary statements answer.
+
+They run on a pooled DBAPI connection outside any transaction, with the SQL and the type
+conversions SQLAlchemy compiled once, so each is compared here with the same statement run the
+ordinary way (inside a session's transaction) on committed rows, on both databases: the token
+check (expiry compared through ``UTCDateTime``, the role read back as a ``Role``), revocation
+seen at once, and a bench's stamp. On PostgreSQL the connection goes back to the pool with
+transactions on again.
+"""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Iterator
+from datetime import timedelta
+
+import pytest
+from sqlalchemy import Engine, create_engine, delete, text
+from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.pool import StaticPool
+
+from app.db.base import utcnow
+from app.db.bench_models import BenchRecord
+from app.db.benches import bench_stamp
+from app.db.models import ApiToken, Role, User
+from app.db.users import create_token, resolve_token
+from app.schemas.benches import BenchCreate
+from app.services import accounts
+from app.services import benches as svc
+from tests.conftest import PASSWORD
+
+
+@pytest.fixture
+def factory(engine: Engine) -> sessionmaker[Session]:
+    return sessionmaker(bind=engine, expire_on_commit=False)
+
+
+@pytest.fixture
+def user(factory: sessionmaker[Session]) -> Iterator[User]:
+    with factory() as session:
+        record = accounts.add_user(
+            session,
+            username=f"look-{secrets.token_hex(4)}",
+            password=PASSWORD,
+            role=Role.supervisor,
+            full_name="Lookup Tester",
+        )
+    yield record
+    with factory() as session:
+        session.execute(delete(ApiToken).where(ApiToken.user_id == record.id))
+        session.execute(delete(User).where(User.id == record.id))
+        session.commit()
+
+
+def _token(factory: sessionmaker[Session], user: User, **kwargs: object) -> str:
+    with factory() as session:
+        issued = create_token(session, user=user, label="lookup", **kwargs)  # type: ignore[arg-type]
+        session.commit()
+    return issued.token
+
+
+def _both(factory: sessionmaker[Session], token: str) -> tuple[object, object]:
+    """(the driver-level answer, the ordinary statement's answer inside a transaction)."""
+    with factory() as idle:
+        fast = resolve_token(idle, token)
+        assert not idle.in_transaction()  # it ran outside the session
+    with factory() as session:
+        session.connection()  # a transaction is open: the lookup runs inside it
+        ordinary = resolve_token(session, token)
+        assert session.in_transaction()
+        session.rollback()
+    return fast, ordinary
+
+
+def test_token_lookup_equals_the_ordinary_statement(
+    factory: sessionmaker[Session], user: User
+) -> None:
+    token = _token(factory, user)
+    fast, ordinary = _both(factory, token)
+    assert fast == ordinary
+    assert fast is not None
+    assert fast.role is Role.supervisor  # type: ignore[attr-defined]
+    assert fast.full_name == "Lookup Tester"  # type: ignore[attr-defined]
+    assert fast.created_at.tzinfo is not None  # type: ignore[attr-defined]
+    assert _both(factory, "svl_not-a-token") == (None, None)
+
+
+def test_token_expiry_is_compared_as_a_time(factory: sessionmaker[Session], user: User) -> None:
+    live = _token(factory, user, expires_at=utcnow() + timedelta(minutes=5))
+    gone = _token(factory, user, expires_at=utcnow() - timedelta(minutes=5))
+    assert _both(factory, live)[0] is not None
+    assert _both(factory, gone) == (None, None)
+
+
+def test_revoked_token_is_refused_at_once(factory: sessionmaker[Session], user: User) -> None:
+    token = _token(factory, user)
+    assert _both(factory, token)[0] is not None
+    with factory() as session:
+        session.execute(
+            text("UPDATE api_tokens SET revoked_at = :now WHERE user_id = :uid"),
+            {"now": utcnow(), "uid": user.id},
+        )
+        session.commit()
+    assert _both(factory, token) == (None, None)
+
+
+def test_bench_stamp_equals_the_record(factory: sessionmaker[Session]) -> None:
+    with factory() as session:
+        record = svc.create_bench(
+            session, BenchCreate(name="stamped", latitude_deg=-33.5, seed=4), actor="t"
+        )
+    try:
+        with factory() as session:
+            fast = bench_stamp(session, record.id)
+            assert not session.in_transaction()
+            assert fast == svc.stamp_of(svc.get_bench(session, record.id))
+            assert bench_stamp(session, record.id + 10_000) is None
+    finally:
+        with factory() as session:
+            session.execute(delete(BenchRecord).where(BenchRecord.id == record.id))
+            session.commit()
+
+
+def test_the_connection_returns_with_transactions_on(engine: Engine, user: User) -> None:
+    # one connection only, so the next user is the lookup's own connection
+    single = create_engine(engine.url, poolclass=StaticPool)
+    try:
+        factory = sessionmaker(bind=single, expire_on_commit=False)
+        token = _token(factory, user)
+        with factory() as session:
+            assert resolve_token(session, token) is not None
+        with factory() as session:
+            session.execute(
+                text("UPDATE users SET full_name = 'changed' WHERE id = :id"), {"id": user.id}
+            )
+            session.rollback()  # undone: the statement ran inside a transaction
+        with factory() as session:
+            name = session.execute(
+                text("SELECT full_name FROM users WHERE id = :id"), {"id": user.id}
+            ).scalar_one()
+        assert name == "Lookup Tester"
+    finally:
+        single.dispose()
