@@ -102,9 +102,7 @@ class Lookup:
         if results is None:
             results = tuple(
                 column.type.dialect_impl(dialect).result_processor(dialect, entry[1])
-                for column, entry in zip(
-                    self._statement.selected_columns, description, strict=True
-                )
+                for column, entry in zip(self._statement.selected_columns, description, strict=True)
             )
             with self._lock:
                 self._results[dialect.name] = results
