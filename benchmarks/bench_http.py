@@ -20,6 +20,11 @@ p99 ≤ 100 ms, the action p99 ≤ 50 ms at 4 connections, and no errors (non-2x
 socket errors, timeouts) anywhere; each is printed PASS or MISS, followed by the server's log
 lines mentioning "database is locked" or "QueuePool limit". Every process the benchmark starts
 is stopped when it ends, also on Ctrl-C.
+
+The last column, ``cpu µs``, is the server process's CPU time per answered request during the
+measured run (Linux, from ``/proc``; the PostgreSQL server's own work is not in it). On a busy
+machine throughput and latency move with whatever else runs, the echo's too; the CPU per
+request moves much less, so compare it with the echo's to see what a request costs the app.
 """
 
 from __future__ import annotations
@@ -125,6 +130,8 @@ class Figure:
     socket_errors: int
     baseline: str = ""
     ratio: float | None = None
+    cpu_us: float | None = None
+    """The server process's CPU time per answered request (Linux), None where unknown."""
 
     @property
     def rps(self) -> float:
@@ -133,6 +140,15 @@ class Figure:
     @property
     def errors(self) -> int:
         return self.non_2xx + self.socket_errors
+
+
+def _cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of process ``pid`` so far (from /proc), None elsewhere."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _wrk(target: Target, duration_s: float, workdir: Path, timeout_s: float) -> Figure:
@@ -149,9 +165,11 @@ def _wrk(target: Target, duration_s: float, workdir: Path, timeout_s: float) -> 
         str(script),
         target.server.url + target.path,
     ]
+    cpu_before = _cpu_s(target.server.process.pid)
     result = subprocess.run(
         command, capture_output=True, text=True, timeout=duration_s + timeout_s + 60, check=False
     )
+    cpu_after = _cpu_s(target.server.process.pid)
     line = next((x for x in result.stdout.splitlines() if x.startswith("WRKJSON ")), None)
     if result.returncode != 0 or line is None:
         raise RuntimeError(f"wrk failed ({result.returncode}):\n{result.stdout}{result.stderr}")
@@ -168,6 +186,11 @@ def _wrk(target: Target, duration_s: float, workdir: Path, timeout_s: float) -> 
         max_ms=raw["max_us"] / 1e3,
         non_2xx=raw["status"],
         socket_errors=raw["connect"] + raw["read"] + raw["write"] + raw["timeout"],
+        cpu_us=(
+            (cpu_after - cpu_before) / raw["requests"] * 1e6
+            if cpu_before is not None and cpu_after is not None and raw["requests"]
+            else None
+        ),
     )
 
 
@@ -428,15 +451,16 @@ def report(results: dict[str, Any]) -> str:
     """The figures as a plain-text table, the goals PASS/MISS, and the lock lines."""
     out = [
         f"{'target':<24}{'conns':>6}{'req/s':>10}{'× bare':>9}{'p50 ms':>9}{'p99 ms':>9}"
-        f"{'max ms':>9}{'non-2xx':>9}{'sock err':>9}"
+        f"{'max ms':>9}{'non-2xx':>9}{'sock err':>9}{'cpu µs':>9}"
     ]
     for server, rows in results["figures"].items():
         out.append(f"-- {server}")
         for f in rows:
             ratio = f"{f.ratio:.3f}" if f.ratio is not None else "-"
+            cpu = f"{f.cpu_us:.0f}" if f.cpu_us is not None else "-"
             out.append(
                 f"{f.label:<24}{f.connections:>6}{f.rps:>10.1f}{ratio:>9}{f.p50_ms:>9.1f}"
-                f"{f.p99_ms:>9.1f}{f.max_ms:>9.1f}{f.non_2xx:>9}{f.socket_errors:>9}"
+                f"{f.p99_ms:>9.1f}{f.max_ms:>9.1f}{f.non_2xx:>9}{f.socket_errors:>9}{cpu:>9}"
             )
     out.append("")
     out.append("Goals (issue 7 §1):")
