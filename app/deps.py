@@ -17,8 +17,8 @@ from starlette.concurrency import run_in_threadpool
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
-from app.db.session import begin_lookup, end_read
-from app.db.users import Principal, resolve_session, resolve_token
+from app.db.session import end_read
+from app.db.users import Principal, check_session, resolve_token
 from app.security import constant_time_equal
 
 __all__ = [
@@ -131,8 +131,7 @@ def _token_user(session: Session, token: str) -> Principal | None:
 
 
 def _live_session(session: Session, cookie: str) -> WebSession | None:
-    begin_lookup(session)  # autocommit on PostgreSQL: one round trip, no BEGIN/COMMIT
-    record = resolve_session(session, cookie)
+    record = check_session(session, cookie)
     end_read(session)  # never hold the database while the page computes
     return record
 

@@ -37,7 +37,6 @@ __all__ = [
     "POOL_TIMEOUT_S",
     "SQLITE_BUSY_TIMEOUT_S",
     "WORKER_THREADS",
-    "begin_lookup",
     "end_read",
     "is_database_busy",
     "make_engine",
@@ -118,22 +117,6 @@ def _configure_sqlite(engine: Engine) -> None:
 
 def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(bind=engine, expire_on_commit=False)
-
-
-def begin_lookup(session: Session) -> None:
-    """Prepare ``session`` for a lookup of single statements that need no snapshot together
-    (a token or session check, a bench's stamp), before it touches the database.
-
-    On PostgreSQL the connection runs them in autocommit: one network round trip each instead
-    of ``BEGIN``, the statement and ``COMMIT`` (each statement is atomic by itself, and
-    ``READ COMMITTED`` gives each one its own snapshot anyway). SQLite needs nothing: its
-    ``BEGIN``/``COMMIT`` are local calls. The connection is reset when :func:`end_read` hands it
-    back, so the request's next transaction is an ordinary one.
-    """
-    if session.in_transaction():
-        return
-    if session.get_bind().dialect.name == "postgresql":
-        session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
 
 
 def end_read(session: Session) -> None:

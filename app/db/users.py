@@ -23,6 +23,7 @@ __all__ = [
     "USERNAME_PATTERN",
     "Identity",
     "Principal",
+    "check_session",
     "count_users",
     "create_session",
     "create_token",
@@ -298,6 +299,63 @@ def resolve_session(session: Session, cookie_value: str) -> WebSession | None:
     return session.execute(
         _SESSION_LOOKUP, {"token_hash": hash_token(cookie_value), "now": utcnow()}
     ).scalar_one_or_none()
+
+
+#: The page session check, at the driver's cost (``app/db/lookups.py``): the same conditions as
+#: :data:`_SESSION_LOOKUP`, the columns a page request uses (never the password hash).
+_SESSION_CHECK = Lookup(
+    select(
+        WebSession.id,
+        WebSession.csrf_token,
+        WebSession.created_at,
+        WebSession.expires_at,
+        User.id,
+        User.username,
+        User.full_name,
+        User.role,
+        User.created_at,
+    )
+    .join(User, WebSession.user_id == User.id)
+    .where(
+        WebSession.token_hash == bindparam("token_hash"),
+        WebSession.revoked_at.is_(None),
+        WebSession.expires_at > bindparam("now"),
+        User.is_active.is_(True),
+    )
+)
+
+
+def check_session(session: Session, cookie_value: str) -> WebSession | None:
+    """The live browser session for a cookie with its user, as copies that belong to no
+    session (a page request reads them and changes nothing), or None.
+
+    One lookup on the unique ``token_hash`` index at the driver's cost, every request, so a
+    revoked session or a deactivated user is refused at once. Use :func:`resolve_session` for
+    a session to change (logout, login).
+    """
+    row = _SESSION_CHECK.one_or_none(
+        session, {"token_hash": hash_token(cookie_value), "now": utcnow()}
+    )
+    if row is None:
+        return None
+    (sid, csrf, created, expires, uid, username, full_name, role, user_created) = row
+    user = User(
+        id=uid,
+        username=username,
+        full_name=full_name,
+        role=role,
+        is_active=True,
+        created_at=user_created,
+    )
+    return WebSession(
+        id=sid,
+        user_id=uid,
+        csrf_token=csrf,
+        created_at=created,
+        expires_at=expires,
+        revoked_at=None,
+        user=user,
+    )
 
 
 def revoke_session(session: Session, record: WebSession) -> None:

@@ -23,7 +23,7 @@ from app.db.base import utcnow
 from app.db.bench_models import BenchRecord
 from app.db.benches import bench_stamp
 from app.db.models import ApiToken, Role, User
-from app.db.users import create_token, resolve_token
+from app.db.users import check_session, create_session, resolve_session, resolve_token
 from app.schemas.benches import BenchCreate
 from app.services import accounts
 from app.services import benches as svc
@@ -53,6 +53,8 @@ def user(factory: sessionmaker[Session]) -> Iterator[User]:
 
 
 def _token(factory: sessionmaker[Session], user: User, **kwargs: object) -> str:
+    from app.db.users import create_token
+
     with factory() as session:
         issued = create_token(session, user=user, label="lookup", **kwargs)  # type: ignore[arg-type]
         session.commit()
@@ -141,3 +143,33 @@ def test_the_connection_returns_with_transactions_on(engine: Engine, user: User)
         assert name == "Lookup Tester"
     finally:
         single.dispose()
+
+
+def test_session_check_equals_the_ordinary_statement(
+    factory: sessionmaker[Session], user: User
+) -> None:
+    with factory() as session:
+        cookie = create_session(session, user=user, lifetime_s=600).cookie_value
+        session.commit()
+    with factory() as idle:
+        fast = check_session(idle, cookie)
+        assert not idle.in_transaction()  # it ran outside the session
+    with factory() as session:
+        ordinary = resolve_session(session, cookie)
+        assert fast is not None and ordinary is not None
+        for name in ("id", "user_id", "csrf_token", "created_at", "expires_at", "revoked_at"):
+            assert getattr(fast, name) == getattr(ordinary, name), name
+        for name in ("id", "username", "full_name", "role", "is_active", "created_at"):
+            assert getattr(fast.user, name) == getattr(ordinary.user, name), name
+        assert fast.user.role is Role.supervisor
+        assert fast.user.password_hash is None  # never read for a page request
+        session.execute(
+            text("UPDATE web_sessions SET revoked_at = :now WHERE user_id = :uid"),
+            {"now": utcnow(), "uid": user.id},
+        )
+        session.commit()
+    with factory() as idle:
+        assert check_session(idle, cookie) is None
+    with factory() as session:
+        session.execute(text("DELETE FROM web_sessions WHERE user_id = :uid"), {"uid": user.id})
+        session.commit()
