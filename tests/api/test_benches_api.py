@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy.orm import Session
 
 from app.db.models import User
-from app.services.benches import state_cache
+from app.services.benches import clear_caches
 from app.sim import Bench, BenchConfig
 from tests.conftest import bearer
 
@@ -140,7 +140,7 @@ def test_restart_serves_same_state(
 ) -> None:
     _session_of_actions(client, tech, bench_id)
     before = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
-    state_cache.clear()  # a new process has no cache: the state comes from the events
+    clear_caches()  # a new process has no cache: the state comes from the events
     after = client.get(f"/api/v1/benches/{bench_id}", headers=tech).json()
     assert after == before
 
