@@ -84,21 +84,10 @@ def get_bench(session: Session, bench_id: int) -> BenchRecord | None:
 
 
 #: The bench row's columns that everything shown of a bench depends on besides its events:
-#: ``last_sequence`` (advanced by every event, in the event's transaction) and the row's own
-#: fields (a reused id or a renamed bench changes them). Equal stamps, equal views.
-STAMP_COLUMNS = (
-    BenchRecord.id,
-    BenchRecord.last_sequence,
-    BenchRecord.name,
-    BenchRecord.latitude_deg,
-    BenchRecord.seed,
-    BenchRecord.readout_device,
-    BenchRecord.earth_preset,
-    BenchRecord.site_id,
-    BenchRecord.simulation_version,
-    BenchRecord.created_at,
-    BenchRecord.created_by,
-)
+#: all of them — ``last_sequence`` (advanced by every event, in the event's transaction) and the
+#: row's own fields (a reused id or a renamed bench changes them; a column added later joins by
+#: itself). Equal stamps, equal views.
+STAMP_COLUMNS = tuple(BenchRecord.__table__.columns)
 _STAMP_CHECK = Lookup(select(*STAMP_COLUMNS).where(BenchRecord.id == bindparam("bench_id")))
 
 

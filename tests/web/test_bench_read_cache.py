@@ -72,14 +72,15 @@ def test_api_bench_shows_another_process_event(
     assert first.json()["sequence"] == 0 and first.json()["platform"] is None
     again = client.get(f"/api/v1/benches/{bench_id}", headers=headers)
     assert again.content == first.content  # answered from the cache
+    unit = first.json()["shelf"][0]  # a unit on the bench's shelf
     sequence = _act_elsewhere(
-        db, monkeypatch, bench_id, "mount_platform", model="LN-12", serial="SN-77"
+        db, monkeypatch, bench_id, "mount_platform", model=unit["model"], serial=unit["serial"]
     )
     after = client.get(f"/api/v1/benches/{bench_id}", headers=headers).json()
     assert after["sequence"] == sequence == 1
     assert after["last_action"] == "mount_platform"
-    assert after["platform"] is not None and after["platform"]["serial"] == "SN-77"
-    assert [p["serial"] for p in after["platforms_on_hand"]] == ["SN-77"]
+    assert after["platform"] is not None and after["platform"]["serial"] == unit["serial"]
+    assert [p["serial"] for p in after["platforms_on_hand"]] == [unit["serial"]]
 
 
 def test_api_cached_answer_equals_the_computed_view(
@@ -94,6 +95,21 @@ def test_api_cached_answer_equals_the_computed_view(
     computed = svc.bench_public(db, svc.get_bench(db, bench_id)).model_dump(mode="json")
     assert cached == computed
     assert cached["sequence"] == 1 and cached["last_action"] == "read_compass"
+
+
+def test_api_seed_only_in_a_supervisors_cached_view(
+    client: TestClient, technician: User, supervisor: User, db: Session
+) -> None:
+    bench_id = _bench(db)
+    as_supervisor, as_technician = bearer(db, supervisor), bearer(db, technician)
+    for _ in range(2):  # the second time both come from the cache
+        seen = client.get(f"/api/v1/benches/{bench_id}", headers=as_supervisor).json()
+        assert seen["seed"] == 21
+        hidden = client.get(f"/api/v1/benches/{bench_id}", headers=as_technician).json()
+        assert hidden["seed"] is None
+    assert {k: v for k, v in seen.items() if k != "seed"} == {
+        k: v for k, v in hidden.items() if k != "seed"
+    }
 
 
 def test_api_unknown_bench_is_404(client: TestClient, technician: User, db: Session) -> None:
