@@ -18,17 +18,20 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import and_, func, select, update
+from sqlalchemy import and_, bindparam, func, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_audit, canonical_json
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
+from app.db.lookups import Lookup
 from app.sim import BenchConfig
 from app.sim.shelf import DEFAULT_SHELF_SIZE
 
 __all__ = [
     "SNAPSHOT_EVERY",
+    "STAMP_COLUMNS",
     "bench_config",
+    "bench_stamp",
     "chain_hash_at",
     "claim_next_sequence",
     "count_events",
@@ -78,6 +81,20 @@ def next_chain_hash(prev: str, action: str, params_json: str) -> str:
 
 def get_bench(session: Session, bench_id: int) -> BenchRecord | None:
     return session.get(BenchRecord, bench_id)
+
+
+#: The bench row's columns that everything shown of a bench depends on besides its events:
+#: all of them — ``last_sequence`` (advanced by every event, in the event's transaction) and the
+#: row's own fields (a reused id or a renamed bench changes them; a column added later joins by
+#: itself). Equal stamps, equal views.
+STAMP_COLUMNS = tuple(BenchRecord.__table__.columns)
+_STAMP_CHECK = Lookup(select(*STAMP_COLUMNS).where(BenchRecord.id == bindparam("bench_id")))
+
+
+def bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
+    """The bench row's :data:`STAMP_COLUMNS` (None if no such bench): one Core statement on the
+    primary key, at the driver's cost (``app/db/lookups.py``); what a cache hit checks."""
+    return _STAMP_CHECK.one_or_none(session, {"bench_id": bench_id})
 
 
 def list_benches(session: Session) -> list[BenchRecord]:

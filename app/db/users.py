@@ -15,6 +15,7 @@ from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_audit
 from app.db.base import utcnow
+from app.db.lookups import Lookup
 from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
 from app.security import hash_token, new_token
 
@@ -22,6 +23,7 @@ __all__ = [
     "USERNAME_PATTERN",
     "Identity",
     "Principal",
+    "check_session",
     "count_users",
     "create_session",
     "create_token",
@@ -226,16 +228,16 @@ _TOKEN_LOOKUP = (
 )
 
 
+#: Run at the driver's cost, outside any transaction (``app/db/lookups.py``).
+_TOKEN_CHECK = Lookup(_TOKEN_LOOKUP)
+
+
 def resolve_token(session: Session, token: str) -> Principal | None:
     """The active user for a bearer token, or None (unknown, revoked, expired, inactive).
 
     Checked against the database on every request, so a revoked token is refused at once.
     """
-    row = (
-        session.connection()
-        .execute(_TOKEN_LOOKUP, {"token_hash": hash_token(token), "now": utcnow()})
-        .one_or_none()
-    )
+    row = _TOKEN_CHECK.one_or_none(session, {"token_hash": hash_token(token), "now": utcnow()})
     return Principal(*row) if row is not None else None
 
 
@@ -273,22 +275,87 @@ def create_session(session: Session, *, user: User, lifetime_s: int) -> IssuedSe
     return IssuedSession(cookie_value=cookie_value, record=record)
 
 
+#: The session check of every page request: one statement, built once (so SQLAlchemy derives
+#: its cache key once, not on every request), on the unique ``token_hash`` index, joined to the
+#: user.
+_SESSION_LOOKUP = (
+    select(WebSession)
+    .join(User, WebSession.user_id == User.id)
+    .options(contains_eager(WebSession.user))
+    .where(
+        WebSession.token_hash == bindparam("token_hash"),
+        WebSession.revoked_at.is_(None),
+        WebSession.expires_at > bindparam("now"),
+        User.is_active.is_(True),
+    )
+)
+
+
 def resolve_session(session: Session, cookie_value: str) -> WebSession | None:
     """The live browser session for a cookie, with its user loaded, or None.
 
     One query on the unique ``token_hash`` index, joined to the user (no lazy load).
     """
     return session.execute(
-        select(WebSession)
-        .join(User, WebSession.user_id == User.id)
-        .options(contains_eager(WebSession.user))
-        .where(
-            WebSession.token_hash == hash_token(cookie_value),
-            WebSession.revoked_at.is_(None),
-            WebSession.expires_at > utcnow(),
-            User.is_active.is_(True),
-        )
+        _SESSION_LOOKUP, {"token_hash": hash_token(cookie_value), "now": utcnow()}
     ).scalar_one_or_none()
+
+
+#: The page session check, at the driver's cost (``app/db/lookups.py``): the same conditions as
+#: :data:`_SESSION_LOOKUP`, the columns a page request uses (never the password hash).
+_SESSION_CHECK = Lookup(
+    select(
+        WebSession.id,
+        WebSession.csrf_token,
+        WebSession.created_at,
+        WebSession.expires_at,
+        User.id,
+        User.username,
+        User.full_name,
+        User.role,
+        User.created_at,
+    )
+    .join(User, WebSession.user_id == User.id)
+    .where(
+        WebSession.token_hash == bindparam("token_hash"),
+        WebSession.revoked_at.is_(None),
+        WebSession.expires_at > bindparam("now"),
+        User.is_active.is_(True),
+    )
+)
+
+
+def check_session(session: Session, cookie_value: str) -> WebSession | None:
+    """The live browser session for a cookie with its user, as copies that belong to no
+    session (a page request reads them and changes nothing), or None.
+
+    One lookup on the unique ``token_hash`` index at the driver's cost, every request, so a
+    revoked session or a deactivated user is refused at once. Use :func:`resolve_session` for
+    a session to change (logout, login).
+    """
+    row = _SESSION_CHECK.one_or_none(
+        session, {"token_hash": hash_token(cookie_value), "now": utcnow()}
+    )
+    if row is None:
+        return None
+    (sid, csrf, created, expires, uid, username, full_name, role, user_created) = row
+    user = User(
+        id=uid,
+        username=username,
+        full_name=full_name,
+        role=role,
+        is_active=True,
+        created_at=user_created,
+    )
+    return WebSession(
+        id=sid,
+        user_id=uid,
+        csrf_token=csrf,
+        created_at=created,
+        expires_at=expires,
+        revoked_at=None,
+        user=user,
+    )
 
 
 def revoke_session(session: Session, record: WebSession) -> None:
