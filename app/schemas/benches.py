@@ -40,10 +40,12 @@ MAX_SEED = 2**63 - 1
 
 class BenchCreate(RequestModel):
     name: str = Field(min_length=1, max_length=200)
-    latitude_deg: float = Field(
+    latitude_deg: float | None = Field(
+        default=None,
         ge=-MAX_LATITUDE_DEG,
         le=MAX_LATITUDE_DEG,
-        description=f"set latitude; beyond ±{MAX_LATITUDE_DEG:g}° sec φ diverges",
+        description=f"set latitude; beyond ±{MAX_LATITUDE_DEG:g}° sec φ diverges; optional with a "
+        "site_id (the site's latitude is used)",
     )
     seed: int | None = Field(
         default=None,

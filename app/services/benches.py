@@ -34,6 +34,7 @@ from app.db import sites as site_store
 from app.db.bench_models import BenchEvent, BenchRecord
 from app.db.models import Role
 from app.db.session import end_read, writing
+from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.benches import (
     MAX_SEED,
     BenchCreate,
@@ -440,12 +441,22 @@ def create_bench(
             "seed: only a supervisor or admin may choose a bench's seed; leave it out and "
             "the server draws one"
         )
-    if body.site_id is not None and site_store.get_site(session, body.site_id) is None:
+    site = site_store.get_site(session, body.site_id) if body.site_id is not None else None
+    if body.site_id is not None and site is None:
         raise Invalid(f"site_id: no site with id {body.site_id}", field="site_id")
+    latitude_deg = body.latitude_deg
+    if latitude_deg is None:
+        if site is None:
+            raise Invalid(
+                f"latitude_deg: give the latitude in degrees within ±{MAX_LATITUDE_DEG:g} "
+                "(north positive), or a site_id whose latitude is used",
+                field="latitude_deg",
+            )
+        latitude_deg = site.latitude_deg
     seed = body.seed if body.seed is not None else draw_seed()
     record = BenchRecord(
         name=body.name,
-        latitude_deg=body.latitude_deg,
+        latitude_deg=latitude_deg,
         seed=seed,
         readout_device=body.readout_device,
         earth_preset=body.earth_preset,
@@ -461,7 +472,7 @@ def create_bench(
         created = store.insert_bench(
             session,
             name=body.name,
-            latitude_deg=body.latitude_deg,
+            latitude_deg=latitude_deg,
             seed=seed,
             readout_device=body.readout_device,
             earth_preset=body.earth_preset,

@@ -47,3 +47,28 @@ def test_site_errors(client: TestClient, db: Session, technician: User, supervis
         "/api/v1/sites", json={**SITE, "name": "X", "readout_device": "theodolite"}, headers=sup
     )
     assert device.status_code == 422 and "readout_device" in device.json()["message"]
+
+
+def test_a_bench_at_a_site_takes_the_site_latitude_when_none_is_given(
+    client: TestClient, db: Session, technician: User, supervisor: User
+) -> None:
+    tech, sup = bearer(db, technician), bearer(db, supervisor)
+    site = client.post("/api/v1/sites", json=SITE, headers=sup).json()
+    r = client.post(
+        "/api/v1/benches", json={"name": "At Van 3", "site_id": site["id"]}, headers=tech
+    )
+    assert r.status_code == 201, r.text
+    bench = client.get(f"/api/v1/benches/{r.json()['id']}", headers=tech).json()
+    assert bench["latitude_deg"] == site["latitude_deg"] and bench["site_id"] == site["id"]
+    given = client.post(
+        "/api/v1/benches",
+        json={"name": "Own latitude", "site_id": site["id"], "latitude_deg": 12.5},
+        headers=tech,
+    )
+    assert (
+        client.get(f"/api/v1/benches/{given.json()['id']}", headers=tech).json()["latitude_deg"]
+        == 12.5
+    )
+    neither = client.post("/api/v1/benches", json={"name": "Nowhere"}, headers=tech)
+    assert neither.status_code == 422
+    assert "latitude_deg" in neither.text and "85" in neither.text
