@@ -4,12 +4,15 @@ exact Gauss–Hermite moments) and the thesis's own numbers (arcsin(0.5003) = 30
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from scipy.stats import chi2
 
 from app.physics.units import ARCMIN_RAD, DEG_PER_H_RAD_S, DEG_RAD
+from app.stats.gauss_markov import footnote_process, window_average_covariance
 from app.stats.platform_tests import (
     AccelReading,
     SynchroPoint,
@@ -17,6 +20,8 @@ from app.stats.platform_tests import (
     expected_gimbal_angles_deg,
     expected_specific_force_g,
     gyro_drift_test,
+    quadratic_form_sf,
+    short_term_drift_test,
     synchro_linearity_test,
     synchro_null_test,
 )
@@ -206,3 +211,79 @@ def test_drift_test_averages_the_pickoff_and_judges() -> None:
         gyro_drift_test("up", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
     with pytest.raises(ValueError, match="slewed_deg must be 0 or 90"):
         gyro_drift_test("east", 0.0, 0.0, 45.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+
+
+# -- short-term drift: Table II's footnote measurement -------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_short_term_drift_figure_is_the_sample_standard_deviation(seed: int) -> None:
+    """Table II footnote: the standard deviation of 5 consecutive readings (n − 1 divisor)."""
+    readings = np.random.default_rng(seed).normal(0.01, 0.03, 5)
+    r = short_term_drift_test(list(readings), 0.02)
+    mean = sum(readings) / 5
+    direct = math.sqrt(sum((x - mean) ** 2 for x in readings) / 4)
+    assert r.std_deg_per_h == pytest.approx(direct, rel=1e-12)
+    assert r.mean_deg_per_h == pytest.approx(mean, rel=1e-12)
+    assert r.exceeds_table_ii is (direct > 0.02)
+    assert r.verdict == ("pass" if direct <= r.critical_std_deg_per_h else "fail")
+    assert r.readings_deg_per_h == tuple(readings)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("x", [0.05, 0.7, 2.0, 6.0, 20.0])
+def test_quadratic_form_with_equal_weights_is_chi_square(k: int, x: float) -> None:
+    assert quadratic_form_sf([2.5] * k, 2.5 * x) == pytest.approx(chi2.sf(x, k), abs=1e-8)
+
+
+def test_quadratic_form_with_unequal_weights_against_a_seeded_monte_carlo() -> None:
+    lam = np.array([1.0, 0.35, 0.08, 0.01])
+    n = 200_000
+    q = (np.random.default_rng(5).standard_normal((n, lam.size)) ** 2) @ lam
+    for x in (0.1, 0.6, 1.5, 4.0, 8.0):
+        p = float(np.mean(q > x))
+        se = math.sqrt(p * (1 - p) / n)
+        assert quadratic_form_sf(lam, x) == pytest.approx(p, abs=4 * se + 1e-12), x
+
+
+def test_a_gyro_at_table_ii_is_rejected_at_the_stated_rate() -> None:
+    """Readings drawn as window averages of the Gauss–Markov process that reads Table II on
+    average (multivariate normal, its covariance in closed form): the share beyond the
+    critical figure is ``false_reject``, and about half read more than Table II itself."""
+    limit, window, n_readings = 0.02, 720.0, 5
+    sigma, corr = footnote_process(limit, window, n_readings)
+    cov = window_average_covariance(sigma, corr, window, n_readings)
+    draws = np.random.default_rng(11).multivariate_normal(np.full(5, 0.1), cov, size=100_000)
+    s = draws.std(axis=1, ddof=1)
+    r = short_term_drift_test([0.0, 0.01, 0.0, 0.01, 0.0], limit, window, false_reject=0.05)
+    beyond = float(np.mean(s > r.critical_std_deg_per_h))
+    se = math.sqrt(0.05 * 0.95 / s.size)
+    assert beyond == pytest.approx(0.05, abs=4 * se)
+    at_limit = short_term_drift_test([0.0, limit * math.sqrt(5), 0.0, 0.0, 0.0], limit)
+    assert at_limit.std_deg_per_h == pytest.approx(limit)
+    p = float(np.mean(s >= limit))
+    assert at_limit.p_value == pytest.approx(p, abs=4 * math.sqrt(p * (1 - p) / s.size))
+    assert 0.4 < p < 0.6  # Table II's figure is the expected reading, not a bound
+
+
+def test_an_unstable_gyro_fails_and_a_stable_one_passes() -> None:
+    steady = short_term_drift_test([0.010, 0.015, 0.012, 0.009, 0.014], 0.02)
+    wild = short_term_drift_test([0.10, -0.05, 0.12, 0.0, -0.08], 0.02)
+    assert steady.verdict == "pass" and not steady.exceeds_table_ii
+    assert wild.verdict == "fail" and wild.exceeds_table_ii and wild.p_value < wild.false_reject
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"readings_deg_per_h": [0.01]}, "readings_deg_per_h"),
+        ({"readings_deg_per_h": [0.01, math.nan]}, "readings_deg_per_h[1]"),
+        ({"limit_deg_per_h": 0.0}, "limit_deg_per_h"),
+        ({"window_s": -1.0}, "window_s"),
+        ({"false_reject": 1.0}, "false_reject"),
+    ],
+)
+def test_short_term_drift_test_names_the_bad_argument(kwargs: dict, field: str) -> None:
+    args = {"readings_deg_per_h": [0.01, 0.02, 0.0], "limit_deg_per_h": 0.02, **kwargs}
+    with pytest.raises(ValueError, match=re.escape(field)):
+        short_term_drift_test(**args)
