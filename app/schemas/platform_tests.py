@@ -9,7 +9,7 @@ docs/api.md): a reading's sign means what the bench's pickoffs and table scales 
 
 from __future__ import annotations
 
-from typing import Literal, Self
+from typing import Annotated, Literal, Self
 
 from pydantic import Field, model_validator
 
@@ -17,6 +17,8 @@ from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.analysis import EarthIn
 from app.schemas.base import ApiModel, RequestModel
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
+from app.stats.gauss_markov import FOOTNOTE_READINGS, FOOTNOTE_WINDOW_S
+from app.stats.platform_tests import TWO_SIGMA_ONE_SIDED
 
 __all__ = [
     "AccelAxisOut",
@@ -26,6 +28,8 @@ __all__ = [
     "AccelScaleFactorOut",
     "GyroDriftTestIn",
     "GyroDriftTestOut",
+    "ShortTermDriftTestIn",
+    "ShortTermDriftTestOut",
     "SynchroAnglesOut",
     "SynchroChannelOut",
     "SynchroLinearityIn",
@@ -231,4 +235,51 @@ class GyroDriftTestOut(ApiModel):
     limit_deg_per_h: float
     verdict: Verdict
     note: str = Field(description="what to do when the Earth-rate part is not negligible")
+    limit_source: str
+
+
+# -- short-term drift, Table II's footnote (VII.A.3) -------------------------------------------
+
+
+class ShortTermDriftTestIn(RequestModel):
+    gyro: Literal["north", "east", "azimuth"]
+    readings_deg_per_h: list[Annotated[float, Field(ge=-100, le=100)]] = Field(
+        min_length=2,
+        max_length=MAX_TEST_POINTS,
+        description=(
+            f"consecutive drift readings (Table II's footnote: {FOOTNOTE_READINGS} in about "
+            "1 h), each the angle drifted over the reading divided by its length"
+        ),
+    )
+    limit_deg_per_h: float | None = Field(
+        default=None,
+        gt=0,
+        le=10,
+        description=(
+            f"default {_L['gyro_drift_level_deg_per_h'].value:g} °/h (level gyros), "
+            f"{_L['gyro_drift_azimuth_deg_per_h'].value:g} °/h (azimuth): Table II"
+        ),
+    )
+    window_s: float = Field(
+        default=FOOTNOTE_WINDOW_S, ge=60, le=14400, description="length of one reading"
+    )
+    false_reject: float = Field(
+        default=TWO_SIGMA_ONE_SIDED,
+        ge=1e-6,
+        le=0.5,
+        description="false-reject probability allowed a gyro exactly at Table II (1 − Φ(2))",
+    )
+
+
+class ShortTermDriftTestOut(ApiModel):
+    gyro: str
+    readings_deg_per_h: list[float]
+    mean_deg_per_h: float
+    std_deg_per_h: float = Field(description="sample standard deviation: the footnote's figure")
+    limit_deg_per_h: float
+    exceeds_table_ii: bool = Field(description="the figure above Table II's at face value")
+    critical_std_deg_per_h: float
+    p_value: float
+    false_reject: float
+    verdict: Verdict
     limit_source: str

@@ -53,6 +53,8 @@ from app.schemas.platform_tests import (
     AccelScaleFactorOut,
     GyroDriftTestIn,
     GyroDriftTestOut,
+    ShortTermDriftTestIn,
+    ShortTermDriftTestOut,
     SynchroAnglesOut,
     SynchroChannelOut,
     SynchroLinearityIn,
@@ -74,6 +76,7 @@ from app.stats.platform_tests import (
     SynchroPoint,
     accel_scale_factor_test,
     gyro_drift_test,
+    short_term_drift_test,
     synchro_linearity_test,
     synchro_null_test,
 )
@@ -93,6 +96,7 @@ __all__ = [
     "compute_platforms_required",
     "compute_platforms_required_curve",
     "compute_readout_combination",
+    "compute_short_term_drift_test",
     "compute_small_angle",
     "compute_synchro_linearity_test",
     "compute_synchro_null_test",
@@ -496,6 +500,33 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
     )
     return GyroDriftTestOut(
         **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},
+        limit_source=limit.source if params.limit_deg_per_h is None else "given",
+    )
+
+
+def compute_short_term_drift_test(params: ShortTermDriftTestIn) -> ShortTermDriftTestOut:
+    """Short-term drift: Table II's footnote measurement against Table II (VII.A.3)."""
+    key = (
+        "gyro_drift_azimuth_deg_per_h" if params.gyro == "azimuth" else "gyro_drift_level_deg_per_h"
+    )
+    limit = ACCEPTANCE_TEST_LIMITS[key]
+    result = short_term_drift_test(
+        params.readings_deg_per_h,
+        params.limit_deg_per_h if params.limit_deg_per_h is not None else limit.value,
+        params.window_s,
+        params.false_reject,
+    )
+    return ShortTermDriftTestOut(
+        gyro=params.gyro,
+        readings_deg_per_h=list(result.readings_deg_per_h),
+        mean_deg_per_h=result.mean_deg_per_h,
+        std_deg_per_h=result.std_deg_per_h,
+        limit_deg_per_h=result.limit_deg_per_h,
+        exceeds_table_ii=result.exceeds_table_ii,
+        critical_std_deg_per_h=result.critical_std_deg_per_h,
+        p_value=result.p_value,
+        false_reject=result.false_reject,
+        verdict=result.verdict,
         limit_source=limit.source if params.limit_deg_per_h is None else "given",
     )
 

@@ -10,7 +10,8 @@ from sqlalchemy.orm import Session
 from app.db.models import User
 from app.sim import Bench, BenchConfig
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
-from app.stats.platform_tests import AccelReading, accel_scale_factor_test
+from app.stats.gauss_markov import FOOTNOTE_READINGS, FOOTNOTE_WINDOW_S
+from app.stats.platform_tests import AccelReading, accel_scale_factor_test, short_term_drift_test
 from tests.conftest import bearer
 from tests.sim.helpers import Driver, in_spec_serial, validate_platform
 
@@ -91,6 +92,37 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
     )
 
 
+def test_short_term_drift_endpoint_on_bench_readings(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    """Table II's footnote on a validated unit: 5 consecutive 12-minute drift readings."""
+    d = Driver(BenchConfig(latitude_deg=40.0, seed=7))
+    validate_platform(d, in_spec_serial(d.bench), drift_s=300.0, iterations=1)
+    readings = []
+    for _ in range(FOOTNOTE_READINGS):
+        run = d("drift_run", gyro="azimuth", duration_s=FOOTNOTE_WINDOW_S)
+        v = run["samples"]["volts"]
+        per_v_per_s = run["drift_estimate_deg_per_h"] / run["slope_v_per_s"]
+        readings.append((v[-1] - v[0]) / run["duration_s"] * per_v_per_s)
+    r = client.post(
+        "/api/v1/analysis/short-term-drift-test",
+        json={"gyro": "azimuth", "readings_deg_per_h": readings},
+        headers=auth,
+    ).json()
+    limit = ACCEPTANCE_TEST_LIMITS["gyro_drift_azimuth_deg_per_h"]
+    ref = short_term_drift_test(readings, limit.value)
+    assert r["limit_deg_per_h"] == limit.value and r["limit_source"] == limit.source
+    assert r["std_deg_per_h"] == pytest.approx(ref.std_deg_per_h, rel=1e-12)
+    assert r["critical_std_deg_per_h"] == pytest.approx(ref.critical_std_deg_per_h, rel=1e-12)
+    assert (r["verdict"], r["exceeds_table_ii"]) == (ref.verdict, ref.exceeds_table_ii)
+    given = client.post(
+        "/api/v1/analysis/short-term-drift-test",
+        json={"gyro": "north", "readings_deg_per_h": readings, "limit_deg_per_h": 0.5},
+        headers=auth,
+    ).json()
+    assert given["limit_source"] == "given" and given["verdict"] == "pass"
+
+
 @pytest.mark.parametrize(
     ("path", "body", "field"),
     [
@@ -117,6 +149,12 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
                 "latitude_deg": 40,
             },
             "slewed_deg",
+        ),
+        ("short-term-drift-test", {"gyro": "north", "readings_deg_per_h": [0.01]}, "readings"),
+        (
+            "short-term-drift-test",
+            {"gyro": "azimuth", "readings_deg_per_h": [0.0, 0.1], "false_reject": 0.9},
+            "false_reject",
         ),
     ],
 )

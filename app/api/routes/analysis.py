@@ -33,6 +33,8 @@ from app.schemas.platform_tests import (
     AccelScaleFactorOut,
     GyroDriftTestIn,
     GyroDriftTestOut,
+    ShortTermDriftTestIn,
+    ShortTermDriftTestOut,
     SynchroLinearityIn,
     SynchroLinearityOut,
     SynchroNullIn,
@@ -164,3 +166,16 @@ async def synchro_linearity_test(_user: ApiUser, body: SynchroLinearityIn) -> Sy
 )
 async def gyro_drift_test(_user: ApiUser, body: GyroDriftTestIn) -> GyroDriftTestOut:
     return svc.compute_gyro_drift_test(body)
+
+
+# Table II's footnote: its first request for a limit solves for the critical figure (quadrature,
+# ~0.1 s; cached after), so it runs in the thread pool.
+
+
+@router.post(
+    "/short-term-drift-test",
+    response_model=ShortTermDriftTestOut,
+    summary="Short-term drift: std of consecutive drift readings vs Table II (VII.A.3)",
+)
+def short_term_drift_test(_user: ApiUser, body: ShortTermDriftTestIn) -> ShortTermDriftTestOut:
+    return svc.compute_short_term_drift_test(body)
