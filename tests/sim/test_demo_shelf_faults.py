@@ -17,17 +17,24 @@ The verdicts are those of :mod:`app.stats.platform_tests` (the functions the API
 truth picks which serial has which fault (``bench.truth()["shelf"]``) and confirms which axis,
 gyro or channel is at fault; it never decides a step.
 
-What an in-spec unit can be asked (measured over 40 seeds, 203 in-spec units, with this
-procedure): bias nulling and drift trimming never end at a stop; the scale factor test rejects
-about 1 %, the synchro null test about 12 % (its azimuth reading spreads 10.7′, the ±17′ limit
-assumes σx = 8.5′), the synchro linearity test about 40 % (the pickoff's 6′ at every angle,
-judged at nine angles), Table II's footnote figure at face value about 90 % (Table II's figure
-is the expected reading: :func:`~app.stats.platform_tests.short_term_drift_test` therefore
-judges it at the 2σ tail), and the gyro drift test against Table II's short-term drift about
-90 % (a trimmed gyro's residual drift spreads √(σ² + Var b) ≈ 0.035–0.05 °/h, beyond 0.02 °/h).
+What the tests can be asked, measured with this procedure over 60 other seeds (100–159: 305
+in-spec units, 60 units of each fault kind). Of the faulty units: bias nulling ends at a stop
+60/60 (half-sum left ≥ 1.6e-5 g); drift trimming 60/60, their drift test fails 60/60 (≥ 0.12
+°/h left); the scale factor test fails 60/60; the synchro null test 58/60 (the two missed: an
+azimuth null error of −22.9′ and −24.1′, 1.35–1.42 × the ±17′, read −12.0′ and −14.5′: the
+platform's and the table's azimuth errors, ≈ 10′ 1σ, took the rest) and the linearity test
+59/60; the short-term drift test 55/60 (the five missed: gyros at 3.0–3.65 × the spec's σ).
+Of the in-spec units: bias nulling and drift trimming never stop (half-sum left ≤ 2.0e-6 g);
+the scale factor test rejects 0/305, the synchro null test 16 % (its azimuth reading spreads
+12.0′ 1σ where the ±17′ assumes σx = 8.5′), the synchro linearity test 39 % (the pickoff's 6′
+at every angle, judged at nine angles), the short-term drift test 6.9 % (three gyros at the 2σ
+tail each), Table II's footnote figure at face value 84 % (Table II's figure is the expected
+reading of a gyro at spec), and the gyro drift test against Table II's short-term drift 91 % (a
+trimmed gyro's drift in a 15-minute run spreads 0.035–0.052 °/h, beyond 0.02–0.03 °/h).
 So every in-spec unit is asked to null and trim within the pots, and some in-spec unit of the
-shelf to pass all of the scale factor, synchro null, synchro linearity and short-term drift
-tests; the gyro drift test is asked only of the drift-beyond-pot unit.
+shelf to pass the scale factor, synchro null, synchro linearity and short-term drift tests
+together (56 % of in-spec units do; 2 of the 60 seeds have none among their 2–7); the gyro
+drift test is asked only of the drift-beyond-pot unit.
 """
 
 from __future__ import annotations
