@@ -16,13 +16,14 @@ Examples
 >>> sheet = platform_data_sheet(PLATFORM_MODELS["LN-12"])
 >>> [s["key"] for s in sheet["sections"]][:3]
 ['accelerometers', 'gyros', 'potentiometers']
->>> row = data_sheet_row(sheet, "potentiometers", "bias_pot_sense")
->>> row["value"]
-'a positive turn raises the accelerometer output (test-point voltage)'
+>>> row = data_sheet_row(sheet, "potentiometers", "drift_pot_sense_north")
+>>> row["value"][:58]
+"a positive turn lowers the north gyro's drift rate (drift_"
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 from app.physics.units import (
@@ -37,6 +38,7 @@ from app.sim.instruments import COMPASS, DVM, READOUT_DEVICES, SPIRIT_LEVEL, STR
 from app.sim.limits import FACILITY_SPEC, TABLE_I, TABLE_II, SpecLimit
 from app.sim.platform import GYRO_AXES, PICKOFF_CHANNELS, PLATFORM_MODELS, PlatformSpec
 from app.sim.table import TABLE_MODELS, TableSpec, screw_tilt_rad
+from app.stats.gauss_markov import FOOTNOTE_READINGS, FOOTNOTE_WINDOW_S, footnote_expected_std
 
 __all__ = [
     "bench_data_sheet",
@@ -80,6 +82,43 @@ def _raises(value: float) -> str:
     return "raises" if value > 0 else "lowers"
 
 
+@lru_cache(maxsize=16)
+def _footnote_std(sigma: float, correlation_time_s: float) -> float:
+    """What Table II's footnote measurement reads of the process (one quadrature, cached)."""
+    return footnote_expected_std(sigma, correlation_time_s)
+
+
+def _sense_rows(spec: PlatformSpec, pot: str) -> list[Row]:
+    """One row per potentiometer of a kind: what a positive turn does, from the spec's fields.
+
+    A bias pot's sentence comes from :attr:`~PlatformSpec.bias_pot_sense` (the bias change per
+    positive turn; the test-point output follows the bias with the scale factor's positive
+    sign) and :attr:`~PlatformSpec.bias_pot_raises`; a drift-trim pot's from
+    :attr:`~PlatformSpec.drift_pot_sense` (the gyro's drift rate, what ``drift_run`` reports
+    as ``drift_estimate_deg_per_h``) and :attr:`~PlatformSpec.drift_pot_raises` (the chart
+    slope, ``slope_v_per_s``), both read from :meth:`PlatformSpec.potentiometers`.
+    """
+    rows: list[Row] = []
+    for r in spec.potentiometers():
+        if r["pot"] != pot:
+            continue
+        axis, sense, reading = str(r["axis"]), float(r["sense"]), str(r["raises"])  # type: ignore[arg-type]
+        if pot == "bias":
+            text = (
+                f"a positive turn {_raises(sense)} the {axis} accelerometer's bias and "
+                f"raises the {reading}"
+            )
+            quantity = f"Bias potentiometer sense, {axis} accelerometer"
+        else:
+            text = (
+                f"a positive turn {_raises(sense)} the {axis} gyro's drift rate "
+                f"(drift_run drift_estimate_deg_per_h) and raises the {reading}"
+            )
+            quantity = f"Drift-trim potentiometer sense, {axis} gyro"
+        rows.append(_row(f"{pot}_pot_sense_{axis}", quantity, text))
+    return rows
+
+
 def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
     """The data sheet of one platform model.
 
@@ -95,6 +134,7 @@ def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
         limits (Tables I and II, VII.A), faults of repaired units.
     """
     short = spec.gyro_short_term_sigma_rad_s
+    corr = spec.short_term_drift_correlation_time_s
     accelerometers = [
         _row(
             "scale_factor_ma_per_g",
@@ -144,12 +184,32 @@ def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
         *(
             _row(
                 f"short_term_drift_sigma_{axis}_deg_per_h",
-                f"Short-term random drift per run, {axis} gyro (1σ)",
+                f"Short-term drift process σ, {axis} gyro (stationary 1σ of the drift rate)",
                 short[i] / DEG_PER_H_RAD_S,
                 "°/h",
-                "Table II short-term drift",
+                "the Gauss–Markov process whose Table II footnote measurement (row below) "
+                "reads the Table II figure: not a limit",
             )
             for i, axis in enumerate(GYRO_AXES)
+        ),
+        *(
+            _row(
+                f"short_term_drift_footnote_{axis}_deg_per_h",
+                f"Short-term drift as Table II's footnote measures it, {axis} gyro",
+                _footnote_std(short[i], corr) / DEG_PER_H_RAD_S,
+                "°/h",
+                f"expected std of {FOOTNOTE_READINGS} consecutive "
+                f"{FOOTNOTE_WINDOW_S / 60:g}-min drift readings (Table II footnote): the "
+                "figure Table II's limit applies to",
+            )
+            for i, axis in enumerate(GYRO_AXES)
+        ),
+        _row(
+            "short_term_drift_correlation_time_min",
+            "Short-term drift correlation time",
+            corr / 60.0,
+            "min",
+            "the least-variance process that reads Table II's footnote figure",
         ),
         _row(
             "misalignment_sigma_arcsec",
@@ -172,8 +232,9 @@ def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
         _row(
             "bias_pot_sense",
             "Bias potentiometer sense",
-            f"a positive turn {_raises(bias_sens)} the accelerometer output (test-point voltage)",
+            "per accelerometer, in the rows below",
         ),
+        *_sense_rows(spec, "bias"),
         _row(
             "bias_pot_g_per_turn",
             "Bias potentiometer sensitivity (nominal)",
@@ -195,8 +256,9 @@ def platform_data_sheet(spec: PlatformSpec) -> dict[str, Any]:
         _row(
             "drift_pot_sense",
             "Drift-trim potentiometer sense",
-            f"a positive turn {_raises(drift_sens)} the gyro's drift rate",
+            "per gyro, in the rows below (not the same for every gyro)",
         ),
+        *_sense_rows(spec, "drift"),
         _row(
             "drift_pot_deg_per_h_per_turn",
             "Drift-trim potentiometer sensitivity (nominal)",

@@ -109,7 +109,10 @@ def test_data_sheets_come_from_the_spec_fields(
     assert (
         rows["potentiometers", "bias_pot_backlash_turns"]["value"] == spec.bias_pot_backlash_turns
     )
-    assert "positive turn" in rows["potentiometers", "bias_pot_sense"]["value"]
+    assert "positive turn" in rows["potentiometers", "bias_pot_sense_north"]["value"]
+    # the north gyro's pot lowers its drift (the sense comes from the spec, per pot)
+    north = rows["potentiometers", "drift_pot_sense_north"]["value"]
+    assert north.startswith("a positive turn lowers the north gyro's drift rate")
     assert rows["faults", "in_spec_fraction"]["value"] == pytest.approx(
         in_spec_fraction(spec), rel=1e-5
     )
