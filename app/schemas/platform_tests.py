@@ -189,6 +189,22 @@ class GyroDriftTestIn(RequestModel):
     table_azimuth_deg: float = _rotation()
     azimuth_synchro_start_arcmin: float = Field(ge=-21600, le=21600, description=_AZIMUTH_SENSE)
     azimuth_synchro_end_arcmin: float | None = Field(default=None, ge=-21600, le=21600)
+    table_tilt_deg: float = Field(
+        ge=0,
+        le=90,
+        description=(
+            "table tilt as set during the run: must be 0 (the heading is compared with a level "
+            "table; on a tilted one the azimuth pickoff is not the platen rotation)"
+        ),
+    )
+    drift_wander_std_error_deg_per_h: float = Field(
+        ge=0,
+        le=100,
+        description=(
+            "the run's drift_wander_std_error_deg_per_h: its spread about the gyro's long-run "
+            "drift from the short-term drift's wander, part of the verdict's uncertainty"
+        ),
+    )
     latitude_deg: float = Field(ge=-MAX_LATITUDE_DEG, le=MAX_LATITUDE_DEG)
     limit_deg_per_h: float | None = Field(
         default=None,
@@ -209,6 +225,11 @@ class GyroDriftTestIn(RequestModel):
 
     @model_validator(mode="after")
     def _slew(self) -> Self:
+        if self.table_tilt_deg != 0:
+            raise ValueError(
+                f"table_tilt_deg: must be 0 (the gyro drift test needs the table level, "
+                f"VII.A.3), got {self.table_tilt_deg:g}"
+            )
         if self.slewed_deg not in (0.0, 90.0):
             raise ValueError(f"slewed_deg: must be 0 or 90, got {self.slewed_deg:g}")
         if self.gyro == "north" and self.slewed_deg != 0:
@@ -226,9 +247,22 @@ class GyroDriftTestOut(ApiModel):
     earth_rate_uncertainty_deg_per_h: float
     measured_drift_deg_per_h: float
     drift_deg_per_h: float
-    drift_std_error_deg_per_h: float
+    drift_wander_std_error_deg_per_h: float
+    drift_std_error_deg_per_h: float = Field(
+        description="u: the chart's standard error, the Earth-rate uncertainty and the wander"
+    )
     earth_rate_negligible: bool
     limit_deg_per_h: float
-    verdict: Verdict
-    note: str = Field(description="what to do when the Earth-rate part is not negligible")
+    coverage_factor: float = Field(description="k of the verdict (the gyrocompass test's ±2σ)")
+    false_fail_probability: float = Field(
+        description="largest probability that the rule fails an in-spec gyro at this u"
+    )
+    false_pass_probability: float = Field(
+        description="largest probability that the rule passes a gyro just beyond the limit"
+    )
+    verdict: Literal["pass", "fail", "inconclusive"]
+    run_length_to_resolve_s: float | None = Field(
+        description="inconclusive: the run length that would decide it (data-sheet process)"
+    )
+    note: str = Field(description="what to do when the test cannot judge")
     limit_source: str

@@ -14,6 +14,7 @@ from app.physics.earth import EarthModel, earth_model
 from app.physics.loops import ErrorSources, LoopGains, design_loop_gains, loop_roots
 from app.physics.readout import readout_error_budget
 from app.physics.response import EndState, alignment_response, compare_rough_alignment
+from app.physics.units import DEG_PER_H_RAD_S
 from app.schemas.analysis import (
     AcceptanceCurveIn,
     AcceptanceCurveOut,
@@ -61,6 +62,7 @@ from app.schemas.platform_tests import (
     SynchroNullOut,
 )
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
+from app.sim.platform import PLATFORM_MODELS
 from app.stats.acceptance import (
     acceptance_curve,
     acceptance_given_table_offset,
@@ -475,12 +477,17 @@ def compute_synchro_linearity_test(params: SynchroLinearityIn) -> SynchroLineari
     )
 
 
+_SHEET = PLATFORM_MODELS["LN-12"]
+"""The data sheet whose short-term drift process gives the drift test's run length to resolve."""
+
+
 def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
     """Gyro drift test: the drift run less the Earth rate the heading lets in (VII.A.3)."""
     key = (
         "gyro_drift_azimuth_deg_per_h" if params.gyro == "azimuth" else "gyro_drift_level_deg_per_h"
     )
     limit = ACCEPTANCE_TEST_LIMITS[key]
+    i = ("north", "east", "azimuth").index(params.gyro)
     result = gyro_drift_test(
         params.gyro,
         params.drift_estimate_deg_per_h,
@@ -493,6 +500,11 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
         params.limit_deg_per_h if params.limit_deg_per_h is not None else limit.value,
         params.heading_sigma_arcmin,
         earth_from(params.earth).earth_rate_rad_s,
+        wander_std_error_deg_per_h=params.drift_wander_std_error_deg_per_h,
+        table_tilt_deg=params.table_tilt_deg,
+        # the data sheet's process (the LN-12, the bench's only model) for the run length
+        short_term_sigma_deg_per_h=_SHEET.gyro_short_term_sigma_rad_s[i] / DEG_PER_H_RAD_S,
+        correlation_time_s=_SHEET.short_term_drift_correlation_time_s,
     )
     return GyroDriftTestOut(
         **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},
@@ -566,6 +578,8 @@ def acceptance_results_of_readings(
                     "table_azimuth_deg": r["table_azimuth_deg"],
                     "azimuth_synchro_start_arcmin": r["azimuth_synchro_start_arcmin"],
                     "azimuth_synchro_end_arcmin": r["azimuth_synchro_end_arcmin"],
+                    "table_tilt_deg": r["table_tilt_deg"],
+                    "drift_wander_std_error_deg_per_h": r["drift_wander_std_error_deg_per_h"],
                     "latitude_deg": latitude_deg,
                     "earth": {"preset": earth_preset},
                 }

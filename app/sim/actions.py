@@ -448,7 +448,8 @@ _SPECS: tuple[ActionSpec, ...] = (
     ActionSpec(
         "gyro_drift_test",
         "Gyro drift test: read the azimuth pickoff against the table (the platform's heading), "
-        "record a drift run, read the pickoff again, so Earth rate is not taken for drift.",
+        "record a drift run, read the pickoff again, so Earth rate is not taken for drift. "
+        "Needs the platen level (tilt 0).",
         (
             _GYRO,
             ParamSpec("duration_s", "number", "Run length", "s", 60.0, 14400.0),

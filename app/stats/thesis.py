@@ -493,8 +493,13 @@ def chapter_vii_a_values() -> list[dict[str, Any]]:
     step60_printed = (math.degrees(math.asin(0.866 + sf_variation)) - 60.0) * 60.0
     six = math.cos(math.radians(30.0)) * math.radians(6.0 / 60.0)
     omega = 15.04 * math.pi / 180.0 / 3600.0
-    unslewed = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, omega)
-    slewed = gyro_drift_test("east", 0.0, 0.0, 90.0, 0.0, -5400.0, None, 40.0, 0.02, 8.5, omega)
+    level = {"wander_std_error_deg_per_h": 0.0, "table_tilt_deg": 0.0}
+    unslewed = gyro_drift_test(
+        "east", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, omega, **level
+    )
+    slewed = gyro_drift_test(
+        "east", 0.0, 0.0, 90.0, 0.0, -5400.0, None, 40.0, 0.02, 8.5, omega, **level
+    )
     nan = float("nan")
     return [
         _row(

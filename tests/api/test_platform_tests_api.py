@@ -81,6 +81,8 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
         "table_azimuth_deg": run["table_azimuth_deg"],
         "azimuth_synchro_start_arcmin": run["azimuth_synchro_start_arcmin"],
         "azimuth_synchro_end_arcmin": run["azimuth_synchro_end_arcmin"],
+        "table_tilt_deg": run["table_tilt_deg"],
+        "drift_wander_std_error_deg_per_h": run["drift_wander_std_error_deg_per_h"],
         "latitude_deg": 40.0,
     }
     r = client.post("/api/v1/analysis/gyro-drift-test", json=request, headers=auth).json()
@@ -89,6 +91,17 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
     assert r["drift_deg_per_h"] == pytest.approx(
         run["drift_estimate_deg_per_h"] - r["earth_rate_deg_per_h"]
     )
+    # the run's wander is part of the verdict's uncertainty
+    assert r["drift_wander_std_error_deg_per_h"] == run["drift_wander_std_error_deg_per_h"]
+    assert r["drift_std_error_deg_per_h"] >= run["drift_wander_std_error_deg_per_h"] > 0.0
+    # a tilted table is refused, naming the field
+    tilted = client.post(
+        "/api/v1/analysis/gyro-drift-test", json={**request, "table_tilt_deg": 30}, headers=auth
+    )
+    assert tilted.status_code == 422 and "table_tilt_deg" in tilted.json()["message"]
+    no_wander = {k: v for k, v in request.items() if k != "drift_wander_std_error_deg_per_h"}
+    r = client.post("/api/v1/analysis/gyro-drift-test", json=no_wander, headers=auth)
+    assert r.status_code == 422 and "drift_wander_std_error_deg_per_h" in r.json()["message"]
 
 
 @pytest.mark.parametrize(
@@ -114,6 +127,8 @@ def test_synchro_and_drift_endpoints_on_bench_readings(
                 "slewed_deg": 90,
                 "table_azimuth_deg": 0,
                 "azimuth_synchro_start_arcmin": 0,
+                "table_tilt_deg": 0,
+                "drift_wander_std_error_deg_per_h": 0.02,
                 "latitude_deg": 40,
             },
             "slewed_deg",

@@ -380,6 +380,8 @@ def _drift_test(d: RigDriver, gyro: str, slewed: float, duration: float = 900.0)
         LIMITS[key].value,
         LIMITS["drift_test_heading_sigma_arcmin"].value,
         earth_model().earth_rate_rad_s,
+        wander_std_error_deg_per_h=r["drift_wander_std_error_deg_per_h"],
+        table_tilt_deg=r["table_tilt_deg"],
     )
 
 
@@ -410,7 +412,8 @@ def test_drift_test_removes_the_earth_rate_the_heading_lets_in() -> None:
     tol = om_c * heading_bound / DEG_PER_H_RAD_S + 6.0 * r["drift_estimate_std_error_deg_per_h"]
     assert abs(r["drift_estimate_deg_per_h"] - true_drift) > 0.05  # uncorrected: Earth rate
     assert res.drift_deg_per_h == pytest.approx(true_drift, abs=tol)
-    assert not res.earth_rate_negligible and res.verdict == "fail"  # slew the east gyro first
+    # the test cannot judge: slew the east gyro first
+    assert not res.earth_rate_negligible and res.verdict != "pass" and "slew" in res.note
 
 
 def test_drift_test_of_the_slewed_east_gyro_makes_earth_rate_negligible() -> None:
@@ -434,7 +437,56 @@ def test_drift_test_of_the_slewed_east_gyro_makes_earth_rate_negligible() -> Non
     assert res.drift_deg_per_h == pytest.approx(
         true_drift, abs=6.0 * r["drift_estimate_std_error_deg_per_h"] + 1e-5
     )
-    assert res.verdict == ("pass" if abs(res.drift_deg_per_h) <= res.limit_deg_per_h else "fail")
+    # the run's wander (the data sheet's process) is part of the verdict's uncertainty
+    u = res.drift_std_error_deg_per_h
+    assert u >= r["drift_wander_std_error_deg_per_h"] > 0.0
+    k, lim = res.coverage_factor, res.limit_deg_per_h
+    if abs(res.drift_deg_per_h) + k * u <= lim:
+        assert res.verdict == "pass"
+    elif abs(res.drift_deg_per_h) - k * u > lim:
+        assert res.verdict == "fail"
+    else:
+        assert res.verdict == "inconclusive" and "record a longer run" in res.note
+
+
+def test_drift_test_needs_a_level_table() -> None:
+    """Finding 1b: after the linearity test left the table at 45° and 30° tilt, the drift test
+    ran and worked out the heading from a tilted table; it is refused now (the technician's
+    own tilt setting, never a hidden value)."""
+    d = RigDriver(seed=34)
+    _aligned(d)
+    d("synchro_linearity_test", tilt_deg=30.0, azimuth_deg=45.0)
+    d("navigate")
+    before = (d.rig.state.sim_time_s, list(d.rig.state.x_ew))
+    with pytest.raises(ActionNotAllowed, match="set_table tilt_deg=0 first"):
+        d("gyro_drift_test", gyro="north", duration_s=300.0)
+    assert (d.rig.state.sim_time_s, list(d.rig.state.x_ew)) == before  # nothing happened
+    d("set_table", tilt_deg=0.0, azimuth_deg=45.0)
+    assert d("gyro_drift_test", gyro="north", duration_s=300.0)["table_tilt_deg"] == 0.0
+
+
+@pytest.mark.parametrize("azimuth_deg", [0.0, 45.0, 300.0])
+def test_drift_test_heading_is_the_platforms_east_of_the_tables_zero_line(
+    azimuth_deg: float,
+) -> None:
+    """On a level table turned by A, the heading the test works out is the platform's heading
+    east of the table's 0° line (VII.A.3), whatever A: from the truth, the stable element's
+    heading east of north less the 0° line's (the table's azimuth misalignment)."""
+    d = RigDriver(seed=35)
+    site = d.rig.site
+    zeros = {name: (0.0,) * 5 for name in site.readout_coefficients_rad}
+    d.rig.site = dataclasses.replace(site, readout_coefficients_rad=zeros)
+    _aligned(d, pickoff_coefficients_rad=_zero_pickoffs())
+    d("navigate")
+    d("set_table", tilt_deg=0.0, azimuth_deg=azimuth_deg)
+    psi_start = d.rig.state.x_ew[2]
+    r, res = _drift_test(d, "north", 0.0, duration=300.0)
+    psi_mid = 0.5 * (psi_start + d.rig.state.x_ew[2])
+    expected = (psi_mid - d.rig.heading_rad() - d.rig.state.mount_error_rad[0]) / ARCMIN_RAD
+    assert abs(d.rig.heading_rad()) > 10 * ARCMIN_RAD  # the table is not on north here
+    assert res.heading_error_arcmin == pytest.approx(
+        expected, abs=_readout_tolerance_arcmin(d.rig) + 0.05
+    )
 
 
 def test_drift_test_needs_navigate() -> None:

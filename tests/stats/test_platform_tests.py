@@ -23,6 +23,9 @@ from app.stats.platform_tests import (
 
 OMEGA = 7.292115e-5
 
+LEVEL = {"wander_std_error_deg_per_h": 0.0, "table_tilt_deg": 0.0}
+"""A level table and no wander: the Earth-rate terms alone."""
+
 
 def _table(tilt_deg: float, az_deg: float) -> Rotation:
     """Case → world (NED) for the documented table: tilt −T about east, then A about down."""
@@ -151,12 +154,12 @@ def test_drift_test_earth_rate_terms_match_the_physics() -> None:
         lat, ErrorSources(initial_azimuth_rad=psi_arcmin * ARCMIN_RAD), earth_model()
     )
     # table at 0°, pickoff −ψ: the platform is ψ east of north
-    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5)
-    north = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5)
+    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5, **LEVEL)
+    north = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, 8.5, **LEVEL)
     slewed = gyro_drift_test(
-        "east", 0.0, 0.0, 90.0, 0.0, -5400.0 - psi_arcmin, None, lat, 0.02, 8.5
+        "east", 0.0, 0.0, 90.0, 0.0, -5400.0 - psi_arcmin, None, lat, 0.02, 8.5, **LEVEL
     )
-    az = gyro_drift_test("azimuth", 0.01, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.03, 8.5)
+    az = gyro_drift_test("azimuth", 0.01, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.03, 8.5, **LEVEL)
     assert east.heading_error_arcmin == pytest.approx(psi_arcmin)
     assert slewed.heading_error_arcmin == pytest.approx(psi_arcmin)
     assert east.earth_rate_deg_per_h * DEG_PER_H_RAD_S == pytest.approx(
@@ -168,7 +171,7 @@ def test_drift_test_earth_rate_terms_match_the_physics() -> None:
     assert slewed.earth_rate_deg_per_h == pytest.approx(-north.earth_rate_deg_per_h)
     assert az.earth_rate_deg_per_h == 0.0 and az.drift_deg_per_h == 0.01
     # 6.2: one degree of azimuth error gives ψ Ω cos φ into the east gyro
-    one = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -60.0, None, lat, 0.02, 8.5)
+    one = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -60.0, None, lat, 0.02, 8.5, **LEVEL)
     assert one.earth_rate_deg_per_h == pytest.approx(
         DEG_RAD * OMEGA * math.cos(lat * DEG_RAD) / DEG_PER_H_RAD_S
     )
@@ -178,7 +181,9 @@ def test_drift_test_earth_rate_terms_match_the_physics() -> None:
 def test_drift_test_uncertainty_is_the_exact_sd_of_the_quadratic_term(psi_arcmin: float) -> None:
     """Gauss–Hermite quadrature (exact for a quartic) of (ψ + e)²/2, e ~ N(0, σ²)."""
     sigma_arcmin, lat = 8.5, 40.0
-    r = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, sigma_arcmin)
+    r = gyro_drift_test(
+        "north", 0.0, 0.0, 0.0, 0.0, -psi_arcmin, None, lat, 0.02, sigma_arcmin, **LEVEL
+    )
     x, w = np.polynomial.hermite_e.hermegauss(8)
     w = w / w.sum()
     psi, sigma = psi_arcmin * ARCMIN_RAD, sigma_arcmin * ARCMIN_RAD
@@ -189,20 +194,20 @@ def test_drift_test_uncertainty_is_the_exact_sd_of_the_quadratic_term(psi_arcmin
 
 
 def test_drift_test_averages_the_pickoff_and_judges() -> None:
-    r = gyro_drift_test("north", -0.015, 0.002, 0.0, 0.0, 21599.0, 1.0, 40.0, 0.02, 8.5)
+    r = gyro_drift_test("north", -0.015, 0.002, 0.0, 0.0, 21599.0, 1.0, 40.0, 0.02, 8.5, **LEVEL)
     assert r.heading_error_arcmin == pytest.approx(0.0, abs=1e-9)  # −1′ and +1′ across the wrap
     assert r.verdict == "pass" and r.earth_rate_negligible and r.note == ""
-    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -10.0, None, 40.0, 0.02, 8.5)
+    east = gyro_drift_test("east", 0.0, 0.0, 0.0, 0.0, -10.0, None, 40.0, 0.02, 8.5, **LEVEL)
     assert "slew the platform 90°" in east.note
-    far = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -300.0, None, 40.0, 0.02, 8.5)
+    far = gyro_drift_test("north", 0.0, 0.0, 0.0, 0.0, -300.0, None, 40.0, 0.02, 8.5, **LEVEL)
     assert not far.earth_rate_negligible and "align the table in azimuth" in far.note
     assert "300′" in far.note
-    assert gyro_drift_test("north", 0.025, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5).verdict == (
-        "fail"
-    )
+    assert gyro_drift_test(
+        "north", 0.025, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, **LEVEL
+    ).verdict == ("fail")
     with pytest.raises(ValueError, match="north gyro"):
-        gyro_drift_test("north", 0.0, 0.0, 90.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+        gyro_drift_test("north", 0.0, 0.0, 90.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, **LEVEL)
     with pytest.raises(ValueError, match="gyro must be"):
-        gyro_drift_test("up", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+        gyro_drift_test("up", 0.0, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, **LEVEL)
     with pytest.raises(ValueError, match="slewed_deg must be 0 or 90"):
-        gyro_drift_test("east", 0.0, 0.0, 45.0, 0.0, 0.0, None, 40.0, 0.02, 8.5)
+        gyro_drift_test("east", 0.0, 0.0, 45.0, 0.0, 0.0, None, 40.0, 0.02, 8.5, **LEVEL)

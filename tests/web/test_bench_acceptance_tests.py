@@ -49,6 +49,8 @@ def test_acceptance_controls_and_card(client: TestClient, technician: User, db: 
     null = act("synchro_null_test")
     lin = act("synchro_linearity_test", tilt_deg=20.0, azimuth_deg=90.0)
     act("navigate")
+    # the drift test compares the heading with a level table: level it, keep the rotation
+    act("set_table", tilt_deg=0.0, azimuth_deg=90.0)
     run = act("gyro_drift_test", gyro="north", duration_s=300.0)
     card = html.unescape(_card(client.get(f"/benches/{record.id}").text))
     auth = bearer(db, technician)
@@ -101,13 +103,15 @@ def test_acceptance_controls_and_card(client: TestClient, technician: User, db: 
             "table_azimuth_deg": run["table_azimuth_deg"],
             "azimuth_synchro_start_arcmin": run["azimuth_synchro_start_arcmin"],
             "azimuth_synchro_end_arcmin": run["azimuth_synchro_end_arcmin"],
+            "table_tilt_deg": run["table_tilt_deg"],
+            "drift_wander_std_error_deg_per_h": run["drift_wander_std_error_deg_per_h"],
             "latitude_deg": 40.0,
         },
         headers=auth,
     ).json()
     assert f"{dt['heading_error_arcmin']:+.2f}′ east of north" in card
     assert f"{dt['drift_deg_per_h']:+.4f} ±" in card
-    verdicts = re.findall(r"[✓✗] (pass|fail)", card)
+    verdicts = re.findall(r"[✓✗?] (pass|fail|inconclusive)", card)
     expected = [x["verdict"] for x in sf["readings"]]
     expected += [c["verdict"] for c in nt["channels"]] + [c["verdict"] for c in lt["channels"]]
     assert verdicts == [*expected, dt["verdict"]]

@@ -539,7 +539,9 @@ def gyro_drift_test(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Genera
     read on the site's readout device before and after a :func:`drift_run` (same strip chart,
     same opened loop); with the table's platen rotation they give the platform's heading, from
     which :func:`app.stats.platform_tests.gyro_drift_test` removes the Earth-rate part
-    (6.1–6.2) and judges the drift.
+    (6.1–6.2) and judges the drift. The platen must be level (its tilt *setting* 0, the
+    technician's own; refused otherwise): on a tilted platen the azimuth pickoff is not the
+    platen rotation, and the heading worked out from it would be wrong by degrees.
     """
     rig.need_mounted(spec.name)
     s = rig.state
@@ -552,9 +554,17 @@ def gyro_drift_test(rig: Rig, spec: ActionSpec, p: Params, rng: np.random.Genera
         raise ActionNotAllowed(
             f"{spec.name} north needs the platform at its north heading: slew_azimuth -90 first"
         )
+    if s.platen_tilt_set_deg != 0.0:
+        # The technician's own setting, never a hidden value: the azimuth pickoff is the platen
+        # rotation only on a level table (app.stats.platform_tests.gyro_drift_test).
+        raise ActionNotAllowed(
+            f"{spec.name} compares the platform's heading with a level table (VII.A.3); the "
+            f"platen is tilted {s.platen_tilt_set_deg:g}°: set_table tilt_deg=0 first"
+        )
     start = synchro_readings(rig, rng)["azimuth_arcmin"]
     out: dict[str, Any] = {
         "table_azimuth_deg": s.platen_azimuth_set_deg,
+        "table_tilt_deg": s.platen_tilt_set_deg,
         "azimuth_synchro_start_arcmin": start,
     }
     out.update(drift_run(rig, spec, p, rng))
