@@ -480,7 +480,7 @@ def test_drift_test_heading_is_the_platforms_east_of_the_tables_zero_line(
     d("navigate")
     d("set_table", tilt_deg=0.0, azimuth_deg=azimuth_deg)
     psi_start = d.rig.state.x_ew[2]
-    r, res = _drift_test(d, "north", 0.0, duration=300.0)
+    _, res = _drift_test(d, "north", 0.0, duration=300.0)
     psi_mid = 0.5 * (psi_start + d.rig.state.x_ew[2])
     expected = (psi_mid - d.rig.heading_rad() - d.rig.state.mount_error_rad[0]) / ARCMIN_RAD
     assert abs(d.rig.heading_rad()) > 10 * ARCMIN_RAD  # the table is not on north here
