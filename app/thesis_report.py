@@ -23,8 +23,11 @@ from app.stats.gauss_markov import (
     FOOTNOTE_READINGS,
     FOOTNOTE_WINDOW_S,
     footnote_expected_std,
+    run_length_for_resolution,
+    slope_average_variance,
     trim_residual_std,
 )
+from app.stats.platform_tests import gyro_drift_test
 from app.stats.thesis import chapter_vii_a_values, chapter_vii_values
 
 __all__ = ["render"]
@@ -114,6 +117,17 @@ the wander out of the trims and σ_x falls toward the process-only floor. Skippi
 shut-down gives the same σ_x (the trims are hours old either way):
 `tests/sim/test_consistency.py` checks both, and the footnote measurement made on simulated
 units (`tests/sim/test_short_term_drift.py`), by Monte Carlo within its standard error.
+
+Table II's 0.02 °/h is the footnote's *measurement*, not the process's σ: each reading averages
+the drift over 12 minutes and the five readings' sample standard deviation sees only what
+changes between them, so an in-spec process of σ ≈ 0.030 °/h reads 0.02 °/h. A good unit's
+drift at an instant, or over one short drift run, therefore spreads wider than 0.02 °/h without
+being out of spec (the data sheet gives both rows, the process σ and what the footnote's
+measurement reads of it). The gyro drift test (VII.A.3) judges the long-run drift against
+0.02 °/h with the run's wander in its uncertainty, at the gyrocompass test's ±2σ (VII.A.3: its
+criteria suffice); one 15-minute run's wander is about the limit itself, so a single short run
+is usually inconclusive and the test says how long a run would decide it
+(`tests/stats/test_drift_verdict.py` checks the claimed false-fail rate by Monte Carlo).
 """
 
 
@@ -138,6 +152,67 @@ def _drift_rows() -> list[dict[str, Any]]:
                 "derived from it (expected sample std of the 5 window averages)",
             }
         )
+    for name, sigma, key in (
+        ("level", level, "short_term_drift_level_deg_per_h"),
+        ("azimuth", azimuth, "short_term_drift_azimuth_deg_per_h"),
+    ):
+        rows.append(
+            {
+                "equation": "Table II",
+                "quantity": f"stationary σ of the short-term drift process ({name})",
+                "printed": TABLE_II[key].value,
+                "computed": sigma,
+                "unit": "deg/h",
+                "reason": "Table II's figure is the footnote's measurement, not the process σ: "
+                "the 12-min averages and the 5-reading sample std read "
+                f"{TABLE_II[key].value / sigma:.2f} σ; a good unit's drift spreads wider "
+                "than the figure without being out of spec",
+            }
+        )
+    wander = math.sqrt(slope_average_variance(level, corr, 900.0))
+    rows.append(
+        {
+            "equation": "VII.A.3",
+            "quantity": "a 15-min drift run's wander about the long-run drift (level)",
+            "printed": TABLE_II["short_term_drift_level_deg_per_h"].value,
+            "computed": wander,
+            "unit": "deg/h",
+            "reason": "printed: the drift test's limit (Table II). One run's wander is about "
+            "the limit itself, so at the ±2σ of the gyrocompass test (VII.A.3) one short run "
+            "passes nothing and fails only a drift far beyond the limit",
+        }
+    )
+    judged = gyro_drift_test(
+        "north", 0.02, 0.0, 0.0, 0.0, 0.0, None, 40.0, 0.02, 0.0,
+        wander_std_error_deg_per_h=wander, table_tilt_deg=0.0,
+    )  # fmt: skip
+    rows.append(
+        {
+            "equation": "VII.A.3",
+            "quantity": "false-fail probability of the drift test, in-spec gyro at the limit, "
+            "15-min run",
+            "printed": None,
+            "computed": judged.false_fail_probability,
+            "unit": "",
+            "reason": "not printed: Φ(−2) and a little of the far side, with the wander in u "
+            "(without it about half of such gyros fail one run)",
+        }
+    )
+    resolve = run_length_for_resolution(level, corr, 0.25 * TABLE_II[
+        "short_term_drift_level_deg_per_h"
+    ].value)  # fmt: skip
+    rows.append(
+        {
+            "equation": "VII.A.3",
+            "quantity": "drift run that passes a level gyro at half the limit (2u ≤ 0.01 °/h)",
+            "printed": None,
+            "computed": None if resolve is None else resolve / 3600.0,
+            "unit": "h",
+            "reason": "not printed: the wander falls as 1/√L for L ≫ T "
+            "(run_length_for_resolution, the data sheet's process); longer than the bench's "
+            "4-h run: one run cannot pass such a gyro, averaging runs is the technician's",
+        }
+    )
     rows.append(
         {
             "equation": "Table II",

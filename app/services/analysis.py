@@ -61,6 +61,7 @@ from app.schemas.platform_tests import (
     SynchroNullIn,
     SynchroNullOut,
 )
+from app.sim.actions import ACTIONS
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
 from app.sim.platform import PLATFORM_MODELS
 from app.stats.acceptance import (
@@ -479,6 +480,10 @@ def compute_synchro_linearity_test(params: SynchroLinearityIn) -> SynchroLineari
 
 _SHEET = PLATFORM_MODELS["LN-12"]
 """The data sheet whose short-term drift process gives the drift test's run length to resolve."""
+_LONGEST_RUN_S = float(
+    next(p for p in ACTIONS["gyro_drift_test"].params if p.name == "duration_s").maximum or 86400.0
+)
+"""The longest gyro drift test run the bench records, s (its ``duration_s`` range)."""
 
 
 def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
@@ -505,6 +510,7 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
         # the data sheet's process (the LN-12, the bench's only model) for the run length
         short_term_sigma_deg_per_h=_SHEET.gyro_short_term_sigma_rad_s[i] / DEG_PER_H_RAD_S,
         correlation_time_s=_SHEET.short_term_drift_correlation_time_s,
+        max_run_s=_LONGEST_RUN_S,
     )
     return GyroDriftTestOut(
         **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},

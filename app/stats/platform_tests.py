@@ -673,7 +673,7 @@ class GyroDriftTestResult:
         For an inconclusive verdict with the Earth rate negligible: the drift-run length whose
         wander would decide it were the estimate to stay at this value
         (:func:`app.stats.gauss_markov.run_length_for_resolution` with the data sheet's
-        process); None otherwise, or when no run up to 24 h would.
+        process); None otherwise, or when no run up to ``max_run_s`` would.
     note : str
         What to do when the test cannot judge (empty on a pass or a fail with nothing to add):
         slew an east gyro tested at north 90°, align the table in azimuth (VI.B), or record a
@@ -717,6 +717,7 @@ def gyro_drift_test(
     short_term_sigma_deg_per_h: float | None = None,
     correlation_time_s: float | None = None,
     coverage_factor: float = COVERAGE_FACTOR,
+    max_run_s: float = 86400.0,
 ) -> GyroDriftTestResult:
     """Gyro drift test: the drift run with the platform's heading compared with the table (VII.A.3).
 
@@ -783,11 +784,17 @@ def gyro_drift_test(
         ``drift_wander_std_error_deg_per_h``).
     table_tilt_deg : float
         The platen tilt as set during the run, degrees: must be 0 (the level table).
-    short_term_sigma_deg_per_h, correlation_time_s : float, optional
-        The data sheet's short-term drift process (σ, T) of this gyro, for
-        ``run_length_to_resolve_s`` (both or neither; without them it is None).
+    short_term_sigma_deg_per_h : float, optional
+        The data sheet's short-term drift process σ of this gyro, °/h, for
+        ``run_length_to_resolve_s`` (with ``correlation_time_s`` or neither; without them
+        it is None).
+    correlation_time_s : float, optional
+        That process's correlation time T, s.
     coverage_factor : float, optional
         k (> 0; default :data:`COVERAGE_FACTOR`).
+    max_run_s : float, optional
+        The longest drift run the bench can record, s (default 24 h): a longer one is not
+        offered as ``run_length_to_resolve_s``.
 
     Returns
     -------
@@ -900,6 +907,7 @@ def gyro_drift_test(
                 check_positive("short_term_sigma_deg_per_h", short_term_sigma_deg_per_h),
                 check_positive("correlation_time_s", correlation_time_s),
                 math.sqrt(room),
+                max_run_s=check_positive("max_run_s", max_run_s),
             )
         if run_length is not None:
             note = (
@@ -910,8 +918,9 @@ def gyro_drift_test(
         else:
             note = (
                 f"inconclusive: |drift| is within {k:g} u = {k * u:.4f} °/h of the "
-                f"{limit:g} °/h limit, too close for a run of up to 24 h to decide: "
-                "record a longer run and judge again"
+                f"{limit:g} °/h limit, too close for a run of up to {max_run_s / 3600:g} h "
+                "to decide it: record the longest run and judge again, or take the drift as "
+                "not shown to be within the limit"
             )
     return GyroDriftTestResult(
         gyro=gyro,
