@@ -902,26 +902,34 @@ def gyro_drift_test(
         # the heading's parts kept as they are: a longer run only shrinks the chart's).
         need = abs(abs(drift) - limit) / k
         room = need**2 - measured_se**2 - part_sd_deg_h**2
-        if room > 0.0 and short_term_sigma_deg_per_h is not None and correlation_time_s:
+        head = (
+            f"inconclusive: |drift| is within {k:g} u = {k * u:.4f} °/h of the {limit:g} °/h limit"
+        )
+        if short_term_sigma_deg_per_h is None or correlation_time_s is None:
+            note = f"{head}: record a longer run and judge again"
+        elif room <= 0.0:
+            note = (
+                f"{head}, and the chart's and the heading's uncertainties alone are wider than "
+                "the margin: a longer run alone cannot decide it"
+            )
+        else:
             run_length = run_length_for_resolution(
                 check_positive("short_term_sigma_deg_per_h", short_term_sigma_deg_per_h),
                 check_positive("correlation_time_s", correlation_time_s),
                 math.sqrt(room),
                 max_run_s=check_positive("max_run_s", max_run_s),
             )
-        if run_length is not None:
-            note = (
-                f"inconclusive: |drift| is within {k:g} u = {k * u:.4f} °/h of the "
-                f"{limit:g} °/h limit; record a longer run: about {run_length / 60:.0f} min "
-                "would decide it were the drift estimate to stay at this value"
-            )
-        else:
-            note = (
-                f"inconclusive: |drift| is within {k:g} u = {k * u:.4f} °/h of the "
-                f"{limit:g} °/h limit, too close for a run of up to {max_run_s / 3600:g} h "
-                "to decide it: record the longest run and judge again, or take the drift as "
-                "not shown to be within the limit"
-            )
+            if run_length is not None:
+                note = (
+                    f"{head}; record a longer run: about {run_length / 60:.0f} min would decide "
+                    "it were the drift estimate to stay at this value"
+                )
+            else:
+                note = (
+                    f"{head}, too close for a run of up to {max_run_s / 3600:g} h to decide it: "
+                    "record a longer run and judge again; until then the drift is not shown to "
+                    "be within the limit"
+                )
     return GyroDriftTestResult(
         gyro=gyro,
         slewed_deg=slew,
