@@ -323,7 +323,9 @@ def test_nonlinear_small_angle_limit(lat, k1, k2, k3, k4) -> None:
         (r.azimuth_arcmin * ARCMIN_RAD, x[:, 4]),
     ):
         scale = np.max(np.abs(x[:, 2:]))
-        np.testing.assert_allclose(got, ref, rtol=0, atol=2e-3 * scale + 1e-12)
+        # Floor: the integrator's own error on angles read off direction cosines of size 1
+        # (rtol 1e-10 per step): ~1e-9 rad (0.0002″), reached when every source is ~0.
+        np.testing.assert_allclose(got, ref, rtol=0, atol=2e-3 * scale + 1e-9)
 
 
 def test_error_free_nonlinear_platform_stays_aligned() -> None:

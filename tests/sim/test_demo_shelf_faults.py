@@ -243,6 +243,8 @@ def drift_test(d: Do, gyro: str, run_s: float = 900.0) -> GyroDriftTestResult:
         LIMITS[key].value,
         LIMITS["drift_test_heading_sigma_arcmin"].value,
         earth_model().earth_rate_rad_s,
+        wander_std_error_deg_per_h=r["drift_wander_std_error_deg_per_h"],
+        table_tilt_deg=r["table_tilt_deg"],
     )
 
 
