@@ -235,10 +235,19 @@ def count_events(session: Session, bench_id: int) -> int:
 
 
 def last_event(
-    session: Session, bench_id: int, action: str, *, sequence: int | None = None
+    session: Session,
+    bench_id: int,
+    action: str | Iterable[str],
+    *,
+    sequence: int | None = None,
+    before: int | None = None,
 ) -> BenchEvent | None:
-    """The newest event of ``action`` (or exactly the one at ``sequence``, if of that action)."""
-    query = select(BenchEvent).where(BenchEvent.bench_id == bench_id, BenchEvent.action == action)
+    """The newest event of ``action`` (one name or several; or exactly the one at
+    ``sequence``, if of that action; or the newest before sequence ``before``)."""
+    names = [action] if isinstance(action, str) else sorted(set(action))
+    query = select(BenchEvent).where(BenchEvent.bench_id == bench_id, BenchEvent.action.in_(names))
+    if before is not None:
+        query = query.where(BenchEvent.sequence < before)
     if sequence is not None:
         query = query.where(BenchEvent.sequence == sequence)
     return session.execute(query.order_by(BenchEvent.sequence.desc()).limit(1)).scalar_one_or_none()

@@ -28,11 +28,14 @@ from app.services.grading import GradeRow, grade
 from app.sim.datasheet import bench_data_sheet
 
 __all__ = [
+    "CHART_ACTIONS",
     "INSTRUMENT_ACTIONS",
     "PLATFORM_ACTIONS",
+    "UNIT_INSTRUMENTS",
     "BenchListRow",
     "BenchPageData",
     "MountedPlatform",
+    "MountedUnit",
     "bench_list",
     "bench_page_data",
 ]
@@ -50,6 +53,22 @@ INSTRUMENT_ACTIONS: Mapping[str, str] = {
     "synchro_linearity_test": "synchro_linearity_test",
     "gyro_drift_test": "gyro_drift_test",
 }
+
+#: The instruments that read the mounted unit: their readings belong to the unit mounted when
+#: they were taken (the page names it, and marks a reading of a unit no longer mounted).
+UNIT_INSTRUMENTS = (
+    "dvm",
+    "synchros",
+    "control_transformer",
+    "accel_scale_factor_test",
+    "synchro_null_test",
+    "synchro_linearity_test",
+    "gyro_drift_test",
+)
+
+#: The actions whose readings carry a strip chart (``samples``): the drift run of VI.A.2 and
+#: the gyro drift test of VII.A.3.
+CHART_ACTIONS = ("drift_run", "gyro_drift_test")
 
 #: The actions that mount or unmount a platform or change its mode; each one's readings carry
 #: the platform's ``mode`` after it (``app.sim.bench``), and mount/unmount its model and serial.
@@ -76,6 +95,19 @@ class BenchPageData:
     """Each VII.A test's newest reading analysed (:func:`analysis.acceptance_results_of_readings`)."""
     data_sheet: dict[str, Any] = field(default_factory=dict)
     """The bench's data sheets (its table's and every platform model's, app.sim.datasheet)."""
+    units: dict[int, MountedUnit] = field(default_factory=dict)
+    """Event sequence → the unit mounted when it was taken, for the unit instruments' last
+    readings and the charted run (:data:`UNIT_INSTRUMENTS`); absent: no unit was mounted."""
+
+
+@dataclass(frozen=True)
+class MountedUnit:
+    """A unit as its mount event named it."""
+
+    model: str | None
+    serial: str | None
+    mounted_at: int
+    """The sequence of its mount event."""
 
 
 def bench_page_data(
@@ -97,8 +129,23 @@ def bench_page_data(
     record = bench_service.get_bench(session, bench_id, refresh=refresh)
     recent = store.recent_events(session, record.id, log_rows)
     count = store.count_events(session, record.id)
-    drift_run = store.last_event(session, record.id, "drift_run", sequence=drift_run_sequence)
+    drift_run = store.last_event(session, record.id, CHART_ACTIONS, sequence=drift_run_sequence)
     newest = store.latest_events_of(session, record.id, INSTRUMENT_ACTIONS.values())
+    # the unit each reading was taken on: the newest mount before it (one indexed query each,
+    # at most one per unit instrument and the chart)
+    unit_sequences = {
+        newest[INSTRUMENT_ACTIONS[n]].sequence
+        for n in UNIT_INSTRUMENTS
+        if INSTRUMENT_ACTIONS[n] in newest
+    }
+    if drift_run is not None:
+        unit_sequences.add(drift_run.sequence)
+    units: dict[int, MountedUnit] = {}
+    for seq in sorted(unit_sequences):
+        mount = store.last_event(session, record.id, "mount_platform", before=seq)
+        if mount is not None:
+            params: Mapping[str, Any] = json.loads(mount.params)
+            units[seq] = MountedUnit(params.get("model"), params.get("serial"), mount.sequence)
     site = site_store.get_site(session, record.site_id) if record.site_id else None
     public = bench_service.bench_public(session, record)  # ends the read transaction
     truth = bench_service.truth(session, record) if with_truth else None
@@ -128,6 +175,7 @@ def bench_page_data(
             record.earth_preset,
         ),
         data_sheet=bench_data_sheet(store.bench_config(record).table_model),
+        units=units,
     )
 
 

@@ -46,7 +46,7 @@ def test_wait_control_and_screw_spec(client: TestClient, technician: User, db: S
     assert "backlash 0.02 turn" in page and "resolution 0.005 turn" in page
     token = csrf_from(page)
     text = _act(client, record.id, token, "turn_leveling_screw", screw="1", turns="0.002")
-    assert "below resolution" in text and "+0.000 turn" in text
+    assert "<dt>Below resolution</dt>" in text and "+0.000 turn" in text
     text = _act(client, record.id, token, "wait", duration_s="600")
     assert "0:10:00" in text
 

@@ -222,9 +222,11 @@ def test_action_via_htmx_form_updates_log(
     assert "<html" not in text
     assert text.lstrip().startswith('<div id="bench-live"')
     assert 'data-sequence="1"' in text
+    assert "mount platform" in text  # the log row, its parameters as a key: value list
     assert (
-        "mount platform" in text and f"model=LN-12, serial={_serial(11, 1)}" in text
-    )  # the log row
+        f"<dt>Serial</dt><dd>{_serial(11, 1)}</dd>" in text
+        and "<dt>Model</dt><dd>LN-12</dd>" in text
+    )
     assert 'id="fb-mount_platform" class="action-feedback" hx-swap-oob="true"' in text
     assert "Done" in text and "event #1" in text
     assert "0:10:00" in text  # mounting takes 600 s of sim time
@@ -265,11 +267,18 @@ def test_409_says_what_comes_first(client: TestClient, technician: User, db: Ses
     assert response.headers["hx-retarget"] == "#fb-align"
     assert response.headers["hx-reswap"] == "innerHTML"
     assert 'role="alert"' in response.text
-    assert "mount_platform first" in response.text
+    # the action named as its control's title, not the API's name (the API's text is unchanged)
+    assert "“Mount platform” first" in response.text and "mount_platform" not in response.text
     assert "bench-live" not in response.text
     plain = _act(client, record.id, token, "align", htmx=False, duration_s=3600)
     assert plain.status_code == 409
-    assert "<html" in plain.text and "mount_platform first" in plain.text
+    assert "<html" in plain.text and "“Mount platform” first" in plain.text
+    api = client.post(
+        f"/api/v1/benches/{record.id}/actions",
+        json={"action": "align", "duration_s": 3600},
+        headers=bearer(db, technician),
+    )
+    assert api.status_code == 409 and "mount_platform first" in api.text
     db.refresh(record)
     assert record.last_sequence == 0
 
@@ -316,8 +325,11 @@ def test_stale_expected_sequence(client: TestClient, technician: User, db: Sessi
     assert _act(client, record.id, token, "read_compass", expected_sequence=0).status_code == 200
     stale = _act(client, record.id, token, "read_compass", expected_sequence=0)
     assert stale.status_code == 409
-    assert "This page is out of date" in stale.text
-    assert "expected_sequence 0 is stale: the bench is at sequence 1" in stale.text
+    # says what happened in words, and refreshes the live region (the new sequence)
+    assert "Someone else acted on this bench since you loaded it" in stale.text
+    assert "expected_sequence" not in stale.text
+    assert stale.text.lstrip().startswith('<div id="bench-live" data-sequence="1"')
+    assert 'id="fb-read_compass" class="action-feedback" hx-swap-oob="true"' in stale.text
     assert f'href="/benches/{record.id}"' in stale.text
     bad = _act(client, record.id, token, "read_compass", expected_sequence="x")
     assert bad.status_code == 422 and "expected_sequence" in bad.text
@@ -331,7 +343,7 @@ def test_plain_form_post_renders_full_page(
     token = csrf_from(client.get(f"/benches/{record.id}").text)
     response = _act(client, record.id, token, "read_compass", htmx=False)
     assert response.status_code == 200
-    assert "<html" in response.text and "heading deg" in response.text
+    assert "<html" in response.text and "<dt>Heading</dt>" in response.text
     assert "Magnetic compass" in response.text
 
 
@@ -381,7 +393,8 @@ def test_drift_run_strip_chart(client: TestClient, technician: User, db: Session
     _drift_ready(client, record.id, token)
     response = _act(client, record.id, token, "drift_run", gyro="north", duration_s=600)
     assert response.status_code == 200
-    assert "data-strip-chart data-autoplay" in response.text
+    # the whole run is shown (replay is an option), not played from the start
+    assert "data-strip-chart>" in response.text and "data-autoplay" not in response.text
     spec_text = re.search(
         r'<figure class="strip-figure".*?<script type="application/json">(.*?)</script>',
         response.text,

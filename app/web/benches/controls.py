@@ -4,6 +4,7 @@ its parameter specs, and the parsing of a submitted form back into an action.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -13,10 +14,13 @@ from app.web.benches.formatting import format_hms
 
 __all__ = [
     "ACTION_GROUPS",
+    "ACTION_NOTES",
     "ActionControl",
     "ActionFormError",
     "ParamControl",
     "action_groups",
+    "action_title",
+    "page_message",
     "parse_action_form",
 ]
 
@@ -54,30 +58,40 @@ ACTION_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Clock", ("wait",)),
 )
 
-#: Input step and starting value of number parameters, by (action, parameter); others get
-#: step "any" and no starting value.
-_STEPS: dict[str, float] = {"s": 1.0, "turn": 0.01}
+#: Starting value of number parameters, by (action, parameter); others get no starting value.
+#: Every number input takes step "any": the browser accepts what the API accepts (−0.274 turn),
+#: the sim validates the range and the instruments their own resolution.
 _PARAM_UI: dict[tuple[str, str], dict[str, Any]] = {
     ("align", "duration_s"): {"value": 3600},
     ("drift_run", "duration_s"): {"value": 900},
     ("gyro_drift_test", "duration_s"): {"value": 900},
-    ("accel_scale_factor_test", "tilt_deg"): {"step": 0.001, "value": 30},
-    ("accel_scale_factor_test", "azimuth_deg"): {"step": 0.0001, "value": 0},
-    ("synchro_linearity_test", "tilt_deg"): {"step": 0.001, "value": 0},
-    ("synchro_linearity_test", "azimuth_deg"): {"step": 0.0001, "value": 90},
-    ("set_table", "azimuth_deg"): {"step": 0.0001},
-    ("set_table", "tilt_deg"): {"step": 0.001},
-    ("rotate_barrel", "degrees"): {"step": 0.1, "value": 0},
-    ("read_spirit_level", "azimuth_deg"): {"step": 0.0001, "value": 0},
+    ("accel_scale_factor_test", "tilt_deg"): {"value": 30},
+    ("accel_scale_factor_test", "azimuth_deg"): {"value": 0},
+    ("synchro_linearity_test", "tilt_deg"): {"value": 0},
+    ("synchro_linearity_test", "azimuth_deg"): {"value": 90},
+    ("rotate_barrel", "degrees"): {"value": 0},
+    ("read_spirit_level", "azimuth_deg"): {"value": 0},
     ("adjust_bias_pot", "turns"): {"value": 0},
     ("adjust_drift_pot", "turns"): {"value": 0},
-    ("turn_leveling_screw", "turns"): {"value": 0, "step": 0.001},
+    ("turn_leveling_screw", "turns"): {"value": 0},
     ("wait", "duration_s"): {"value": 600},
 }
 #: Parameters prefilled from the bench's state (its table settings, the shelf's units): refreshed
 #: after every action (out of band), so they show the bench as it now is.
 _FROM_TABLE = frozenset({("set_table", "azimuth_deg"), ("set_table", "tilt_deg")})
 _FROM_SHELF = frozenset({("mount_platform", "serial")})
+#: Choice parameters that default to the bench's current setting (the public state's key), when
+#: it is one of the choices: refreshed out of band like the table settings.
+_FROM_STATE_CHOICE = {("set_mode", "mode"): "mode"}
+
+#: What a control must say before the technician tries (the handler's precondition, as its
+#: refusal says it): shown under the action's description.
+ACTION_NOTES: dict[str, str] = {
+    "read_spirit_level": (
+        "The level sits on the clear platen: unmount the platform first, and set the platen "
+        "to 0° tilt."
+    ),
+}
 
 
 @dataclass(frozen=True)
@@ -116,7 +130,11 @@ class ActionControl:
 
     @property
     def title(self) -> str:
-        return self.spec.name.replace("_", " ").capitalize()
+        return action_title(self.spec.name)
+
+    @property
+    def note(self) -> str:
+        return ACTION_NOTES.get(self.spec.name, "")
 
     @property
     def takes(self) -> str:
@@ -126,15 +144,38 @@ class ActionControl:
         return f"takes {t:g} s" if t < 60 else f"takes {format_hms(t)}"
 
 
+def action_title(name: str) -> str:
+    """The title of an action's control (its heading and button): ``unmount_platform`` →
+    "Unmount platform"."""
+    return name.replace("_", " ").capitalize()
+
+
+#: Every action name as a whole word, longest first (``set_table`` before ``set``-anything).
+_ACTION_NAME = re.compile(
+    r"\b(" + "|".join(sorted(map(re.escape, ACTIONS), key=len, reverse=True)) + r")\b"
+)
+
+
+def page_message(message: str) -> str:
+    """A refusal's message as the page shows it: each action name written as its control's
+    title (“Unmount platform” first). For display only: the API answers the message as it is,
+    and nothing is decided from its text."""
+    return _ACTION_NAME.sub(lambda m: f"“{action_title(m.group(1))}”", message)
+
+
 def _num(value: float) -> str:
     return f"{value:g}"
 
 
 def _param_control(
-    action: str, p: ParamSpec, table: Mapping[str, Any], shelf: Sequence[Mapping[str, Any]]
+    action: str,
+    p: ParamSpec,
+    table: Mapping[str, Any],
+    shelf: Sequence[Mapping[str, Any]],
+    state: Mapping[str, Any],
 ) -> ParamControl:
     ui = _PARAM_UI.get((action, p.name), {})
-    step = ui.get("step", _STEPS.get(p.unit or "", "any"))
+    step = "any"
     value: Any = ui.get("value", "")
     from_state = (action, p.name) in _FROM_TABLE
     if from_state and p.name in table:
@@ -154,13 +195,21 @@ def _param_control(
             from_state=True,
         )
     if p.kind == "choice":
-        options = tuple((str(c), f"{c:+g} {p.unit}" if p.unit else str(c)) for c in p.choices)
+        options = tuple(
+            (str(c), f"{c:+g} {p.unit}" if p.unit else str(c).replace("_", " ")) for c in p.choices
+        )
         value = str(p.default if p.default is not None else p.choices[0])
+        key = _FROM_STATE_CHOICE.get((action, p.name))
+        if key is not None:
+            from_state = True
+            current = state.get(key)
+            if current is not None and str(current) in {str(c) for c in p.choices}:
+                value = str(current)
     return ParamControl(
         action=action,
         spec=p,
         input_id=f"{action}-{p.name}",
-        step=_num(step) if isinstance(step, float | int) else str(step),
+        step=step,
         value=_num(value) if isinstance(value, float | int) else str(value),
         options=options,
         from_state=from_state,
@@ -172,9 +221,11 @@ def action_groups(
     shelf: Sequence[Mapping[str, Any]] = (),
     *,
     supervisor: bool = False,
+    state: Mapping[str, Any] | None = None,
 ) -> list[tuple[str, list[ActionControl]]]:
     """The controls of every action in ACTIONS, grouped; ``table`` prefills set_table,
-    ``shelf`` (the bench's units) the mount form's select of serials. A supervisor's action
+    ``shelf`` (the bench's units) the mount form's select of serials, ``state`` (the public
+    state's settings: ``mode``) the choices that have a current setting. A supervisor's action
     (``add_shelf_unit``) has a control only for a supervisor or admin (``supervisor``)."""
     seen: set[str] = set()
     groups: list[tuple[str, list[ActionControl]]] = []
@@ -185,7 +236,8 @@ def action_groups(
     def control(name: str) -> ActionControl:
         spec = ACTIONS[name]
         return ActionControl(
-            spec, tuple(_param_control(name, p, table, shelf) for p in spec.params)
+            spec,
+            tuple(_param_control(name, p, table, shelf, state or {}) for p in spec.params),
         )
 
     for title, names in ACTION_GROUPS:

@@ -37,7 +37,12 @@ from app.services import sites as site_service
 from app.services.errors import DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS, READOUT_LABELS
 from app.web.benches import page_cache
-from app.web.benches.controls import ActionFormError, action_groups, parse_action_form
+from app.web.benches.controls import (
+    ActionFormError,
+    action_groups,
+    page_message,
+    parse_action_form,
+)
 from app.web.benches.drawing import table_drawing
 from app.web.benches.formatting import format_hms, key_readings
 from app.web.benches.panels import LOG_ROWS, instruments, log_rows, strip_chart
@@ -86,14 +91,17 @@ def _bench_context(
         "clock": format_hms(public.sim_time_s),
         "drawing": table_drawing(table, platform is not None),
         "platform": platform,
-        "instruments": instruments(data.instruments),
+        "instruments": instruments(data.instruments, data.units, platform),
         "log": log_rows(data.recent_events),
         "event_count": data.event_count,
         "log_limit": LOG_ROWS,
-        "chart": strip_chart(data.drift_run),
+        "chart": strip_chart(data.drift_run, data.units, platform),
         "autoplay": autoplay,
         "groups": action_groups(
-            table, [u.model_dump() for u in public.shelf], supervisor=show_truth
+            table,
+            [u.model_dump() for u in public.shelf],
+            supervisor=show_truth,
+            state={"mode": public.mode},
         ),
         "shelf": public.shelf,
         "shelf_faults": {
@@ -158,9 +166,9 @@ def bench_strip_chart(
     context = _bench_context(request, session, bench_id, user, chart_sequence=sequence)
     if sequence is not None and context["chart"] is None:
         raise HTTPException(
-            status_code=404, detail=f"bench {bench_id} has no drift run at sequence {sequence}"
+            status_code=404,
+            detail=f"bench {bench_id} has no drift run or gyro drift test at sequence {sequence}",
         )
-    context["autoplay"] = True
     return render(request, "benches/bench.html", context, hx_block="strip_chart")
 
 
@@ -232,12 +240,13 @@ def bench_action(
         raise
     except DomainError as exc:
         status = status_for(exc)
-        feedback = {"ok": False, "status": status, "message": exc.message}
+        # the API's message with action names written as the controls' titles (display only)
+        feedback = {"ok": False, "status": status, "message": page_message(exc.message)}
         if isinstance(exc, Stale):
             feedback["stale"] = True
     target = name if name in ACTIONS else "general"
     htmx = bool(request.headers.get("hx-request"))
-    if not feedback["ok"] and htmx:
+    if not feedback["ok"] and htmx and not feedback.get("stale"):
         context = {"fb_name": target, "fb": feedback, "record": record}
         return render(
             request,
@@ -253,7 +262,6 @@ def bench_action(
         bench_id,
         user,
         feedback={target: feedback},
-        autoplay=bool(feedback["ok"]) and name == "drift_run",
     )
     context.update({"fb_name": target, "fb": feedback})
     return render(
