@@ -1,6 +1,6 @@
-"""The bench page in a real browser: create a bench, mount, align, navigate, run a drift run and
-watch the strip chart play back (progress advances, fast-forward, show all); errors next to the
-controls. Screenshots go to test-artifacts/ (bench.png, strip-chart.png)."""
+"""The bench page in a real browser: create a bench, mount, align, navigate, run a drift run,
+see the whole strip chart and replay it (progress advances, fast-forward, show all); errors next
+to the controls. Screenshots go to test-artifacts/ (bench.png, strip-chart.png)."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def test_bench_flow_and_strip_chart(admin_page, live_server: str, artifacts: Pat
     # A 409 is shown next to its control, in an alert.
     _act(page, "align")
     alert = page.locator("#fb-align [role=alert]")
-    assert "mount_platform first" in alert.inner_text()
+    assert "“Mount platform” first" in alert.inner_text()  # the control's title
 
     page.locator("#mount_platform-serial").select_option(index=0)  # a unit on the shelf
     _act(page, "mount_platform")
@@ -60,11 +60,16 @@ def test_bench_flow_and_strip_chart(admin_page, live_server: str, artifacts: Pat
     _act(page, "drift_run")
     figure = page.locator("figure[data-strip-chart]")
     figure.locator("canvas").first.wait_for()
-    wait_js(page, "document.querySelector('figure[data-strip-chart]').dataset.playing === 'true'")
+    wait_js(page, "document.querySelector('figure[data-strip-chart]').dataset.ready === 'true'")
+    # the whole run is shown at once; replaying it is an option
+    assert figure.get_attribute("data-playing") == "false" and _played(page) == 600
+    assert figure.get_by_role("button", name="Replay").is_visible()
     result = figure.locator(".drift-result").inner_text()
     assert result.endswith("°/h")
     progress = figure.locator("progress")
     assert progress.get_attribute("max") == "600"
+    figure.get_by_role("button", name="Replay").click()
+    wait_js(page, "document.querySelector('figure[data-strip-chart]').dataset.playing === 'true'")
     # the progress bar advances in simulated time
     wait_js(page, "Number(document.querySelector('figure[data-strip-chart] progress').value) > 0")
     first = _played(page)
@@ -159,4 +164,4 @@ def test_controls_are_labelled_and_keyboard_reachable(admin_page, live_server: s
         )
         == "form-read_compass"
     )
-    assert "heading" in page.locator("#fb-read_compass").inner_text()
+    assert "Heading" in page.locator("#fb-read_compass").inner_text()
