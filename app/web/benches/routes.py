@@ -235,7 +235,7 @@ def bench_action(
             "readings": key_readings(applied.readings),
         }
     except ActionFormError as exc:
-        status, feedback = 422, {"ok": False, "status": 422, "message": exc.message}
+        status, feedback = 422, {"ok": False, "status": 422, "message": page_message(exc.message)}
     except NotFound:
         raise
     except DomainError as exc:
