@@ -146,7 +146,8 @@ AREAS = {
             "multi-platform averaging of difference angles (VI.D)",
             "acceptance tests in normal maintenance (III.B, VII.A)",
         ],
-        "first": "No procedure can run until a site has a bench.",
+        "first": "Not built yet: until the procedures are, work a bench's actions directly from "
+        "its page (Benches), with the thesis references beside each control.",
     },
     "logbook": {
         "title": "Logbook",
@@ -158,7 +159,8 @@ AREAS = {
             "the realignment recommendation after 16 more platforms or a detected shift",
             "CSV and JSON export, and the verification of the audit chain",
         ],
-        "first": "No results yet: they are recorded by the gyrocompass test procedure.",
+        "first": "Not built yet: no result is recorded so far. The bench's supervisor panel grades "
+        "a unit's hidden errors meanwhile.",
     },
 }
 

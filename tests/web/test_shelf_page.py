@@ -40,6 +40,9 @@ def test_technician_sees_the_shelf_without_faults(
     login(client, "tech")
     page = client.get(f"/benches/{bench_id}").text
     assert _shelf_rows(page) == serials
+    # the mount form's serial is a select of the shelf, and its help says so
+    assert f"One of the {len(serials)} units on the shelf" in page
+    assert "non-empty string" not in page
     assert "shelf-fault" not in page and "in spec</span>" not in page
     assert 'id="form-add_shelf_unit"' not in page
     token = csrf_from(page)

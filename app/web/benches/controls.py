@@ -112,6 +112,9 @@ class ParamControl:
 
     @property
     def help(self) -> str:
+        if (self.action, self.spec.name) in _FROM_SHELF:
+            n = len(self.options)
+            return f"One of the {n} unit{'s' if n != 1 else ''} on the shelf (see Shelf below)."
         required = "" if self.spec.required else "Optional. "
         allowed = self.spec.allowed()
         return f"{required}{allowed[:1].upper()}{allowed[1:]}."
