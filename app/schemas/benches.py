@@ -205,6 +205,18 @@ class ActionOut(ApiModel):
     sim_time_s: float
     readings: dict[str, Any]
 
+    @classmethod
+    def of(cls, event: Any, readings: dict[str, Any]) -> ActionOut:
+        """The answer to a stored action: its event row (``id``, ``sequence``, ``action``,
+        ``sim_time_s``) and the readings it produced."""
+        return cls(
+            event_id=event.id,
+            sequence=event.sequence,
+            action=event.action,
+            sim_time_s=event.sim_time_s,
+            readings=readings,
+        )
+
 
 class BenchEventPublic(ApiModel):
     id: int

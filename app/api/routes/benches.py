@@ -140,13 +140,7 @@ def post_action(
         expected_sequence=expected,
         role=user.role,
     )
-    return ActionOut(
-        event_id=applied.event.id,
-        sequence=applied.event.sequence,
-        action=applied.event.action,
-        sim_time_s=applied.event.sim_time_s,
-        readings=applied.readings,
-    )
+    return ActionOut.of(applied.event, applied.readings)
 
 
 @router.get(

@@ -61,13 +61,7 @@ def post_shelf(
     bench_id: int, body: ShelfUnitCreate, user: ApiUser, session: SessionDep
 ) -> ActionOut:
     applied = svc.add_unit(session, bench_id, body, actor=user.username, role=user.role)
-    return ActionOut(
-        event_id=applied.event.id,
-        sequence=applied.event.sequence,
-        action=applied.event.action,
-        sim_time_s=applied.event.sim_time_s,
-        readings=applied.readings,
-    )
+    return ActionOut.of(applied.event, applied.readings)
 
 
 @router.get(
