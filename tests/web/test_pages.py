@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
@@ -21,7 +23,8 @@ def test_area_pages_render(client: TestClient, technician: User, path: str) -> N
     assert response.status_code == 200, response.text
     assert path == "/docs" or response.headers["vary"] == "HX-Request"
     assert "https://" not in response.text and "http://" not in response.text
-    assert "cdn" not in response.text.lower()
+    # nothing loads from a CDN: no src/href names one (a random CSRF token may contain "cdn")
+    assert not re.search(r"""(?:src|href)\s*=\s*["'][^"']*cdn""", response.text, re.IGNORECASE)
 
 
 def test_dashboard_empty_state_says_what_to_do(client: TestClient, supervisor: User) -> None:
