@@ -187,6 +187,9 @@ def test_navigate_early_is_allowed_with_a_warning() -> None:
     nav = d("navigate")
     assert nav["mode"] == "navigate" and nav["ready"] is False
     assert "before the platform's ready indication" in nav["warning"]
+    # durations as the page's clocks show them (h:mm:ss), not raw seconds
+    h, rest = divmod(int(after), 3600)
+    assert f"aligned 0:00:11 of the {h}:{rest // 60:02d}:{rest % 60:02d}" in nav["warning"]
 
 
 def test_ready_exactly_at_the_design_time_and_wait_keeps_aligning() -> None:

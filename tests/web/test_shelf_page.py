@@ -43,6 +43,8 @@ def test_technician_sees_the_shelf_without_faults(
     # the mount form's serial is a select of the shelf, and its help says so
     assert f"One of the {len(serials)} units on the shelf" in page
     assert "non-empty string" not in page
+    # a choice's help lists the words of its select, not Python reprs
+    assert "One of: manual, caged, align, navigate." in page and "One of 'manual'" not in page
     assert "shelf-fault" not in page and "in spec</span>" not in page
     assert 'id="form-add_shelf_unit"' not in page
     token = csrf_from(page)

@@ -178,13 +178,19 @@ def alignment_readiness(rig: Rig) -> dict[str, Any]:
     }
 
 
+def _hms(seconds: float) -> str:
+    """h:mm:ss of a duration, as the clocks on the page show it (e.g. ``1:56:18``)."""
+    whole = round(seconds)
+    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"
+
+
 def _navigate_readings(rig: Rig) -> Readings:
     """Readiness when navigate is entered, with a warning when it is entered early."""
     r = alignment_readiness(rig)
     if not r["ready"]:
         r["warning"] = (
             f"navigating before the platform's ready indication: aligned "
-            f"{r['time_in_align_s']:.0f} s of the {r['ready_after_s']:.0f} s its loops need to "
+            f"{_hms(r['time_in_align_s'])} of the {_hms(r['ready_after_s'])} its loops need to "
             "settle (at the technician's risk: align longer for a full alignment)"
         )
     return r

@@ -116,6 +116,9 @@ class ParamControl:
             n = len(self.options)
             return f"One of the {n} unit{'s' if n != 1 else ''} on the shelf (see Shelf below)."
         required = "" if self.spec.required else "Optional. "
+        if self.spec.kind == "choice" and self.options:
+            words = ", ".join(label for _value, label in self.options)
+            return f"{required}One of: {words}."
         allowed = self.spec.allowed()
         return f"{required}{allowed[:1].upper()}{allowed[1:]}."
 
