@@ -15,6 +15,11 @@ MODULES = [
     "app.stats.control",
     "app.stats.drift",
     "app.stats.platform_tests",
+    "app.stats.platform_tests.geometry",
+    "app.stats.platform_tests.gyro_drift",
+    "app.stats.platform_tests.scale_factor",
+    "app.stats.platform_tests.short_term_drift",
+    "app.stats.platform_tests.synchros",
     "app.stats.gauss_markov",
     "app.stats.thesis",
 ]
@@ -69,7 +74,7 @@ def test_stats_imports_no_sim_web_or_db() -> None:
     import app.stats
 
     banned = ("app.sim", "app.web", "app.db", "app.api", "app.services", "fastapi", "sqlalchemy")
-    for path in Path(app.stats.__file__).parent.glob("*.py"):
+    for path in Path(app.stats.__file__).parent.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
             if isinstance(node, ast.ImportFrom) and node.module:
