@@ -156,15 +156,14 @@ def log_in(
             session, username=username, address=address, succeeded=user is not None
         )
         if user is None:
-            refused = True
+            issued = None
         else:
-            refused = False
             if old_cookie:
                 old = store.resolve_session(session, old_cookie)
                 if old is not None:
                     store.revoke_session(session, old)
             issued = store.create_session(session, user=user, lifetime_s=lifetime_s)
-    if refused or user is None:
+    if user is None or issued is None:
         raise Unauthenticated("Wrong username or password.")
     return LoggedIn(user=user, cookie_value=issued.cookie_value)
 

@@ -490,12 +490,18 @@ _LONGEST_RUN_S = float(
 """The longest gyro drift test run the bench records, s (its ``duration_s`` range)."""
 
 
+def _drift_limit(gyro: str, given: float | None) -> tuple[float, str]:
+    """A gyro drift limit and where it comes from: ``given``, else Table II's for the gyro."""
+    if given is not None:
+        return given, "given"
+    key = "gyro_drift_azimuth_deg_per_h" if gyro == "azimuth" else "gyro_drift_level_deg_per_h"
+    limit = ACCEPTANCE_TEST_LIMITS[key]
+    return limit.value, limit.source
+
+
 def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
     """Gyro drift test: the drift run less the Earth rate the heading lets in (VII.A.3)."""
-    key = (
-        "gyro_drift_azimuth_deg_per_h" if params.gyro == "azimuth" else "gyro_drift_level_deg_per_h"
-    )
-    limit = ACCEPTANCE_TEST_LIMITS[key]
+    limit, limit_source = _drift_limit(params.gyro, params.limit_deg_per_h)
     i = ("north", "east", "azimuth").index(params.gyro)
     result = gyro_drift_test(
         params.gyro,
@@ -506,7 +512,7 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
         params.azimuth_synchro_start_arcmin,
         params.azimuth_synchro_end_arcmin,
         params.latitude_deg,
-        params.limit_deg_per_h if params.limit_deg_per_h is not None else limit.value,
+        limit,
         params.heading_sigma_arcmin,
         earth_from(params.earth).earth_rate_rad_s,
         wander_std_error_deg_per_h=params.drift_wander_std_error_deg_per_h,
@@ -518,19 +524,16 @@ def compute_gyro_drift_test(params: GyroDriftTestIn) -> GyroDriftTestOut:
     )
     return GyroDriftTestOut(
         **{f: getattr(result, f) for f in GyroDriftTestOut.model_fields if f != "limit_source"},
-        limit_source=limit.source if params.limit_deg_per_h is None else "given",
+        limit_source=limit_source,
     )
 
 
 def compute_short_term_drift_test(params: ShortTermDriftTestIn) -> ShortTermDriftTestOut:
     """Short-term drift: Table II's footnote measurement against Table II (VII.A.3)."""
-    key = (
-        "gyro_drift_azimuth_deg_per_h" if params.gyro == "azimuth" else "gyro_drift_level_deg_per_h"
-    )
-    limit = ACCEPTANCE_TEST_LIMITS[key]
+    limit, limit_source = _drift_limit(params.gyro, params.limit_deg_per_h)
     result = short_term_drift_test(
         params.readings_deg_per_h,
-        params.limit_deg_per_h if params.limit_deg_per_h is not None else limit.value,
+        limit,
         params.window_s,
         params.false_reject,
     )
@@ -545,7 +548,7 @@ def compute_short_term_drift_test(params: ShortTermDriftTestIn) -> ShortTermDrif
         p_value=result.p_value,
         false_reject=result.false_reject,
         verdict=result.verdict,
-        limit_source=limit.source if params.limit_deg_per_h is None else "given",
+        limit_source=limit_source,
     )
 
 

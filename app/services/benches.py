@@ -19,7 +19,6 @@ import random
 import secrets
 import threading
 import time
-from collections import OrderedDict
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -112,36 +111,10 @@ class _Cached:
         )
 
 
-class _StateCache:
-    """bench id → the serialised state after one event, with that event's chain hash."""
-
-    def __init__(self, size: int) -> None:
-        self._size = size
-        self._data: OrderedDict[int, _Cached] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, bench_id: int) -> _Cached | None:
-        with self._lock:
-            item = self._data.get(bench_id)
-            if item is not None:
-                self._data.move_to_end(bench_id)
-            return item
-
-    def put(self, bench_id: int, item: _Cached) -> None:
-        with self._lock:
-            # The newest put wins, even at a lower sequence: it may be of another history (a
-            # reused id), and an older state of the same history only means a longer replay.
-            self._data[bench_id] = item
-            self._data.move_to_end(bench_id)
-            while len(self._data) > self._size:
-                self._data.popitem(last=False)
-
-    def clear(self) -> None:
-        with self._lock:
-            self._data.clear()
-
-
-state_cache = _StateCache(_CACHE_SIZE)
+#: bench id → the serialised state after one event, with that event's chain hash. The newest put
+#: wins, even at a lower sequence: it may be of another history (a reused id), and an older
+#: state of the same history only means a longer replay.
+state_cache: LRU[int, _Cached] = LRU(_CACHE_SIZE)
 
 #: A fixed set of locks, a bench's chosen by its id: memory does not grow with the number of
 #: benches; two benches sharing a lock only wait for each other's (short) actions.

@@ -164,8 +164,7 @@ def bias_pot_reach_m_s2(spec: PlatformSpec, gain: float) -> float:
     float
         |gain| × sensitivity × (range − backlash/2).
     """
-    turns = spec.pot_range_turns - spec.bias_pot_backlash_turns / 2
-    return abs(gain) * abs(spec.bias_pot_m_s2_per_turn) * turns
+    return _pot_reach(spec, gain, spec.bias_pot_m_s2_per_turn, spec.bias_pot_backlash_turns)
 
 
 def drift_pot_reach_rad_s(spec: PlatformSpec, gain: float) -> float:
@@ -183,8 +182,12 @@ def drift_pot_reach_rad_s(spec: PlatformSpec, gain: float) -> float:
     float
         |gain| × sensitivity × (range − backlash/2).
     """
-    turns = spec.pot_range_turns - spec.drift_pot_backlash_turns / 2
-    return abs(gain) * abs(spec.drift_pot_rad_s_per_turn) * turns
+    return _pot_reach(spec, gain, spec.drift_pot_rad_s_per_turn, spec.drift_pot_backlash_turns)
+
+
+def _pot_reach(spec: PlatformSpec, gain: float, per_turn: float, backlash_turns: float) -> float:
+    """|gain| × sensitivity × (range − backlash/2): what a pot at its stop has moved."""
+    return abs(gain) * abs(per_turn) * (spec.pot_range_turns - backlash_turns / 2)
 
 
 def pickoff_null_error_rad(coefficients: tuple[float, ...]) -> float:

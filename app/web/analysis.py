@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from fastapi import APIRouter, Depends, Request
+from fastapi import APIRouter, Depends, HTTPException, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 from starlette.concurrency import run_in_threadpool
@@ -575,8 +575,6 @@ def analysis_index(request: Request, user: PageUser) -> Response:
 
 
 def _calculator(slug: str) -> Calculator:
-    from fastapi import HTTPException
-
     calc = CALCULATORS.get(slug)
     if calc is None:
         raise HTTPException(status_code=404, detail=f"No calculator named {slug!r}.")
@@ -590,18 +588,7 @@ def calculator_page(request: Request, slug: str, user: PageUser) -> Response:
     for key in values:
         if key in request.query_params:
             values[key] = request.query_params[key]
-    context = _evaluate(calc, values)
-    return render(
-        request,
-        f"analysis/{calc.slug}.html",
-        {
-            "title": calc.title,
-            "calc": calc,
-            "values": values,
-            **context,
-            "plots": _plots(context),
-        },
-    )
+    return _render_calculator(request, calc, values)
 
 
 @router.post("/{slug}")
@@ -614,25 +601,30 @@ async def calculator_result(request: Request, slug: str, user: PageUser) -> Resp
         if isinstance(raw, str):
             values[key] = raw[:100]
 
-    def compute_and_render() -> Response:
-        context = _evaluate(calc, values)
-        return render(
-            request,
-            f"analysis/{calc.slug}.html",
-            {
-                "title": calc.title,
-                "calc": calc,
-                "values": values,
-                **context,
-                "plots": _plots(context),
-            },
-            status_code=200 if context["result"] is not None else 422,
-            hx_block="result",
-        )
-
     # The computation and the render (a long time response is megabytes of plot data) run in
     # a worker thread, never on the event loop.
-    return await run_in_threadpool(compute_and_render)
+    return await run_in_threadpool(_render_calculator, request, calc, values, hx_block="result")
+
+
+def _render_calculator(
+    request: Request, calc: Calculator, values: dict[str, str], *, hx_block: str | None = None
+) -> Response:
+    """Compute ``calc`` from the form ``values`` and render its page, or for the form's post
+    its ``hx_block`` (422 with the errors when the input is invalid)."""
+    context = _evaluate(calc, values)
+    return render(
+        request,
+        f"analysis/{calc.slug}.html",
+        {
+            "title": calc.title,
+            "calc": calc,
+            "values": values,
+            **context,
+            "plots": _plots(context),
+        },
+        status_code=422 if hx_block is not None and context["result"] is None else 200,
+        hx_block=hx_block,
+    )
 
 
 def _plots(context: dict[str, Any]) -> dict[str, dict[str, Any]]:

@@ -16,7 +16,7 @@ from app.db.models import Role
 from app.paths import TEMPLATES_DIR
 from app.web.assets import HTMX_VERSION, UPLOT_VERSION
 
-__all__ = ["NAV", "render", "render_error", "templates"]
+__all__ = ["NAV", "render", "render_error", "templates", "wants_block"]
 
 
 class PrintStrictUndefined(Undefined):
@@ -62,6 +62,12 @@ def _render_block(template: Template, block: str, context: dict[str, Any]) -> st
     return "".join(template.blocks[block](ctx))
 
 
+def wants_block(request: Request) -> bool:
+    """Whether :func:`render` answers this request with its ``hx_block``: an htmx request that
+    is not a boosted navigation."""
+    return bool(request.headers.get("hx-request")) and not request.headers.get("hx-boosted")
+
+
 def render(
     request: Request,
     name: str,
@@ -84,12 +90,7 @@ def render(
     full = {**_base_context(request), **(context or {})}
     template = templates.env.get_template(name)
     chosen = block
-    if (
-        chosen is None
-        and hx_block
-        and request.headers.get("hx-request")
-        and not request.headers.get("hx-boosted")
-    ):
+    if chosen is None and hx_block and wants_block(request):
         chosen = hx_block
     html = _render_block(template, chosen, full) if chosen else template.render(full)
     response = HTMLResponse(html, status_code=status_code, headers=dict(headers or {}))

@@ -75,7 +75,7 @@
     var timeOut = fig.querySelector(".playback-time");
     var playBtn = fig.querySelector("[data-play]");
     var rateBtns = fig.querySelectorAll("[data-rate]");
-    var state = { t: fig.hasAttribute("data-autoplay") ? 0 : duration, rate: 1, playing: false, last: null };
+    var state = { t: duration, rate: 1, playing: false, last: null };
 
     holder.innerHTML = "";
     var plot = new uPlot({
@@ -151,7 +151,7 @@
 
     fig._strip = { plot: plot, holder: holder };
     fig.setAttribute("data-ready", "true");
-    setPlaying(fig.hasAttribute("data-autoplay"));
+    setPlaying(false);
   }
 
   function initAll() {

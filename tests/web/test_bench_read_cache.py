@@ -48,7 +48,7 @@ def _act_elsewhere(
     """Store an action as another server process would: with its own (empty) caches, so this
     process's caches are left exactly as they were. Returns the new sequence."""
     with monkeypatch.context() as other:
-        other.setattr(svc, "state_cache", svc._StateCache(4))
+        other.setattr(svc, "state_cache", LRU(4))
         other.setattr(svc, "_public_views", LRU(4))
         other.setattr(page_cache, "pages", LRU(4))
         applied = svc.act(db, bench_id, action=action, params=params, actor="other")

@@ -24,6 +24,7 @@ from fastapi import Request
 from app.db.models import User
 from app.services.benches import BenchStamp
 from app.services.caching import LRU
+from app.web.templating import wants_block
 
 __all__ = ["CSRF_PLACEHOLDER", "PAGE_CACHE_SIZE", "page_key", "pages", "with_csrf"]
 
@@ -36,11 +37,6 @@ CSRF_PLACEHOLDER = "csrf-" + secrets.token_urlsafe(24)
 
 #: page key → rendered HTML with :data:`CSRF_PLACEHOLDER` for the token.
 pages: LRU[Hashable, str] = LRU(PAGE_CACHE_SIZE)
-
-
-def wants_block(request: Request) -> bool:
-    """Whether :func:`app.web.templating.render` answers this request with its ``hx_block``."""
-    return bool(request.headers.get("hx-request")) and not request.headers.get("hx-boosted")
 
 
 def page_key(stamp: BenchStamp, user: User, request: Request, *extra: Any) -> tuple[Hashable, ...]:

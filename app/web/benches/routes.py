@@ -68,7 +68,6 @@ def _bench_context(
     *,
     chart_sequence: int | None = None,
     feedback: Mapping[str, dict[str, Any]] | None = None,
-    autoplay: bool = False,
 ) -> dict[str, Any]:
     data = bench_views.bench_page_data(
         session,
@@ -96,7 +95,6 @@ def _bench_context(
         "event_count": data.event_count,
         "log_limit": LOG_ROWS,
         "chart": strip_chart(data.drift_run, data.units, platform),
-        "autoplay": autoplay,
         "groups": action_groups(
             table,
             [u.model_dump() for u in public.shelf],
@@ -188,7 +186,6 @@ def bench_truth(
 @router.get("/benches/{bench_id}/events.csv")
 def bench_events_csv(bench_id: int, user: PageUser, session: SessionDep) -> Response:
     """The event log as CSV for the logged-in user (same columns as the REST API's)."""
-    svc.get_bench(session, bench_id)
     return csv_response(
         svc.events_public(session, bench_id),
         ["id", "sequence", "action", "params", "readings", "sim_time_s", "user", "at"],
