@@ -7,18 +7,17 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator, Callable, Coroutine
 from dataclasses import dataclass
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any
 from urllib.parse import quote
 
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
-from starlette.concurrency import run_in_threadpool
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
 from app.db.session import end_read
-from app.db.users import Principal, check_session, resolve_token
+from app.db.users import Principal, check_session_async, resolve_token_async
 from app.security import constant_time_equal
 
 __all__ = [
@@ -35,12 +34,10 @@ __all__ = [
     "cookie_session",
     "csrf_guard",
     "get_db",
-    "on_loop_if_local",
     "require_api_role",
     "require_page_role",
 ]
 
-_T = TypeVar("_T")
 
 SESSION_COOKIE = "surveyless_session"
 CSRF_COOKIE = "surveyless_csrf"
@@ -54,7 +51,7 @@ async def get_db(request: Request) -> AsyncIterator[Session]:
 
     The dependencies of this module are ``async``, so FastAPI does not hop to a worker thread
     for each of them; their one database lookup (the token or the session cookie) runs where
-    it cannot hold up the event loop (:func:`on_loop_if_local`).
+    is awaited on the loop without blocking it (``Lookup.one_or_none_async``).
     """
     session: Session = request.app.state.session_factory()
     try:
@@ -104,36 +101,12 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = await on_loop_if_local(session, _token_user, session, token.strip())
+    user = await resolve_token_async(session, token.strip())
+    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
     if user is None:
         raise _unauthorized("token is unknown, revoked or expired")
     request.state.user = user
     return user
-
-
-async def on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) -> _T:
-    """Run one short indexed lookup: on the event loop for SQLite, in a worker thread otherwise.
-
-    A SQLite read is a local read that never waits for a writer (WAL), and the pool holds a
-    connection for every worker thread and the loop (``app.db.session.POOL_CAPACITY``), so the
-    loop never waits there; a worker-thread hop would cost more than the lookup. A PostgreSQL
-    lookup is a network round trip (and the server may be unreachable): never on the loop.
-    """
-    if session.get_bind().dialect.name == "sqlite":
-        return fn(*args)
-    return await run_in_threadpool(fn, *args)
-
-
-def _token_user(session: Session, token: str) -> Principal | None:
-    user = resolve_token(session, token)
-    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
-    return user
-
-
-def _live_session(session: Session, cookie: str) -> WebSession | None:
-    record = check_session(session, cookie)
-    end_read(session)  # never hold the database while the page computes
-    return record
 
 
 ApiUser = Annotated[Principal, Depends(api_user)]
@@ -179,7 +152,9 @@ async def cookie_session(request: Request, session: Session) -> WebSession | Non
     cookie = request.cookies.get(SESSION_COOKIE)
     if not cookie:
         return None
-    return await on_loop_if_local(session, _live_session, session, cookie)
+    record = await check_session_async(session, cookie)
+    end_read(session)  # never hold the database while the page computes
+    return record
 
 
 async def page_auth(request: Request, session: SessionDep) -> PageAuthInfo:

@@ -17,6 +17,7 @@ from sqlalchemy import Engine
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings, resolve_secret_key
+from app.db.lookups import close_async_lookups, open_async_lookups
 from app.db.session import WORKER_THREADS, make_engine, make_session_factory
 from app.deps import SessionDep, page_auth
 from app.errors import install_error_handlers
@@ -121,10 +122,15 @@ async def _empty_receive() -> Message:
 
 
 @asynccontextmanager
-async def _lifespan(_app: FastAPI) -> AsyncIterator[None]:
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     # The pool is sized for exactly these threads and the event loop (app.db.session).
     anyio.to_thread.current_default_thread_limiter().total_tokens = WORKER_THREADS
-    yield
+    # PostgreSQL: the token, session and bench-stamp lookups awaited on this loop.
+    await open_async_lookups(app.state.engine)
+    try:
+        yield
+    finally:
+        await close_async_lookups(app.state.engine)
 
 
 def create_app(settings: Settings | None = None, *, engine: Engine | None = None) -> FastAPI:

@@ -32,6 +32,7 @@ __all__ = [
     "STAMP_COLUMNS",
     "bench_config",
     "bench_stamp",
+    "bench_stamp_async",
     "chain_hash_at",
     "claim_next_sequence",
     "count_events",
@@ -95,6 +96,11 @@ def bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
     """The bench row's :data:`STAMP_COLUMNS` (None if no such bench): one Core statement on the
     primary key, at the driver's cost (``app/db/lookups.py``); what a cache hit checks."""
     return _STAMP_CHECK.one_or_none(session, {"bench_id": bench_id})
+
+
+async def bench_stamp_async(session: Session, bench_id: int) -> tuple[Any, ...] | None:
+    """:func:`bench_stamp` for the event loop (``Lookup.one_or_none_async``)."""
+    return await _STAMP_CHECK.one_or_none_async(session, {"bench_id": bench_id})
 
 
 def list_benches(session: Session) -> list[BenchRecord]:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import secrets
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import Protocol
+from typing import Any, Protocol
 
 from sqlalchemy import bindparam, func, or_, select
 from sqlalchemy.orm import Session, contains_eager
@@ -24,6 +24,7 @@ __all__ = [
     "Identity",
     "Principal",
     "check_session",
+    "check_session_async",
     "count_users",
     "create_session",
     "create_token",
@@ -36,6 +37,7 @@ __all__ = [
     "record_login_attempt",
     "resolve_session",
     "resolve_token",
+    "resolve_token_async",
     "revoke_session",
     "revoke_token",
 ]
@@ -241,6 +243,14 @@ def resolve_token(session: Session, token: str) -> Principal | None:
     return Principal(*row) if row is not None else None
 
 
+async def resolve_token_async(session: Session, token: str) -> Principal | None:
+    """:func:`resolve_token` for the event loop (``Lookup.one_or_none_async``)."""
+    row = await _TOKEN_CHECK.one_or_none_async(
+        session, {"token_hash": hash_token(token), "now": utcnow()}
+    )
+    return Principal(*row) if row is not None else None
+
+
 def revoke_token(session: Session, record: ApiToken, *, actor: str) -> None:
     if record.revoked_at is None:
         record.revoked_at = utcnow()
@@ -336,8 +346,18 @@ def check_session(session: Session, cookie_value: str) -> WebSession | None:
     row = _SESSION_CHECK.one_or_none(
         session, {"token_hash": hash_token(cookie_value), "now": utcnow()}
     )
-    if row is None:
-        return None
+    return _web_session(row) if row is not None else None
+
+
+async def check_session_async(session: Session, cookie_value: str) -> WebSession | None:
+    """:func:`check_session` for the event loop (``Lookup.one_or_none_async``)."""
+    row = await _SESSION_CHECK.one_or_none_async(
+        session, {"token_hash": hash_token(cookie_value), "now": utcnow()}
+    )
+    return _web_session(row) if row is not None else None
+
+
+def _web_session(row: tuple[Any, ...]) -> WebSession:
     (sid, csrf, created, expires, uid, username, full_name, role, user_created) = row
     user = User(
         id=uid,

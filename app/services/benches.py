@@ -63,6 +63,7 @@ __all__ = [
     "act",
     "bench_public",
     "bench_stamp",
+    "bench_stamp_async",
     "cached_public_view",
     "clear_caches",
     "create_bench",
@@ -276,7 +277,15 @@ def bench_stamp(session: Session, bench_id: int) -> BenchStamp:
     NotFound
         No such bench.
     """
-    stamp = store.bench_stamp(session, bench_id)
+    return _found_stamp(session, bench_id, store.bench_stamp(session, bench_id))
+
+
+async def bench_stamp_async(session: Session, bench_id: int) -> BenchStamp:
+    """:func:`bench_stamp` for the event loop: never blocks it on a database round trip."""
+    return _found_stamp(session, bench_id, await store.bench_stamp_async(session, bench_id))
+
+
+def _found_stamp(session: Session, bench_id: int, stamp: BenchStamp | None) -> BenchStamp:
     end_read(session)
     if stamp is None:
         raise NotFound(f"no bench with id {bench_id}")

@@ -173,3 +173,74 @@ def test_session_check_equals_the_ordinary_statement(
     with factory() as session:
         session.execute(text("DELETE FROM web_sessions WHERE user_id = :uid"), {"uid": user.id})
         session.commit()
+
+
+def test_the_event_loop_lookups_answer_the_same(
+    engine: Engine, factory: sessionmaker[Session], user: User
+) -> None:
+    """``one_or_none_async``: on PostgreSQL through the server's asynchronous pool (opened as
+    the app's lifespan opens it) or, without one, a worker thread; on SQLite inline. Each
+    answers what the synchronous lookup answers, and sees a revocation at once."""
+    import asyncio
+
+    from app.db import lookups
+    from app.db.benches import bench_stamp_async
+    from app.db.users import check_session_async, resolve_token_async
+
+    token = _token(factory, user)
+    with factory() as session:
+        cookie = create_session(session, user=user, lifetime_s=600).cookie_value
+        record = svc.create_bench(
+            session, BenchCreate(name="stamped", latitude_deg=12.5, seed=5), actor="t"
+        )
+        session.commit()
+
+    async def answers() -> tuple[object, ...]:
+        with factory() as session:
+            principal = await resolve_token_async(session, token)
+            web = await check_session_async(session, cookie)
+            stamp = await bench_stamp_async(session, record.id)
+            missing = await bench_stamp_async(session, record.id + 10_000)
+            assert not session.in_transaction()
+        return principal, (web.id, web.user.username) if web else None, stamp, missing
+
+    with factory() as session:
+        web = check_session(session, cookie)
+        expected = (
+            resolve_token(session, token),
+            (web.id, web.user.username) if web else None,
+            bench_stamp(session, record.id),
+            None,
+        )
+
+    async def with_pool() -> tuple[tuple[object, ...], int]:
+        await lookups.open_async_lookups(engine)
+        try:
+            got = await answers()
+            pool = lookups._async_pool_for(engine)
+            used = pool.get_stats().get("requests_num", 0) if pool is not None else 0
+            return got, used
+        finally:
+            await lookups.close_async_lookups(engine)
+
+    try:
+        assert asyncio.run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
+        got, used = asyncio.run(with_pool())
+        assert got == expected
+        if engine.dialect.name == "postgresql":
+            assert used >= 4  # the four lookups went through the loop's own pool
+        else:
+            assert used == 0  # SQLite never opens one
+        with factory() as session:
+            session.execute(
+                text("UPDATE api_tokens SET revoked_at = :now WHERE user_id = :uid"),
+                {"now": utcnow(), "uid": user.id},
+            )
+            session.commit()
+        got, _ = asyncio.run(with_pool())
+        assert got[0] is None  # revoked: refused at once on the loop too
+    finally:
+        with factory() as session:
+            session.execute(text("DELETE FROM web_sessions WHERE user_id = :uid"), {"uid": user.id})
+            session.execute(delete(BenchRecord).where(BenchRecord.id == record.id))
+            session.commit()

@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from app.csvout import csv_response
 from app.db.models import Role
 from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, on_loop_if_local, require_api_role
+from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.bench_actions import BenchActionRequest, to_call
 from app.schemas.benches import (
     ActionOut,
@@ -87,11 +87,11 @@ def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
     summary="What a technician can see on a bench (never the hidden truth)",
 )
 async def get_bench(bench_id: int, user: ApiUser, session: SessionDep) -> Response:
-    # One indexed query for the bench's stored stamp (on the loop for SQLite, as the token
+    # One indexed query for the bench's stored stamp (awaited on the loop, as the token
     # check); the view computed at that stamp (with the seed only for a supervisor or admin)
     # is answered as it is, else computed in a thread.
     with_seed = svc.may_see_seed(user.role)
-    stamp = await on_loop_if_local(session, svc.bench_stamp, session, bench_id)
+    stamp = await svc.bench_stamp_async(session, bench_id)
     view = svc.cached_public_view(stamp, with_seed=with_seed)
     if view is None:
         view = await run_in_threadpool(_public_view, session, bench_id, with_seed)

@@ -25,7 +25,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.csvout import csv_response
 from app.db.models import Role, User
-from app.deps import PageUser, SessionDep, csrf_guard, on_loop_if_local, require_page_role
+from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
 from app.physics.defaults import MAX_LATITUDE_DEG
 from app.physics.earth import PRESETS
@@ -123,9 +123,9 @@ async def bench_page(
     session: SessionDep,
     run: int | None = None,
 ) -> Response:
-    # The bench's stored stamp first (one indexed query; on the loop for SQLite, as the session
+    # The bench's stored stamp first (one indexed query; awaited on the loop, as the session
     # check), then the render made at that stamp for this viewer, else a new one in a thread.
-    stamp = await on_loop_if_local(session, svc.bench_stamp, session, bench_id)
+    stamp = await svc.bench_stamp_async(session, bench_id)
     html = page_cache.pages.get(page_cache.page_key(stamp, user, request, "page", run))
     if html is None:
         html = await run_in_threadpool(_render_bench_page, request, session, bench_id, user, run)
