@@ -96,6 +96,11 @@ FACILITY_SPEC: Mapping[str, SpecLimit] = MappingProxyType(
         "table_azimuth_arcsec": SpecLimit(30.0, "″", "±30″ facility spec (thesis II)"),
         "table_level_arcsec": SpecLimit(30.0, "″", "±30″ facility spec (thesis II)"),
         "table_azimuth_floor_arcmin": SpecLimit(1.0, "′", "±1′: the latitude-error floor (VI.E)"),
+        # VIII: the spirit level levels the table "ten times better than 1.2 arc minutes", the
+        # level knowledge the accelerometer scale factor test needs (VII.A.2: 0.0003 g at 30°).
+        "table_leveling_target_arcsec": SpecLimit(
+            7.2, "″", "ten times better than the 1.2′ of the scale factor test (VII.A.2, VIII)"
+        ),
     }
 )
 """The tilt table's alignment requirement and the floor the latitude error sets."""

@@ -28,6 +28,12 @@ from app.schemas.analysis import (
     SmallAngleIn,
     SmallAngleOut,
 )
+from app.schemas.installation import (
+    BiasReversalIn,
+    BiasReversalOut,
+    TableLevelingIn,
+    TableLevelingOut,
+)
 from app.schemas.platform_tests import (
     AccelScaleFactorIn,
     AccelScaleFactorOut,
@@ -41,6 +47,7 @@ from app.schemas.platform_tests import (
     SynchroNullOut,
 )
 from app.services import analysis as svc
+from app.services import installation
 
 router = APIRouter(prefix="/analysis", tags=["analysis"])
 
@@ -157,6 +164,24 @@ async def synchro_null_test(_user: ApiUser, body: SynchroNullIn) -> SynchroNullO
 )
 async def synchro_linearity_test(_user: ApiUser, body: SynchroLinearityIn) -> SynchroLinearityOut:
     return svc.compute_synchro_linearity_test(body)
+
+
+@router.post(
+    "/bias-reversal",
+    response_model=BiasReversalOut,
+    summary="Accelerometer bias from a ±1 g reversal, and the pot turn that nulls it (VI.A.1)",
+)
+async def bias_reversal(_user: ApiUser, body: BiasReversalIn) -> BiasReversalOut:
+    return installation.compute_bias_reversal(body)
+
+
+@router.post(
+    "/table-leveling",
+    response_model=TableLevelingOut,
+    summary="Table tilt by spirit-level reversal, and the leveling-screw turns (II, VIII)",
+)
+async def table_leveling(_user: ApiUser, body: TableLevelingIn) -> TableLevelingOut:
+    return installation.compute_table_leveling(body)
 
 
 @router.post(

@@ -1,0 +1,145 @@
+"""Request and response schemas of the installation analyses: the accelerometer bias from a
+±1 g reversal with its potentiometer turn (VI.A.1), and the table's tilt from spirit-level
+reversal with its leveling-screw turns (II, VIII). The analyses are :mod:`app.stats.bias_reversal`
+and :mod:`app.stats.leveling`; the readings come from a bench action or a real instrument.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Self
+
+from pydantic import Field, model_validator
+
+from app.schemas.base import ApiModel, RequestModel
+from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
+from app.sim.platform import ACCEL_AXES, PLATFORM_MODELS
+from app.sim.table import TABLE_MODELS
+
+__all__ = [
+    "BiasReversalIn",
+    "BiasReversalOut",
+    "PotTurnOut",
+    "ScrewTurnOut",
+    "TableLevelingIn",
+    "TableLevelingOut",
+]
+
+Verdict = Literal["pass", "fail"]
+TurnSign = Literal[-1, 0, 1]
+
+
+class BiasReversalIn(RequestModel):
+    up_g: float = Field(
+        gt=0,
+        le=2,
+        description="reading with the axis up (g cos β + A_B), g; the test point's "
+        "volts over the unit's nominal V/g",
+    )
+    down_g: float = Field(
+        ge=-2, lt=0, description="reading with the axis turned over (−g cos β + A_B), g"
+    )
+    reading_resolution_g: float | None = Field(
+        default=None, gt=0, le=0.01, description="the readings' least digit, g"
+    )
+    platform_model: Literal[tuple(PLATFORM_MODELS)] | None = Field(  # type: ignore[valid-type]
+        default=None, description="give with axis: the pot turn from this model's data sheet"
+    )
+    axis: Literal[tuple(ACCEL_AXES)] | None = Field(  # type: ignore[valid-type]
+        default=None, description="the accelerometer read"
+    )
+    last_turn_sign: TurnSign = Field(
+        default=0, description="sign of the last turn of this pot (0: none or unknown)"
+    )
+    pot_position_turns: float = Field(
+        default=0.0, ge=-100, le=100, description="where the pot stands from centre, turns"
+    )
+    bias_limit_g: float = Field(
+        default=SPEC_LIMITS["accel_bias_g"].value,
+        gt=0,
+        le=0.01,
+        description=f"± limit of the bias, g (default: {SPEC_LIMITS['accel_bias_g'].source})",
+    )
+
+    @model_validator(mode="after")
+    def _pot_needs_both(self) -> Self:
+        if (self.platform_model is None) != (self.axis is None):
+            raise ValueError(
+                "axis: give platform_model and axis together (the pot turn needs the model's "
+                "data sheet and which accelerometer was read), or neither"
+            )
+        return self
+
+
+class PotTurnOut(ApiModel):
+    turns: float
+    nominal_turns: float
+    backlash_turns: float
+    within_range: bool
+    g_per_turn: float
+    sense: int
+    range_turns: float
+
+
+class BiasReversalOut(ApiModel):
+    bias_g: float
+    gravity_component_g: float
+    misalignment_arcmin: float
+    resolution_g: float | None
+    limit_g: float
+    verdict: Verdict
+    pot: PotTurnOut | None
+
+
+class TableLevelingIn(RequestModel):
+    r0_div: float = Field(
+        ge=-100,
+        le=100,
+        description="spirit level at platen azimuth 0°, "
+        "divisions (positive: the level's far end high)",
+    )
+    r90_div: float = Field(ge=-100, le=100, description="at platen azimuth 90°, divisions")
+    r180_div: float = Field(ge=-100, le=100, description="at platen azimuth 180°, divisions")
+    r270_div: float = Field(ge=-100, le=100, description="at platen azimuth 270°, divisions")
+    division_arcsec: float = Field(
+        default=5.0, gt=0, le=60, description="the level's sensitivity (Watts TB-19: 5″/div)"
+    )
+    table_model: Literal[tuple(TABLE_MODELS)] = Field(  # type: ignore[valid-type]
+        default="PI-2", description="for the screws' geometry"
+    )
+    last_turn_signs: list[TurnSign] = Field(
+        default=[0, 0, 0], min_length=3, max_length=3, description="each screw's last turn sign"
+    )
+    level_frame_deg: float = Field(
+        default=0.0,
+        ge=-180,
+        le=180,
+        description="the table's 0° line, degrees east of the "
+        "leveling plate's (screw 1's) 0° line: the rough heading before the azimuth alignment",
+    )
+    limit_arcsec: float = Field(
+        default=FACILITY_SPEC["table_leveling_target_arcsec"].value,
+        gt=0,
+        le=600,
+        description="tilt limit, ″ (default: "
+        f"{FACILITY_SPEC['table_leveling_target_arcsec'].source})",
+    )
+
+
+class ScrewTurnOut(ApiModel):
+    screw: int
+    turns: float
+    nominal_turns: float
+    backlash_turns: float
+    below_resolution: bool
+
+
+class TableLevelingOut(ApiModel):
+    rise_0_arcsec: float
+    rise_90_arcsec: float
+    tilt_arcsec: float
+    high_azimuth_deg: float
+    vial_zero_div: float
+    zero_disagreement_div: float
+    limit_arcsec: float
+    verdict: Verdict
+    screws: list[ScrewTurnOut]

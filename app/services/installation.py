@@ -1,0 +1,123 @@
+"""Installation analyses: what the technician's readings say and what to turn.
+
+The accelerometer bias from a ±1 g reversal and the potentiometer turn from the platform
+model's data sheet (thesis VI.A.1); the table's tilt from spirit-level reversal and the
+leveling-screw turns from the table model's geometry (II, VIII). Pure computation over
+:mod:`app.stats.bias_reversal` and :mod:`app.stats.leveling`: the API's
+``/analysis/bias-reversal`` and ``/analysis/table-leveling`` and the procedures call these.
+"""
+
+from __future__ import annotations
+
+from typing import cast
+
+from app.schemas.installation import (
+    BiasReversalIn,
+    BiasReversalOut,
+    PotTurnOut,
+    ScrewTurnOut,
+    TableLevelingIn,
+    TableLevelingOut,
+)
+from app.sim.platform import PLATFORM_MODELS
+from app.sim.table import TABLE_MODELS
+from app.stats.bias_reversal import bias_from_reversal, pot_turns_to_null
+from app.stats.leveling import leveling_screw_turns, tilt_from_reversal
+
+__all__ = ["compute_bias_reversal", "compute_table_leveling"]
+
+
+def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
+    """A_B from the pair, its verdict against the limit, and (with a model and axis) the turn
+    of that accelerometer's bias pot that nulls it (VI.A.1)."""
+    est = bias_from_reversal(
+        params.up_g, params.down_g, reading_resolution_g=params.reading_resolution_g
+    )
+    pot = None
+    if params.platform_model is not None and params.axis is not None:
+        row = next(
+            r
+            for r in PLATFORM_MODELS[params.platform_model].potentiometers()
+            if r["pot"] == "bias" and r["axis"] == params.axis
+        )
+        per_turn = cast(float, row["per_turn"])
+        sense = cast(int, row["sense"])
+        range_turns = cast(float, row["range_turns"])
+        turn = pot_turns_to_null(
+            est.bias_g,
+            g_per_turn=per_turn,
+            sense=sense,
+            backlash_turns=cast(float, row["backlash_turns"]),
+            last_turn_sign=params.last_turn_sign,
+            position_turns=params.pot_position_turns,
+            range_turns=range_turns,
+        )
+        pot = PotTurnOut(
+            turns=turn.turns,
+            nominal_turns=turn.nominal_turns,
+            backlash_turns=turn.backlash_turns,
+            within_range=turn.within_range,
+            g_per_turn=per_turn,
+            sense=sense,
+            range_turns=range_turns,
+        )
+    return BiasReversalOut(
+        bias_g=est.bias_g,
+        gravity_component_g=est.gravity_component_g,
+        misalignment_arcmin=est.misalignment_arcmin,
+        resolution_g=est.resolution_g,
+        limit_g=params.bias_limit_g,
+        verdict="pass" if abs(est.bias_g) <= params.bias_limit_g else "fail",
+        pot=pot,
+    )
+
+
+def compute_table_leveling(params: TableLevelingIn) -> TableLevelingOut:
+    """The plate's tilt by reversal, its verdict against the limit, and the screw turns that
+    take it out with the plate's centre height kept (II, VIII)."""
+    tilt = tilt_from_reversal(
+        r0=params.r0_div,
+        r90=params.r90_div,
+        r180=params.r180_div,
+        r270=params.r270_div,
+        division_arcsec=params.division_arcsec,
+    )
+    table = TABLE_MODELS[params.table_model]
+    turns = leveling_screw_turns(
+        rise_0_arcsec=tilt.rise_0_arcsec,
+        rise_90_arcsec=tilt.rise_90_arcsec,
+        screw_positions_m=table.geometry.screw_positions_m(),
+        pitch_m_per_turn=table.geometry.screw_pitch_m_per_turn,
+        backlash_turns=table.screw_backlash_turns,
+        last_turn_signs=params.last_turn_signs,
+        resolution_turns=table.screw_resolution_turns,
+        level_frame_deg=params.level_frame_deg,
+    )
+    return TableLevelingOut(
+        rise_0_arcsec=tilt.rise_0_arcsec,
+        rise_90_arcsec=tilt.rise_90_arcsec,
+        tilt_arcsec=tilt.tilt_arcsec,
+        high_azimuth_deg=tilt.high_azimuth_deg,
+        vial_zero_div=tilt.vial_zero_div,
+        zero_disagreement_div=tilt.zero_disagreement_div,
+        limit_arcsec=params.limit_arcsec,
+        verdict="pass" if tilt.tilt_arcsec <= params.limit_arcsec else "fail",
+        screws=[
+            ScrewTurnOut(
+                screw=i + 1,
+                turns=t,
+                nominal_turns=n,
+                backlash_turns=b,
+                below_resolution=tiny,
+            )
+            for i, (t, n, b, tiny) in enumerate(
+                zip(
+                    turns.turns,
+                    turns.nominal_turns,
+                    turns.backlash_turns,
+                    turns.below_resolution,
+                    strict=True,
+                )
+            )
+        ],
+    )

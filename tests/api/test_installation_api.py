@@ -1,0 +1,124 @@
+"""The installation analyses over HTTP: ``/analysis/bias-reversal`` and
+``/analysis/table-leveling`` fed the simulated bench's readings, then the turns they give
+applied to that bench; 422s name the field."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy.orm import Session
+
+from app.db.models import User
+from app.sim import BenchConfig
+from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
+from tests.conftest import bearer
+from tests.sim.helpers import Driver, in_spec_serial
+
+
+@pytest.fixture
+def auth(db: Session, technician: User) -> dict[str, str]:
+    return bearer(db, technician)
+
+
+def test_bias_reversal_nulls_the_simulated_north_accelerometer(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    d = Driver(BenchConfig(latitude_deg=40.0, seed=2))  # north bias 26 µg: out of spec
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
+    d("set_mode", mode="manual")
+    last = 0
+    verdicts = []
+    for _ in range(4):
+        up = d("read_accelerometer", axis="north", orientation="up")["accel_g"]
+        down = d("read_accelerometer", axis="north", orientation="down")["accel_g"]
+        body = client.post(
+            "/api/v1/analysis/bias-reversal",
+            json={
+                "up_g": up,
+                "down_g": down,
+                "platform_model": "LN-12",
+                "axis": "north",
+                "last_turn_sign": last,
+            },
+            headers=auth,
+        ).json()
+        assert body["bias_g"] == pytest.approx((up + down) / 2, abs=1e-15)
+        assert body["limit_g"] == SPEC_LIMITS["accel_bias_g"].value
+        verdicts.append(body["verdict"])
+        if body["verdict"] == "pass":
+            break
+        d("adjust_bias_pot", axis="north", turns=body["pot"]["turns"])
+        last = 1 if body["pot"]["turns"] > 0 else -1
+    assert verdicts[0] == "fail" and verdicts[-1] == "pass"
+    assert abs(d.bench.truth()["accel_bias_g"]["north"]) < SPEC_LIMITS["accel_bias_g"].value
+
+
+def test_table_leveling_levels_the_simulated_table(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    d = Driver(BenchConfig(latitude_deg=40.0, seed=29))
+    last = [1, 1, 1]
+    verdicts = []
+    for _ in range(4):
+        r = {
+            az: d("read_spirit_level", azimuth_deg=float(az))["divisions"]
+            for az in (0, 90, 180, 270)
+        }
+        body = client.post(
+            "/api/v1/analysis/table-leveling",
+            json={
+                "r0_div": r[0],
+                "r90_div": r[90],
+                "r180_div": r[180],
+                "r270_div": r[270],
+                "last_turn_signs": last,
+            },
+            headers=auth,
+        ).json()
+        assert body["rise_0_arcsec"] == pytest.approx(2.5 * (r[0] - r[180]))
+        assert body["limit_arcsec"] == FACILITY_SPEC["table_leveling_target_arcsec"].value
+        verdicts.append(body["verdict"])
+        if body["verdict"] == "pass":
+            break
+        for screw in body["screws"]:
+            if not screw["below_resolution"]:
+                d("turn_leveling_screw", screw=screw["screw"], turns=screw["turns"])
+                last[screw["screw"] - 1] = 1 if screw["turns"] > 0 else -1
+    assert verdicts[0] == "fail" and verdicts[-1] == "pass"
+    level = d.bench.truth()["table_level_error_arcsec"]
+    assert math.hypot(level["north_south"], level["east_west"]) < 7.2 + 1.0  # reading scatter
+
+
+@pytest.mark.parametrize(
+    "path,body,field",
+    [
+        ("bias-reversal", {"up_g": 1.0, "down_g": 0.5}, "down_g"),
+        ("bias-reversal", {"up_g": 1.0, "down_g": -1.0, "platform_model": "LN-12"}, "axis"),
+        ("bias-reversal", {"up_g": 1.0, "down_g": -1.0, "axis": "sideways"}, "axis"),
+        ("bias-reversal", {"up_g": 1.0, "down_g": -1.0, "bias_limit_g": 0}, "bias_limit_g"),
+        ("table-leveling", {"r0_div": 1, "r90_div": 1, "r180_div": 1}, "r270_div"),
+        (
+            "table-leveling",
+            {"r0_div": 1, "r90_div": 1, "r180_div": 1, "r270_div": 1, "last_turn_signs": [1, 1]},
+            "last_turn_signs",
+        ),
+        (
+            "table-leveling",
+            {"r0_div": 1, "r90_div": 1, "r180_div": 1, "r270_div": 1, "table_model": "X"},
+            "table_model",
+        ),
+    ],
+)
+def test_bad_input_is_a_422_naming_the_field(
+    client: TestClient, auth: dict[str, str], path: str, body: dict[str, object], field: str
+) -> None:
+    response = client.post(f"/api/v1/analysis/{path}", json=body, headers=auth)
+    assert response.status_code == 422
+    assert field in response.text
+
+
+def test_needs_a_token(client: TestClient) -> None:
+    response = client.post("/api/v1/analysis/bias-reversal", json={"up_g": 1.0, "down_g": -1.0})
+    assert response.status_code == 401
