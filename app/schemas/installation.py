@@ -16,6 +16,8 @@ from app.sim.platform import ACCEL_AXES, PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
 
 __all__ = [
+    "BarrelCorrectionIn",
+    "BarrelCorrectionOut",
     "BiasReversalIn",
     "BiasReversalOut",
     "PotTurnOut",
@@ -143,3 +145,36 @@ class TableLevelingOut(ApiModel):
     limit_arcsec: float
     verdict: Verdict
     screws: list[ScrewTurnOut]
+
+
+class BarrelCorrectionIn(RequestModel):
+    azimuth_arcmin: float = Field(
+        ge=-21600,
+        le=21600,
+        description="an aligned platform's azimuth synchro (read_synchros: the case clockwise "
+        "of the stable element), arc minutes",
+    )
+    platen_azimuth_deg: float = Field(
+        default=0.0, ge=-360, le=360, description="the platen's rotation, clockwise from above"
+    )
+    tolerance_arcmin: float = Field(
+        default=FACILITY_SPEC["table_azimuth_arcsec"].value / 60.0,
+        gt=0,
+        le=60,
+        description="|difference| accepted as on north, ′ (default: "
+        f"{FACILITY_SPEC['table_azimuth_arcsec'].source})",
+    )
+    table_model: Literal[tuple(TABLE_MODELS)] = Field(  # type: ignore[valid-type]
+        default="PI-2", description="for the hand turn's error and the tap's size"
+    )
+
+
+class BarrelCorrectionOut(ApiModel):
+    difference_arcmin: float
+    method: Literal["none", "rotate", "tap"]
+    rotate_deg: float
+    tap_direction: Literal["cw", "ccw"] | None
+    taps: int
+    expected_error_arcmin: float
+    tolerance_arcmin: float
+    verdict: Verdict

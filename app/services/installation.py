@@ -2,16 +2,22 @@
 
 The accelerometer bias from a ±1 g reversal and the potentiometer turn from the platform
 model's data sheet (thesis VI.A.1); the table's tilt from spirit-level reversal and the
-leveling-screw turns from the table model's geometry (II, VIII). Pure computation over
-:mod:`app.stats.bias_reversal` and :mod:`app.stats.leveling`: the API's
-``/analysis/bias-reversal`` and ``/analysis/table-leveling`` and the procedures call these.
+leveling-screw turns from the table model's geometry (II, VIII); the difference angle of an
+aligned platform and the barrel turn or taps that bring the table's 0° line onto north (VI.B). Pure computation over
+:mod:`app.stats.bias_reversal`, :mod:`app.stats.leveling` and :mod:`app.stats.barrel`: the API's
+``/analysis/bias-reversal``, ``/analysis/table-leveling`` and ``/analysis/barrel-correction``
+and the procedures call these.
 """
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from typing import cast
 
+from app.physics.units import ARCMIN_RAD
 from app.schemas.installation import (
+    BarrelCorrectionIn,
+    BarrelCorrectionOut,
     BiasReversalIn,
     BiasReversalOut,
     PotTurnOut,
@@ -21,10 +27,11 @@ from app.schemas.installation import (
 )
 from app.sim.platform import PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
+from app.stats.barrel import barrel_correction, difference_angle_arcmin
 from app.stats.bias_reversal import bias_from_reversal, pot_turns_to_null
 from app.stats.leveling import leveling_screw_turns, tilt_from_reversal
 
-__all__ = ["compute_bias_reversal", "compute_table_leveling"]
+__all__ = ["compute_barrel_correction", "compute_bias_reversal", "compute_table_leveling"]
 
 
 def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
@@ -53,19 +60,13 @@ def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
             range_turns=range_turns,
         )
         pot = PotTurnOut(
-            turns=turn.turns,
-            nominal_turns=turn.nominal_turns,
-            backlash_turns=turn.backlash_turns,
-            within_range=turn.within_range,
+            **asdict(turn),
             g_per_turn=per_turn,
             sense=sense,
             range_turns=range_turns,
         )
     return BiasReversalOut(
-        bias_g=est.bias_g,
-        gravity_component_g=est.gravity_component_g,
-        misalignment_arcmin=est.misalignment_arcmin,
-        resolution_g=est.resolution_g,
+        **asdict(est),
         limit_g=params.bias_limit_g,
         verdict="pass" if abs(est.bias_g) <= params.bias_limit_g else "fail",
         pot=pot,
@@ -94,12 +95,7 @@ def compute_table_leveling(params: TableLevelingIn) -> TableLevelingOut:
         level_frame_deg=params.level_frame_deg,
     )
     return TableLevelingOut(
-        rise_0_arcsec=tilt.rise_0_arcsec,
-        rise_90_arcsec=tilt.rise_90_arcsec,
-        tilt_arcsec=tilt.tilt_arcsec,
-        high_azimuth_deg=tilt.high_azimuth_deg,
-        vial_zero_div=tilt.vial_zero_div,
-        zero_disagreement_div=tilt.zero_disagreement_div,
+        **asdict(tilt),
         limit_arcsec=params.limit_arcsec,
         verdict="pass" if tilt.tilt_arcsec <= params.limit_arcsec else "fail",
         screws=[
@@ -121,3 +117,19 @@ def compute_table_leveling(params: TableLevelingIn) -> TableLevelingOut:
             )
         ],
     )
+
+
+def compute_barrel_correction(params: BarrelCorrectionIn) -> BarrelCorrectionOut:
+    """The difference angle δ (the table's 0° line east of north, as this platform sees it)
+    and the hand turn or taps of the barrel that bring it onto north (VI.B–D)."""
+    table = TABLE_MODELS[params.table_model]
+    delta = difference_angle_arcmin(params.azimuth_arcmin, params.platen_azimuth_deg)
+    c = barrel_correction(
+        delta,
+        tolerance_arcmin=params.tolerance_arcmin,
+        hand_error_fraction=table.barrel_error_fraction,
+        hand_error_floor_arcmin=table.barrel_error_floor_rad / ARCMIN_RAD,
+        tap_min_arcmin=table.tap_min_rad / ARCMIN_RAD,
+        tap_max_arcmin=table.tap_max_rad / ARCMIN_RAD,
+    )
+    return BarrelCorrectionOut(**asdict(c), verdict="pass" if c.method == "none" else "fail")

@@ -67,9 +67,10 @@ def bias_from_reversal(
 
     Parameters
     ----------
-    up_g, down_g : float
-        The readings with the axis up (sensing ``+g cos β + A_B``) and turned over
-        (``−g cos β + A_B``), g. The pair must be of opposite sign.
+    up_g : float
+        The reading with the axis up (sensing ``+g cos β + A_B``), g; positive.
+    down_g : float
+        The reading with the axis turned over (``−g cos β + A_B``), g; negative.
     reading_resolution_g : float, optional
         The readings' least significant digit, g (the DVM's volts digit over the unit's V/g).
     gravity_g : float
@@ -84,6 +85,12 @@ def bias_from_reversal(
     ValueError
         When a reading is not finite, the pair is not of opposite sign (not a reversal), or
         ``reading_resolution_g`` / ``gravity_g`` is not positive.
+
+    Examples
+    --------
+    >>> est = bias_from_reversal(1.00002, -0.99998, reading_resolution_g=2e-6)
+    >>> round(est.bias_g * 1e6, 6), est.resolution_g
+    (20.0, 1e-06)
     """
     for name, value in (("up_g", up_g), ("down_g", down_g)):
         if not math.isfinite(value):
@@ -176,6 +183,12 @@ def pot_turns_to_null(
     ValueError
         For a non-finite input, a non-positive sensitivity, a sense or last sign not in the
         allowed set, or a negative backlash.
+
+    Examples
+    --------
+    >>> t = pot_turns_to_null(2e-5, g_per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=1)
+    >>> round(t.turns, 3), t.backlash_turns
+    (-2.05, 0.05)
     """
     for name, value in (
         ("bias_g", bias_g),

@@ -78,8 +78,14 @@ def tilt_from_reversal(
 
     Parameters
     ----------
-    r0, r90, r180, r270 : float
-        The level's readings, divisions (positive: its far end high), at each platen azimuth.
+    r0 : float
+        The level's reading at platen azimuth 0°, divisions (positive: its far end high).
+    r90 : float
+        The reading at 90°, divisions.
+    r180 : float
+        The reading at 180°, divisions.
+    r270 : float
+        The reading at 270°, divisions.
     division_arcsec : float
         The level's sensitivity, arc seconds per division (5″ for the Watts TB-19, VIII).
 
@@ -91,6 +97,12 @@ def tilt_from_reversal(
     ------
     ValueError
         For a reading that is not finite or a non-positive division value.
+
+    Examples
+    --------
+    >>> t = tilt_from_reversal(r0=2.0, r90=3.0, r180=0.0, r270=-1.0, division_arcsec=5.0)
+    >>> t.rise_0_arcsec, t.rise_90_arcsec, t.vial_zero_div
+    (5.0, 10.0, 1.0)
     """
     for name, value in (("r0", r0), ("r90", r90), ("r180", r180), ("r270", r270)):
         if not math.isfinite(value):
@@ -151,8 +163,10 @@ def leveling_screw_turns(
 
     Parameters
     ----------
-    rise_0_arcsec, rise_90_arcsec : float
-        The plate's rise along the base's 0° and 90° lines (:func:`tilt_from_reversal`), ″.
+    rise_0_arcsec : float
+        The plate's rise along the table's 0° line (:func:`tilt_from_reversal`), ″.
+    rise_90_arcsec : float
+        Its rise along the table's 90° line, ″.
     screw_positions_m : sequence of (float, float)
         Each screw's position from the plate's centre, (along the 0° line, along the 90°
         line), m — the table's data (three screws on a circle for the PI-2's plate).
@@ -181,6 +195,14 @@ def leveling_screw_turns(
     ValueError
         Fewer than three screws, screws on one line (the plane is not determined), a
         non-positive pitch, a negative play or resolution, or a bad list of last signs.
+
+    Examples
+    --------
+    >>> from app.sim.table import PI2_GEOMETRY
+    >>> t = leveling_screw_turns(rise_0_arcsec=60.0, rise_90_arcsec=0.0,
+    ...     screw_positions_m=PI2_GEOMETRY.screw_positions_m(), pitch_m_per_turn=5e-4)
+    >>> [round(x, 3) for x in t.turns]
+    [-0.081, 0.041, 0.041]
     """
     positions = np.asarray(screw_positions_m, dtype=float)
     if positions.ndim != 2 or positions.shape[1] != 2 or positions.shape[0] < 3:

@@ -122,3 +122,34 @@ def test_bad_input_is_a_422_naming_the_field(
 def test_needs_a_token(client: TestClient) -> None:
     response = client.post("/api/v1/analysis/bias-reversal", json={"up_g": 1.0, "down_g": -1.0})
     assert response.status_code == 401
+
+
+def test_barrel_correction_brings_the_simulated_table_onto_north(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    """The endpoint's δ and turn, fed the table's hidden misalignment as the reading an ideal
+    platform would give, bring the simulated barrel within the ±30″ spec."""
+    d = Driver(BenchConfig(latitude_deg=40.0, seed=8))
+    d("rotate_barrel", degrees=2.0)
+    answers = []
+    for _ in range(40):
+        truth = d.bench.truth()["table_azimuth_misalignment_arcmin"]
+        body = client.post(
+            "/api/v1/analysis/barrel-correction",
+            json={"azimuth_arcmin": truth + 90 * 60.0, "platen_azimuth_deg": 90.0},
+            headers=auth,
+        ).json()
+        assert body["difference_arcmin"] == pytest.approx(truth, abs=1e-9)
+        answers.append(body["method"])
+        if body["verdict"] == "pass":
+            break
+        if body["method"] == "rotate":
+            d("rotate_barrel", degrees=body["rotate_deg"])
+        else:
+            d("tap_barrel", direction=body["tap_direction"])
+    assert answers[-1] == "none" and answers[0] != "none"
+    assert abs(d.bench.truth()["table_azimuth_misalignment_arcmin"]) <= 0.5
+    bad = client.post(
+        "/api/v1/analysis/barrel-correction", json={"azimuth_arcmin": 1e9}, headers=auth
+    )
+    assert bad.status_code == 422 and "azimuth_arcmin" in bad.text

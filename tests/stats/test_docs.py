@@ -12,6 +12,8 @@ import pytest
 MODULES = [
     "app.stats.acceptance",
     "app.stats.averaging",
+    "app.stats.barrel",
+    "app.stats.bias_reversal",
     "app.stats.control",
     "app.stats.drift",
     "app.stats.platform_tests",
@@ -21,6 +23,7 @@ MODULES = [
     "app.stats.platform_tests.short_term_drift",
     "app.stats.platform_tests.synchros",
     "app.stats.gauss_markov",
+    "app.stats.leveling",
     "app.stats.thesis",
 ]
 

@@ -29,6 +29,8 @@ from app.schemas.analysis import (
     SmallAngleOut,
 )
 from app.schemas.installation import (
+    BarrelCorrectionIn,
+    BarrelCorrectionOut,
     BiasReversalIn,
     BiasReversalOut,
     TableLevelingIn,
@@ -182,6 +184,15 @@ async def bias_reversal(_user: ApiUser, body: BiasReversalIn) -> BiasReversalOut
 )
 async def table_leveling(_user: ApiUser, body: TableLevelingIn) -> TableLevelingOut:
     return installation.compute_table_leveling(body)
+
+
+@router.post(
+    "/barrel-correction",
+    response_model=BarrelCorrectionOut,
+    summary="Difference angle of an aligned platform, and the barrel turn onto north (VI.B–D)",
+)
+async def barrel_correction(_user: ApiUser, body: BarrelCorrectionIn) -> BarrelCorrectionOut:
+    return installation.compute_barrel_correction(body)
 
 
 @router.post(
