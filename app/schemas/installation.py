@@ -10,9 +10,10 @@ from typing import Literal, Self
 
 from pydantic import Field, model_validator
 
+from app.physics.defaults import MAX_LATITUDE_DEG, PLATFORM_SIGMA_ARCMIN
 from app.schemas.base import ApiModel, RequestModel
 from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
-from app.sim.platform import ACCEL_AXES, PLATFORM_MODELS
+from app.sim.platform import ACCEL_AXES, GYRO_AXES, PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
 
 __all__ = [
@@ -20,6 +21,8 @@ __all__ = [
     "BarrelCorrectionOut",
     "BiasReversalIn",
     "BiasReversalOut",
+    "DriftTrimIn",
+    "DriftTrimOut",
     "PotTurnOut",
     "ScrewTurnOut",
     "TableLevelingIn",
@@ -77,7 +80,8 @@ class PotTurnOut(ApiModel):
     nominal_turns: float
     backlash_turns: float
     within_range: bool
-    g_per_turn: float
+    per_turn: float
+    per_turn_unit: str
     sense: int
     range_turns: float
 
@@ -178,3 +182,54 @@ class BarrelCorrectionOut(ApiModel):
     expected_error_arcmin: float
     tolerance_arcmin: float
     verdict: Verdict
+
+
+class DriftTrimIn(RequestModel):
+    gyro: Literal[tuple(GYRO_AXES)] = Field(  # type: ignore[valid-type]
+        description="the gyro run (north, east, azimuth)"
+    )
+    measured_drift_deg_per_h: float = Field(
+        ge=-100, le=100, description="the run's drift (drift_run's drift_estimate_deg_per_h), °/h"
+    )
+    measured_std_error_deg_per_h: float = Field(
+        ge=0, le=100, description="its chart standard error, °/h"
+    )
+    wander_std_error_deg_per_h: float = Field(
+        ge=0, le=100, description="its short-term wander standard error, °/h"
+    )
+    latitude_deg: float = Field(
+        ge=-MAX_LATITUDE_DEG, le=MAX_LATITUDE_DEG, description="site latitude, degrees"
+    )
+    slewed_deg: Literal[0, 90] = Field(
+        default=0, description="90 for the east gyro slewed onto the meridian (VI.A.2.b)"
+    )
+    platform_model: Literal[tuple(PLATFORM_MODELS)] = Field(  # type: ignore[valid-type]
+        default="LN-12", description="for the drift-trim pot and the short-term drift process"
+    )
+    last_turn_sign: TurnSign = Field(default=0, description="sign of this pot's last turn")
+    heading_sigma_arcmin: float = Field(
+        default=PLATFORM_SIGMA_ARCMIN,
+        ge=0,
+        le=600,
+        description="1σ of the aligned platform's heading, ′ (default σx, eq 6.4)",
+    )
+    limit_deg_per_h: float | None = Field(
+        default=None,
+        gt=0,
+        le=10,
+        description="± limit, °/h (default: Table II's short-term drift for the gyro)",
+    )
+
+
+class DriftTrimOut(ApiModel):
+    gyro: str
+    slewed_deg: float
+    drift_deg_per_h: float
+    earth_rate_uncertainty_deg_per_h: float
+    drift_std_error_deg_per_h: float
+    limit_deg_per_h: float
+    coverage_factor: float
+    verdict: Literal["pass", "marginal", "fail", "inconclusive"]
+    pot: PotTurnOut
+    run_length_for_spec_s: float | None
+    note: str

@@ -14,24 +14,34 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import cast
 
-from app.physics.units import ARCMIN_RAD
+from app.physics.units import ARCMIN_RAD, DEG_PER_H_RAD_S
 from app.schemas.installation import (
     BarrelCorrectionIn,
     BarrelCorrectionOut,
     BiasReversalIn,
     BiasReversalOut,
+    DriftTrimIn,
+    DriftTrimOut,
     PotTurnOut,
     ScrewTurnOut,
     TableLevelingIn,
     TableLevelingOut,
 )
-from app.sim.platform import PLATFORM_MODELS
+from app.sim.limits import SPEC_LIMITS
+from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
 from app.stats.barrel import barrel_correction, difference_angle_arcmin
-from app.stats.bias_reversal import bias_from_reversal, pot_turns_to_null
+from app.stats.bias_reversal import bias_from_reversal
+from app.stats.drift_trim import drift_trim
 from app.stats.leveling import leveling_screw_turns, tilt_from_reversal
+from app.stats.potentiometer import pot_turns_to_null
 
-__all__ = ["compute_barrel_correction", "compute_bias_reversal", "compute_table_leveling"]
+__all__ = [
+    "compute_barrel_correction",
+    "compute_bias_reversal",
+    "compute_drift_trim",
+    "compute_table_leveling",
+]
 
 
 def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
@@ -52,7 +62,7 @@ def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
         range_turns = cast(float, row["range_turns"])
         turn = pot_turns_to_null(
             est.bias_g,
-            g_per_turn=per_turn,
+            per_turn=per_turn,
             sense=sense,
             backlash_turns=cast(float, row["backlash_turns"]),
             last_turn_sign=params.last_turn_sign,
@@ -61,7 +71,8 @@ def compute_bias_reversal(params: BiasReversalIn) -> BiasReversalOut:
         )
         pot = PotTurnOut(
             **asdict(turn),
-            g_per_turn=per_turn,
+            per_turn=per_turn,
+            per_turn_unit="g",
             sense=sense,
             range_turns=range_turns,
         )
@@ -133,3 +144,44 @@ def compute_barrel_correction(params: BarrelCorrectionIn) -> BarrelCorrectionOut
         tap_max_arcmin=table.tap_max_rad / ARCMIN_RAD,
     )
     return BarrelCorrectionOut(**asdict(c), verdict="pass" if c.method == "none" else "fail")
+
+
+def compute_drift_trim(params: DriftTrimIn) -> DriftTrimOut:
+    """A drift run judged against Table II (pass, marginal, fail, inconclusive), the
+    drift-trim pot's turn from the data sheet, and the run length the limit needs (VI.A.2)."""
+    spec = PLATFORM_MODELS[params.platform_model]
+    i = GYRO_AXES.index(params.gyro)
+    limit = params.limit_deg_per_h
+    if limit is None:
+        key = (
+            "gyro_drift_azimuth_deg_per_h"
+            if params.gyro == "azimuth"
+            else "gyro_drift_level_deg_per_h"
+        )
+        limit = SPEC_LIMITS[key].value
+    per_turn = spec.drift_pot_rad_s_per_turn / DEG_PER_H_RAD_S
+    trim = drift_trim(
+        params.gyro,
+        params.measured_drift_deg_per_h,
+        params.measured_std_error_deg_per_h,
+        params.wander_std_error_deg_per_h,
+        latitude_deg=params.latitude_deg,
+        limit_deg_per_h=limit,
+        heading_sigma_arcmin=params.heading_sigma_arcmin,
+        per_turn_deg_per_h=per_turn,
+        sense=spec.drift_pot_sense[i],
+        slewed_deg=float(params.slewed_deg),
+        backlash_turns=spec.drift_pot_backlash_turns,
+        last_turn_sign=params.last_turn_sign,
+        short_term_sigma_deg_per_h=spec.gyro_short_term_sigma_rad_s[i] / DEG_PER_H_RAD_S,
+        correlation_time_s=spec.short_term_drift_correlation_time_s,
+    )
+    fields = asdict(trim)
+    fields["pot"] = PotTurnOut(
+        **fields["pot"],
+        per_turn=per_turn,
+        per_turn_unit="°/h",
+        sense=spec.drift_pot_sense[i],
+        range_turns=spec.pot_range_turns,
+    )
+    return DriftTrimOut(**fields)

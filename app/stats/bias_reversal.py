@@ -1,4 +1,4 @@
-"""Accelerometer bias from a ±1 g reversal, and the potentiometer turn that nulls it.
+"""Accelerometer bias from a ±1 g reversal (the turn that nulls it: :mod:`app.stats.potentiometer`).
 
 Thesis VI.A.1 (Figs 14–15): with the gimbals worked by hand until two accelerometers read
 zero, the third stands β off vertical and reads ``g cos β + A_B``; turned over, it reads
@@ -17,9 +17,8 @@ Examples
 >>> est = bias_from_reversal(1.000023, -0.999977)
 >>> round(est.bias_g * 1e6, 3), round(est.gravity_component_g, 6)
 (23.0, 1.0)
->>> turn = pot_turns_to_null(est.bias_g, g_per_turn=1e-5, sense=1)
->>> round(turn.turns, 2)
--2.3
+
+The potentiometer turn that nulls it: :func:`app.stats.potentiometer.pot_turns_to_null`.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["BiasEstimate", "PotTurn", "bias_from_reversal", "pot_turns_to_null"]
+__all__ = ["BiasEstimate", "bias_from_reversal"]
 
 
 @dataclass(frozen=True)
@@ -116,101 +115,3 @@ def bias_from_reversal(
         misalignment_arcmin=beta_arcmin,
         resolution_g=None if reading_resolution_g is None else 0.5 * reading_resolution_g,
     )
-
-
-@dataclass(frozen=True)
-class PotTurn:
-    """The potentiometer turn that nulls a bias (thesis VI.A.1).
-
-    Attributes
-    ----------
-    turns : float
-        Signed turns to make (positive: the pot's positive sense), including ``backlash_turns``
-        when the turn reverses the last one.
-    nominal_turns : float
-        The turn from the nominal sensitivity alone, ``−bias / (sense · per turn)``.
-    backlash_turns : float
-        The play taken up first because the turn reverses the previous one (0 otherwise).
-    within_range : bool
-        Whether the pot can make the turn from where it is (``range_turns`` given), else True.
-    """
-
-    turns: float
-    nominal_turns: float
-    backlash_turns: float
-    within_range: bool
-
-
-def pot_turns_to_null(
-    bias_g: float,
-    *,
-    g_per_turn: float,
-    sense: int,
-    backlash_turns: float = 0.0,
-    last_turn_sign: int = 0,
-    position_turns: float = 0.0,
-    range_turns: float | None = None,
-) -> PotTurn:
-    """Turns of a bias potentiometer that bring ``bias_g`` to zero, from its data sheet.
-
-    The data sheet's sensitivity is nominal (each pot's gain differs a little), so a null is
-    reached by repeating measure-and-turn until the bias is within its limit (VI.A.1's "repeat
-    until within spec").
-
-    Parameters
-    ----------
-    bias_g : float
-        The bias now (:func:`bias_from_reversal`), g.
-    g_per_turn : float
-        Nominal bias change per turn, g (positive).
-    sense : {1, -1}
-        Sign of the bias change per positive turn (the data sheet's "sense").
-    backlash_turns : float
-        The pot's play: after a reversal of the direction of turning, this much moves nothing.
-    last_turn_sign : {1, -1, 0}
-        Sign of the last turn made on this pot (0: unknown or none; no play is added).
-    position_turns : float
-        Where the pot stands from its centre, turns (to check ``range_turns``).
-    range_turns : float, optional
-        The pot moves ± this many turns from centre.
-
-    Returns
-    -------
-    PotTurn
-
-    Raises
-    ------
-    ValueError
-        For a non-finite input, a non-positive sensitivity, a sense or last sign not in the
-        allowed set, or a negative backlash.
-
-    Examples
-    --------
-    >>> t = pot_turns_to_null(2e-5, g_per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=1)
-    >>> round(t.turns, 3), t.backlash_turns
-    (-2.05, 0.05)
-    """
-    for name, value in (
-        ("bias_g", bias_g),
-        ("g_per_turn", g_per_turn),
-        ("backlash_turns", backlash_turns),
-        ("position_turns", position_turns),
-    ):
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be a finite number")
-    if g_per_turn <= 0.0:
-        raise ValueError("g_per_turn must be positive (the data sheet's sensitivity)")
-    if sense not in (1, -1):
-        raise ValueError("sense must be +1 or -1")
-    if last_turn_sign not in (1, 0, -1):
-        raise ValueError("last_turn_sign must be +1, 0 or -1")
-    if backlash_turns < 0.0:
-        raise ValueError("backlash_turns must not be negative")
-    nominal = -bias_g / (sense * g_per_turn)
-    direction = (nominal > 0.0) - (nominal < 0.0)
-    play = backlash_turns if direction != 0 and last_turn_sign == -direction else 0.0
-    turns = nominal + direction * play
-    within = True
-    if range_turns is not None:
-        within = abs(position_turns + turns) <= range_turns
-    return PotTurn(turns=turns, nominal_turns=nominal, backlash_turns=play, within_range=within)

@@ -153,3 +153,80 @@ def test_barrel_correction_brings_the_simulated_table_onto_north(
         "/api/v1/analysis/barrel-correction", json={"azimuth_arcmin": 1e9}, headers=auth
     )
     assert bad.status_code == 422 and "azimuth_arcmin" in bad.text
+
+
+def test_drift_trim_on_a_simulated_north_gyro(client: TestClient, auth: dict[str, str]) -> None:
+    d = Driver(BenchConfig(latitude_deg=40.0, seed=4))  # north gyro 0.18 °/h untrimmed
+    d("mount_platform", model="LN-12", serial=in_spec_serial(d.bench))
+    d("set_mode", mode="align")
+    d("align", duration_s=3 * 3600.0)
+    d("navigate")
+    verdicts = []
+    last = 0
+    for _ in range(6):
+        r = d("drift_run", gyro="north", duration_s=1800.0)
+        body = client.post(
+            "/api/v1/analysis/drift-trim",
+            json={
+                "gyro": "north",
+                "measured_drift_deg_per_h": r["drift_estimate_deg_per_h"],
+                "measured_std_error_deg_per_h": r["drift_estimate_std_error_deg_per_h"],
+                "wander_std_error_deg_per_h": r["drift_wander_std_error_deg_per_h"],
+                "latitude_deg": 40.0,
+                "last_turn_sign": last,
+            },
+            headers=auth,
+        ).json()
+        assert body["limit_deg_per_h"] == SPEC_LIMITS["gyro_drift_level_deg_per_h"].value
+        assert body["pot"]["per_turn_unit"] == "°/h"
+        verdicts.append(body["verdict"])
+        if body["verdict"] in ("pass", "marginal"):
+            break
+        d("adjust_drift_pot", gyro="north", turns=body["pot"]["turns"])
+        last = 1 if body["pot"]["turns"] > 0 else -1
+    assert verdicts[0] == "fail" and verdicts[-1] in ("pass", "marginal")
+    assert body["run_length_for_spec_s"] is None or body["run_length_for_spec_s"] > 1800.0
+    final = d.bench.truth()["gyro_drift_trimmed_deg_per_h"]["north"]
+    assert abs(final) < 0.02 + 3 * r["drift_wander_std_error_deg_per_h"]
+
+
+@pytest.mark.parametrize(
+    "change,field",
+    [
+        ({"slewed_deg": 45}, "slewed_deg"),
+        ({"gyro": "roll"}, "gyro"),
+        ({"latitude_deg": 89.0}, "latitude_deg"),
+        ({"measured_std_error_deg_per_h": -1}, "measured_std_error_deg_per_h"),
+    ],
+)
+def test_drift_trim_bad_input(
+    client: TestClient, auth: dict[str, str], change: dict[str, object], field: str
+) -> None:
+    body: dict[str, object] = {
+        "gyro": "north",
+        "measured_drift_deg_per_h": 0.01,
+        "measured_std_error_deg_per_h": 0.001,
+        "wander_std_error_deg_per_h": 0.02,
+        "latitude_deg": 40.0,
+    }
+    body.update(change)
+    response = client.post("/api/v1/analysis/drift-trim", json=body, headers=auth)
+    assert response.status_code == 422 and field in response.text
+
+
+def test_drift_trim_slewed_north_gyro_is_a_422_not_a_500(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    response = client.post(
+        "/api/v1/analysis/drift-trim",
+        json={
+            "gyro": "north",
+            "measured_drift_deg_per_h": 0.01,
+            "measured_std_error_deg_per_h": 0.001,
+            "wander_std_error_deg_per_h": 0.02,
+            "latitude_deg": 40.0,
+            "slewed_deg": 90,
+        },
+        headers=auth,
+    )
+    assert response.status_code == 422 and "slewed_deg" in response.text

@@ -16,7 +16,8 @@ import pytest
 from app.sim import BenchConfig
 from app.sim.limits import SPEC_LIMITS
 from app.sim.platform import PLATFORM_MODELS
-from app.stats.bias_reversal import bias_from_reversal, pot_turns_to_null
+from app.stats.bias_reversal import bias_from_reversal
+from app.stats.potentiometer import pot_turns_to_null
 from tests.sim.helpers import Driver, in_spec_serial
 
 
@@ -52,22 +53,22 @@ def test_a_pair_that_is_not_a_reversal_is_refused() -> None:
 
 
 def test_pot_turn_nulls_in_its_sense_and_takes_up_play_on_reversal() -> None:
-    plain = pot_turns_to_null(2.0e-5, g_per_turn=1e-5, sense=1)
+    plain = pot_turns_to_null(2.0e-5, per_turn=1e-5, sense=1)
     assert plain.turns == pytest.approx(-2.0) and plain.backlash_turns == 0.0
-    inverse = pot_turns_to_null(2.0e-5, g_per_turn=1e-5, sense=-1)
+    inverse = pot_turns_to_null(2.0e-5, per_turn=1e-5, sense=-1)
     assert inverse.turns == pytest.approx(2.0)
     reversed_ = pot_turns_to_null(
-        2.0e-5, g_per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=1
+        2.0e-5, per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=1
     )
     assert reversed_.turns == pytest.approx(-2.05) and reversed_.backlash_turns == 0.05
     same_way = pot_turns_to_null(
-        2.0e-5, g_per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=-1
+        2.0e-5, per_turn=1e-5, sense=1, backlash_turns=0.05, last_turn_sign=-1
     )
     assert same_way.turns == pytest.approx(-2.0)
-    out = pot_turns_to_null(6e-5, g_per_turn=1e-5, sense=1, position_turns=-0.5, range_turns=5.0)
+    out = pot_turns_to_null(6e-5, per_turn=1e-5, sense=1, position_turns=-0.5, range_turns=5.0)
     assert not out.within_range
     with pytest.raises(ValueError, match="sense"):
-        pot_turns_to_null(1e-5, g_per_turn=1e-5, sense=0)
+        pot_turns_to_null(1e-5, per_turn=1e-5, sense=0)
 
 
 @pytest.mark.parametrize("seed", [2, 17])
@@ -90,7 +91,7 @@ def test_the_simulated_platform_nulls_to_table_I(seed: int) -> None:
                 continue
             turn = pot_turns_to_null(
                 est.bias_g,
-                g_per_turn=float(pot["per_turn"]),  # type: ignore[arg-type]
+                per_turn=float(pot["per_turn"]),  # type: ignore[arg-type]
                 sense=int(pot["sense"]),  # type: ignore[call-overload]
                 backlash_turns=float(pot["backlash_turns"]),  # type: ignore[arg-type]
                 last_turn_sign=last[axis],

@@ -16,6 +16,7 @@ MODULES = [
     "app.stats.bias_reversal",
     "app.stats.control",
     "app.stats.drift",
+    "app.stats.drift_trim",
     "app.stats.platform_tests",
     "app.stats.platform_tests.geometry",
     "app.stats.platform_tests.gyro_drift",
@@ -24,6 +25,7 @@ MODULES = [
     "app.stats.platform_tests.synchros",
     "app.stats.gauss_markov",
     "app.stats.leveling",
+    "app.stats.potentiometer",
     "app.stats.thesis",
 ]
 

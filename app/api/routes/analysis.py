@@ -33,6 +33,8 @@ from app.schemas.installation import (
     BarrelCorrectionOut,
     BiasReversalIn,
     BiasReversalOut,
+    DriftTrimIn,
+    DriftTrimOut,
     TableLevelingIn,
     TableLevelingOut,
 )
@@ -193,6 +195,15 @@ async def table_leveling(_user: ApiUser, body: TableLevelingIn) -> TableLeveling
 )
 async def barrel_correction(_user: ApiUser, body: BarrelCorrectionIn) -> BarrelCorrectionOut:
     return installation.compute_barrel_correction(body)
+
+
+@router.post(
+    "/drift-trim",
+    response_model=DriftTrimOut,
+    summary="A drift run judged against Table II, and the drift-trim pot's turn (VI.A.2)",
+)
+async def drift_trim(_user: ApiUser, body: DriftTrimIn) -> DriftTrimOut:
+    return installation.compute_drift_trim(body)
 
 
 @router.post(

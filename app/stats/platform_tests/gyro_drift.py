@@ -25,7 +25,13 @@ from app.stats._validation import check_finite, check_nonnegative, check_positiv
 from app.stats.gauss_markov import run_length_for_resolution
 from app.stats.platform_tests._common import check_choice, wrap_arcmin
 
-__all__ = ["COVERAGE_FACTOR", "GyroDriftTestResult", "gyro_drift_test"]
+__all__ = [
+    "COVERAGE_FACTOR",
+    "GyroDriftTestResult",
+    "drift_verdict",
+    "earth_rate_in_drift_run",
+    "gyro_drift_test",
+]
 
 _WGS84_EARTH_RATE = PRESETS["wgs84"].earth_rate_rad_s
 _GYROS = ("north", "east", "azimuth")
@@ -37,6 +43,90 @@ COVERAGE_FACTOR: float = 2.0
 uncertainties from the limit. VII.A.3 takes the gyrocompass test's acceptance criteria for the
 drift test, and those are ±2σ (the ±17′ of ±2 × 8.5′, VII.A.1, VII.B): k = 2, so an in-spec
 gyro fails, and an out-of-spec one passes, with probability at most Φ(−2) ≈ 2.3 %."""
+
+
+def earth_rate_in_drift_run(
+    gyro: str, slewed_deg: float, heading_error_rad: float, heading_sigma_rad: float, om_c: float
+) -> tuple[float, float]:
+    """The Earth rate a heading error lets into a drift run, and its standard uncertainty.
+
+    The computer torques each gyro with the Earth rate along its nominal axis; a heading error
+    ψ (east of the nominal heading) lets in, in each gyro's own sense (thesis 5.1–5.2,
+    6.1–6.2): north gyro +ψ²/2 Ω cos φ; east gyro at north +ψ Ω cos φ; east gyro slewed 90°
+    −ψ²/2 Ω cos φ; azimuth gyro nothing to second order. The uncertainty for a heading known
+    to σ: Ω cos φ σ for the linear term, Ω cos φ √(ψ²σ² + σ⁴/2) for the quadratic one.
+
+    Parameters
+    ----------
+    gyro : {"north", "east", "azimuth"}
+        The gyro run.
+    slewed_deg : float
+        0, or 90 for the east gyro slewed onto the meridian (VI.A.2.b).
+    heading_error_rad : float
+        ψ, rad.
+    heading_sigma_rad : float
+        σ of ψ, rad (≥ 0).
+    om_c : float
+        Ω cos φ, rad/s.
+
+    Returns
+    -------
+    tuple of float
+        (the Earth-rate part, its standard uncertainty), rad/s.
+
+    Examples
+    --------
+    Thesis 6.2: one degree across the meridian lets Ω cos φ × 1° into the east gyro (the
+    thesis prints 0.261 °/h; at 40° it is 0.201 °/h).
+
+    >>> om_c = 7.2921150e-5 * math.cos(math.radians(40.0))
+    >>> part, _ = earth_rate_in_drift_run("east", 0.0, math.radians(1.0), 0.0, om_c)
+    >>> round(part / DEG_PER_H_RAD_S, 3)
+    0.201
+    """
+    psi, sigma = heading_error_rad, heading_sigma_rad
+    if gyro == "azimuth":
+        return 0.0, 0.0
+    if gyro == "east" and slewed_deg == 0.0:
+        return psi * om_c, sigma * om_c
+    sign = 1.0 if gyro == "north" else -1.0
+    return sign * 0.5 * psi**2 * om_c, om_c * math.sqrt(psi**2 * sigma**2 + 0.5 * sigma**4)
+
+
+def drift_verdict(
+    drift: float, uncertainty: float, limit: float, k: float, *, negligible: bool = True
+) -> DriftVerdict:
+    """Pass when ``|drift| + k u ≤ limit`` (and the Earth rate is negligible), fail when
+    ``|drift| − k u > limit``, otherwise inconclusive (VII.A.3's ±2σ criteria).
+
+    Parameters
+    ----------
+    drift : float
+        The drift estimate.
+    uncertainty : float
+        Its standard uncertainty u (same unit, ≥ 0).
+    limit : float
+        The ± limit (same unit, > 0).
+    k : float
+        Coverage factor.
+    negligible : bool
+        Whether the Earth-rate uncertainty is negligible (≤ a tenth of the limit); a pass
+        needs it.
+
+    Returns
+    -------
+    {"pass", "fail", "inconclusive"}
+
+    Examples
+    --------
+    >>> drift_verdict(0.005, 0.004, 0.02, 2.0), drift_verdict(0.05, 0.004, 0.02, 2.0)
+    ('pass', 'fail')
+    """
+    if negligible and abs(drift) + k * uncertainty <= limit:
+        return "pass"
+    if abs(drift) - k * uncertainty > limit:
+        return "fail"
+    return "inconclusive"
 
 
 def _phi(x: float) -> float:
@@ -279,26 +369,13 @@ def gyro_drift_test(
     if (short_term_sigma_deg_per_h is None) != (correlation_time_s is None):
         raise ValueError("give both short_term_sigma_deg_per_h and correlation_time_s, or neither")
     psi_arcmin = wrap_arcmin((table_az - slew) * 60.0 - synchro)
-    psi = psi_arcmin * ARCMIN_RAD
-    if gyro == "azimuth":
-        part, part_sd = 0.0, 0.0
-    elif gyro == "east" and slew == 0.0:
-        part, part_sd = psi * om_c, sigma * om_c
-    else:
-        sign = 1.0 if gyro == "north" else -1.0
-        part = sign * 0.5 * psi**2 * om_c
-        part_sd = om_c * math.sqrt(psi**2 * sigma**2 + 0.5 * sigma**4)
+    part, part_sd = earth_rate_in_drift_run(gyro, slew, psi_arcmin * ARCMIN_RAD, sigma, om_c)
     part_deg_h = part / DEG_PER_H_RAD_S
     part_sd_deg_h = part_sd / DEG_PER_H_RAD_S
     drift = measured - part_deg_h
     u = math.sqrt(measured_se**2 + part_sd_deg_h**2 + wander**2)
     negligible = part_sd_deg_h <= 0.1 * limit
-    if negligible and abs(drift) + k * u <= limit:
-        verdict: DriftVerdict = "pass"
-    elif abs(drift) - k * u > limit:
-        verdict = "fail"
-    else:
-        verdict = "inconclusive"
+    verdict = drift_verdict(drift, u, limit, k, negligible=negligible)
     if u > 0.0:
         false_fail = _phi(-k) + _phi(-k - 2.0 * limit / u)
         false_pass = max(0.0, _phi(-k) - _phi(k - 2.0 * limit / u)) if limit > k * u else 0.0
