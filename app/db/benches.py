@@ -80,8 +80,9 @@ def next_chain_hash(prev: str, action: str, params_json: str) -> str:
     return _sha(f"{prev}|{action}|{params_json}")
 
 
-def get_bench(session: Session, bench_id: int) -> BenchRecord | None:
-    return session.get(BenchRecord, bench_id)
+def get_bench(session: Session, bench_id: int, *, refresh: bool = False) -> BenchRecord | None:
+    """The bench row; ``refresh`` overwrites what the session holds with what is stored."""
+    return session.get(BenchRecord, bench_id, populate_existing=refresh)
 
 
 #: The bench row's columns that everything shown of a bench depends on besides its events:
@@ -321,15 +322,24 @@ def latest_snapshot(
     ).scalar_one_or_none()
 
 
+#: The chain hash of one event, on the (bench_id, sequence) unique index (``app/db/lookups.py``).
+_CHAIN_HASH_AT = Lookup(
+    select(BenchEvent.chain_hash).where(
+        BenchEvent.bench_id == bindparam("bench_id"), BenchEvent.sequence == bindparam("sequence")
+    )
+)
+
+
 def chain_hash_at(session: Session, record: BenchRecord, sequence: int) -> str | None:
-    """The chain hash after event ``sequence`` (the genesis hash at 0), None if no such event."""
+    """The chain hash after event ``sequence`` (the genesis hash at 0), None if no such event.
+
+    Checked before every action (is the cached state this history's?): a Core lookup on the
+    unique index, inside the caller's transaction when one is open.
+    """
     if sequence == 0:
         return genesis_hash(bench_config(record))
-    return session.execute(
-        select(BenchEvent.chain_hash).where(
-            BenchEvent.bench_id == record.id, BenchEvent.sequence == sequence
-        )
-    ).scalar_one_or_none()
+    row = _CHAIN_HASH_AT.one_or_none(session, {"bench_id": record.id, "sequence": sequence})
+    return str(row[0]) if row is not None else None
 
 
 def lock_bench(session: Session, bench_id: int) -> BenchRecord | None:
@@ -345,12 +355,15 @@ def lock_bench(session: Session, bench_id: int) -> BenchRecord | None:
 
 def claim_next_sequence(session: Session, bench_id: int, previous: int) -> bool:
     """Advance the bench's ``last_sequence`` from ``previous`` to ``previous + 1``, only if it
-    still is ``previous`` (compare-and-set). False when another writer got there first."""
-    result = session.execute(
+    still is ``previous`` (compare-and-set). False when another writer got there first.
+
+    A Core statement on the session's connection (the write transaction's): the ORM's bulk
+    update path would cost more than the statement itself on every action.
+    """
+    result = session.connection().execute(
         update(BenchRecord)
         .where(BenchRecord.id == bench_id, BenchRecord.last_sequence == previous)
         .values(last_sequence=previous + 1)
-        .execution_options(synchronize_session=False)
     )
     return bool(getattr(result, "rowcount", 0) == 1)
 

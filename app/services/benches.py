@@ -134,10 +134,9 @@ def _serialised(bench_id: int) -> Iterator[None]:
 
 
 def get_bench(session: Session, bench_id: int, *, refresh: bool = False) -> BenchRecord:
-    """The bench record, or :class:`NotFound`."""
-    record = store.get_bench(session, bench_id)
-    if record is not None and refresh:
-        session.refresh(record)
+    """The bench record, or :class:`NotFound`; ``refresh`` reads it from the database even if
+    the session holds it (one ``SELECT`` either way)."""
+    record = store.get_bench(session, bench_id, refresh=refresh)
     if record is None:
         raise NotFound(f"no bench with id {bench_id}")
     return record
