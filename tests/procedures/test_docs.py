@@ -7,7 +7,7 @@ import importlib
 
 import pytest
 
-MODULES = ["app.procedures.spec", "app.procedures.run"]
+MODULES = ["app.procedures.spec", "app.procedures.run", "app.procedures.catalog"]
 
 
 @pytest.mark.parametrize("name", MODULES)
