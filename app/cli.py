@@ -1,9 +1,11 @@
-"""The ``surveyless`` command line (API.md): serve, migrate, user add, token add, demo."""
+"""The ``surveyless`` command line (API.md): serve, migrate, user add/role, token add, demo,
+audit verify/checkpoint/rekey."""
 
 from __future__ import annotations
 
 import argparse
 import getpass
+import json
 import os
 import re
 import sys
@@ -31,8 +33,13 @@ def _session() -> Session:
 def _migrate() -> None:
     from app.config import get_settings
     from app.db.migrate import upgrade
+    from app.services import audit
 
     upgrade(get_settings().database_url)
+    with _session() as session:
+        result = audit.rekey_if_unkeyed(session, actor="cli")
+    if result is not None:  # a chain written before keying (migration 0007)
+        print(f"audit chain: {result.message}", file=sys.stderr)
 
 
 def cmd_migrate(_args: argparse.Namespace) -> None:
@@ -102,6 +109,20 @@ def cmd_user_add(args: argparse.Namespace) -> None:
         print(f"created {user.role.value} {user.username!r}")
 
 
+def cmd_user_role(args: argparse.Namespace) -> None:
+    from app.db.models import Role
+    from app.services.accounts import change_role
+    from app.services.errors import DomainError
+
+    _migrate()
+    with _session() as session:
+        try:
+            user = change_role(session, args.name, Role(args.role), actor="cli")
+        except DomainError as exc:
+            raise CliError(exc.message) from exc
+        print(f"{user.username!r} is {user.role.value}")
+
+
 def cmd_token_add(args: argparse.Namespace) -> None:
     from app.services.accounts import issue_token_for
     from app.services.errors import DomainError
@@ -109,9 +130,87 @@ def cmd_token_add(args: argparse.Namespace) -> None:
     _migrate()
     with _session() as session:
         try:
-            print(issue_token_for(session, args.name, label=args.label, actor="cli"))
+            print(
+                issue_token_for(
+                    session, args.name, label=args.label, actor="cli", read_only=args.read_only
+                )
+            )
         except DomainError as exc:
             raise CliError(exc.message) from exc
+
+
+class AuditFailed(Exception):
+    """The chain did not verify: exit status 1."""
+
+
+def cmd_audit_checkpoint(_args: argparse.Namespace) -> None:
+    from app.services import audit
+
+    _migrate()
+    with _session() as session:
+        print(json.dumps(audit.checkpoint(session).as_dict(), indent=2))
+
+
+def _read_checkpoint(path: str) -> object:
+    from pydantic import ValidationError
+
+    from app.api.routes.audit import CheckpointIn
+    from app.db.audit import Checkpoint
+
+    try:
+        if path == "-":
+            text = sys.stdin.read()
+        else:
+            with open(path, encoding="utf-8") as handle:
+                text = handle.read()
+    except OSError as exc:
+        raise CliError(f"--checkpoint: cannot read {path}: {exc.strerror}") from exc
+    try:
+        cp = CheckpointIn.model_validate_json(text)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        field = ".".join(str(p) for p in first["loc"]) or "(the whole file)"
+        raise CliError(f"--checkpoint: not a checkpoint: {field}: {first['msg']}") from None
+    return Checkpoint(**cp.model_dump())
+
+
+def cmd_audit_verify(args: argparse.Namespace) -> None:
+    from app.db.audit import Checkpoint
+    from app.services import audit
+
+    cp = _read_checkpoint(args.checkpoint) if args.checkpoint else None
+    _migrate()
+    with _session() as session:
+        if isinstance(cp, Checkpoint):
+            result = audit.verify_against(session, cp)
+        else:
+            result = audit.verify(session)
+    print(
+        json.dumps(
+            {
+                "ok": result.ok,
+                "entries": result.entries,
+                "first_bad_entry": result.first_bad_entry,
+                "reason": result.reason,
+            },
+            indent=2,
+        )
+    )
+    if not result.ok:
+        raise AuditFailed()
+
+
+def cmd_audit_rekey(args: argparse.Namespace) -> None:
+    from app.config import get_settings
+    from app.db.migrate import upgrade
+    from app.services import audit
+
+    upgrade(get_settings().database_url)
+    with _session() as session:
+        result = audit.rekey(session, actor="cli", force=args.force)
+    print(result.message)
+    if not result.rekeyed and result.message.startswith("refused"):
+        raise AuditFailed()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -142,13 +241,45 @@ def build_parser() -> argparse.ArgumentParser:
     user_add.add_argument("name")
     user_add.add_argument("--role", required=True, choices=["technician", "supervisor", "admin"])
     user_add.set_defaults(func=cmd_user_add)
+    user_role = user_sub.add_parser("role", help="change a user's role (audited)")
+    user_role.add_argument("name")
+    user_role.add_argument("role", choices=["technician", "supervisor", "admin"])
+    user_role.set_defaults(func=cmd_user_role)
 
     token = sub.add_parser("token", help="manage API tokens")
     token_sub = token.add_subparsers(dest="token_command", required=True)
     token_add = token_sub.add_parser("add", help="create an API token and print it alone")
     token_add.add_argument("name", help="the user the token acts as")
     token_add.add_argument("--label", default="")
+    token_add.add_argument(
+        "--read-only", action="store_true", help="the token may only GET and HEAD"
+    )
     token_add.set_defaults(func=cmd_token_add)
+
+    audit = sub.add_parser("audit", help="the keyed audit chain")
+    audit_sub = audit.add_subparsers(dest="audit_command", required=True)
+    audit_verify = audit_sub.add_parser(
+        "verify", help="recompute the chain from the records; exit status 1 when not ok"
+    )
+    audit_verify.add_argument(
+        "--checkpoint",
+        metavar="FILE",
+        help="also check the chain reaches this checkpoint (- for stdin)",
+    )
+    audit_verify.set_defaults(func=cmd_audit_verify)
+    audit_checkpoint = audit_sub.add_parser(
+        "checkpoint", help="print a signed checkpoint of the chain's head (keep it elsewhere)"
+    )
+    audit_checkpoint.set_defaults(func=cmd_audit_checkpoint)
+    audit_rekey = audit_sub.add_parser(
+        "rekey", help="chain an old (plain SHA-256) chain under the secret key, after checking it"
+    )
+    audit_rekey.add_argument(
+        "--force",
+        action="store_true",
+        help="re-key even if the old chain does not verify or is keyed by another key",
+    )
+    audit_rekey.set_defaults(func=cmd_audit_rekey)
     return parser
 
 
@@ -159,6 +290,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CliError as exc:
         print(f"surveyless: error: {exc}", file=sys.stderr)
         return 2
+    except AuditFailed:
+        return 1
     return 0
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.audit import append_audit
+from app.db.audit import append_record
 from app.db.bench_models import BenchRecord
 from app.db.benches import insert_bench
 from app.db.models import ReadoutDevice, Role, Site
@@ -102,14 +102,8 @@ def _seed(session: Session) -> None:
         old_name = f"{DEMO_BENCH_NAME} (simulation version {bench.simulation_version})"
         bench.name = old_name
         session.flush()
-        append_audit(
-            session,
-            actor="demo",
-            action="bench.rename",
-            entity="benches",
-            entity_id=bench.id,
-            content={"name": old_name, "reason": "stored by another simulation version"},
-        )
+        # renamed because it was stored by another simulation version
+        append_record(session, actor="demo", action="bench.rename", entity="benches", record=bench)
         bench = None
     if bench is None:
         bench = insert_bench(

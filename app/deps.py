@@ -18,8 +18,9 @@ from starlette.concurrency import run_in_threadpool
 from app.config import Settings
 from app.db.models import Role, User, WebSession
 from app.db.session import end_read
-from app.db.users import Principal, check_session, resolve_token
+from app.db.users import Principal, check_session
 from app.security import constant_time_equal
+from app.services import accounts
 
 __all__ = [
     "CSRF_COOKIE",
@@ -47,6 +48,8 @@ CSRF_COOKIE = "surveyless_csrf"
 CSRF_FIELD = "csrf_token"
 CSRF_HEADER = "x-csrf-token"
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+#: What a read-only API token may send; any other method is a 403.
+READ_METHODS = frozenset({"GET", "HEAD"})
 
 
 async def get_db(request: Request) -> AsyncIterator[Session]:
@@ -104,11 +107,18 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = await on_loop_if_local(session, _token_user, session, token.strip())
-    if user is None:
+    bearer = await on_loop_if_local(session, accounts.authenticate_token, session, token.strip())
+    if bearer is None:
         raise _unauthorized("token is unknown, revoked or expired")
-    request.state.user = user
-    return user
+    if bearer.read_only and request.method not in READ_METHODS:
+        raise HTTPException(
+            status_code=status.HTTP_403_FORBIDDEN,
+            detail="this token is read-only: it may only GET and HEAD",
+        )
+    if accounts.token_use_due(bearer):  # at most every ten minutes per token: a short write
+        await run_in_threadpool(accounts.record_token_use, session, bearer)
+    request.state.user = bearer.principal
+    return bearer.principal
 
 
 async def on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) -> _T:
@@ -122,12 +132,6 @@ async def on_loop_if_local(session: Session, fn: Callable[..., _T], *args: Any) 
     if session.get_bind().dialect.name == "sqlite":
         return fn(*args)
     return await run_in_threadpool(fn, *args)
-
-
-def _token_user(session: Session, token: str) -> Principal | None:
-    user = resolve_token(session, token)
-    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
-    return user
 
 
 def _live_session(session: Session, cookie: str) -> WebSession | None:

@@ -7,6 +7,8 @@ status (a 500 means a server fault, logged).
   (:func:`status_for`): pages use the same function for their inline messages.
 - A database that cannot be had in time (SQLite's write lock, an exhausted pool) is a 503 with
   ``Retry-After``: the same request will succeed shortly.
+- A write refused by an append-only table's trigger (``app/db/append_only.py``) is a 409 that
+  says so, never a 500 showing SQL (no route updates such a table; this is the guard).
 
 API paths answer JSON; pages answer the error page (or its fragment for htmx).
 """
@@ -19,10 +21,11 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response
 from pydantic import BaseModel
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.db import append_only
 from app.db.session import is_database_busy
 from app.deps import CsrfError, LoginRequired, PageForbidden
 from app.schemas.messages import body_models_of, jsonable_errors, validation_message
@@ -152,6 +155,18 @@ def install_error_handlers(app: FastAPI) -> None:
 
     app.add_exception_handler(OperationalError, _busy)
     app.add_exception_handler(PoolTimeoutError, _busy)
+
+    @app.exception_handler(DBAPIError)
+    async def _database(request: Request, exc: DBAPIError) -> Response:
+        if not append_only.is_violation(exc):
+            return await _unexpected(request, exc)
+        log.warning("append-only table refused a change on %s %s", request.method, request.url.path)
+        return _respond(
+            request,
+            409,
+            "this record is append-only: it is never changed or deleted; record a correction "
+            "instead",
+        )
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:

@@ -17,6 +17,7 @@ from sqlalchemy import Engine
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings, resolve_secret_key
+from app.db import audit
 from app.db.session import WORKER_THREADS, make_engine, make_session_factory
 from app.deps import SessionDep, page_auth
 from app.errors import install_error_handlers
@@ -146,6 +147,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     )
     app.state.settings = settings
     app.state.secret_key = secret_key
+    audit.use_secret(secret_key)  # the audit chain's MAC key is derived from it (DESIGN.md §9)
     engine = engine or make_engine(settings.database_url, echo=settings.sql_echo)
     app.state.engine = engine
     app.state.session_factory = make_session_factory(engine)

@@ -33,6 +33,7 @@ from sqlalchemy import Engine, create_engine, make_url, text
 from sqlalchemy.orm import Session
 
 from app.config import Settings, resolve_secret_key
+from app.db.audit import use_secret
 from app.db.migrate import downgrade, upgrade
 from app.db.models import Role, User
 from app.db.session import make_engine
@@ -45,6 +46,9 @@ from app.services.accounts import add_user
 IN_CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
 PG_URL_ENV = "SURVEYLESS_TEST_POSTGRES_URL"
 PASSWORD = "correct-horse-battery"
+#: Every test's secret key (the ``settings`` fixture's), so the audit chain's key too.
+SECRET_KEY = "t" * 48
+use_secret(SECRET_KEY)
 
 #: Test modules that use the database only to log in (computations behind the API and the
 #: pages): SQLite is enough for them; everything else that touches storage runs on both.
@@ -63,6 +67,13 @@ hypothesis.settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if IN
 
 # Cheap argon2 for tests only (the default costs ~64 MiB and tens of ms per hash).
 use_password_hasher(PasswordHasher(time_cost=1, memory_cost=8, parallelism=1))
+
+
+@pytest.fixture(autouse=True)
+def _audit_key() -> None:
+    """The audit chain keyed by the suite's secret key for every test (an app built with
+    another key, as the browser tests' is, keys the process for its own test only)."""
+    use_secret(SECRET_KEY)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -168,7 +179,7 @@ def settings(database_url: str, tmp_path: Path) -> Settings:
     return Settings(
         database_url=database_url,
         var_dir=tmp_path / "var",
-        secret_key="t" * 48,
+        secret_key=SECRET_KEY,
         environment="test",
     )
 

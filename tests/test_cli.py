@@ -48,10 +48,11 @@ def test_user_add_and_token_add(
     lines = out.splitlines()
     assert len(lines) == 1  # the token alone on one line
     with _session(cli_db) as session:
-        user = resolve_token(session, lines[0])
-        assert user is not None
-        assert user.username == "alice"
-        assert user.role is Role.supervisor
+        bearer = resolve_token(session, lines[0])
+        assert bearer is not None
+        assert bearer.principal.username == "alice"
+        assert bearer.principal.role is Role.supervisor
+        assert not bearer.read_only
 
 
 def test_user_add_errors(

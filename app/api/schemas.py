@@ -41,3 +41,5 @@ class AuditVerifyPublic(ApiModel):
     ok: bool
     entries: int
     first_bad_entry: int | None
+    #: Why not ok, in words (None when ok).
+    reason: str | None = None

@@ -18,10 +18,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import and_, bindparam, func, select, update
+from sqlalchemy import and_, bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
-from app.db.audit import append_audit, canonical_json
+from app.db.audit import append_record, canonical_json, register_audited
+from app.db.base import utcnow
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
 from app.db.lookups import Lookup
 from app.sim import BenchConfig
@@ -131,24 +132,7 @@ def insert_bench(
     )
     session.add(record)
     session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action="bench.create",
-        entity="benches",
-        entity_id=record.id,
-        content={
-            "name": name,
-            "latitude_deg": latitude_deg,
-            "seed": seed,
-            "readout_device": readout_device,
-            "earth_preset": earth_preset,
-            "site_id": site_id,
-            "simulation_version": simulation_version,
-            "shelf_size": shelf_size,
-            "shelf_one_of_each_fault": shelf_one_of_each_fault,
-        },
-    )
+    append_record(session, actor=actor, action="bench.create", entity="benches", record=record)
     return record
 
 
@@ -178,13 +162,8 @@ def register_platform(
     record = PlatformRecord(bench_id=bench_id, model=model, serial=serial)
     session.add(record)
     session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action="platform.register",
-        entity="platforms",
-        entity_id=record.id,
-        content={"bench_id": bench_id, "model": model, "serial": serial},
+    append_record(
+        session, actor=actor, action="platform.register", entity="platforms", record=record
     )
     return record
 
@@ -349,6 +328,9 @@ def claim_next_sequence(session: Session, bench_id: int, previous: int) -> bool:
     return bool(getattr(result, "rowcount", 0) == 1)
 
 
+_EVENTS = BenchEvent.__table__
+
+
 def insert_event(
     session: Session,
     *,
@@ -361,34 +343,28 @@ def insert_event(
     chain_hash: str,
     actor: str | None,
 ) -> BenchEvent:
-    """Append one event row (with its audit entry)."""
-    params_json = json.dumps(params, sort_keys=True)
+    """Append one event row with its audit entry: one Core ``INSERT … RETURNING`` (no unit of
+    work, no flush) and the chain's three statements. The returned event belongs to no
+    session (a plain value; events are never changed)."""
     event = BenchEvent(
         bench_id=bench_id,
         sequence=sequence,
         action=action,
-        params=params_json,
+        params=json.dumps(params, sort_keys=True),
         chain_hash=chain_hash,
         readings=json.dumps(readings, sort_keys=True),
         sim_time_s=sim_time_s,
         user=actor,
+        at=utcnow(),
     )
-    session.add(event)
-    session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action=f"bench.{action}",
-        entity="bench_events",
-        entity_id=event.id,
-        content={
-            "bench_id": bench_id,
-            "sequence": sequence,
-            "action": action,
-            "params": dict(params),
-            "readings_sha256": _sha(event.readings),
-            "sim_time_s": sim_time_s,
-        },
+    values = {c.key: getattr(event, c.key) for c in _EVENTS.columns if c.key != "id"}
+    event.id = (
+        session.connection()
+        .execute(insert(_EVENTS).values(values).returning(_EVENTS.c.id))
+        .scalar_one()
+    )
+    append_record(
+        session, actor=actor, action=f"bench.{action}", entity="bench_events", record=event
     )
     return event
 
@@ -400,3 +376,54 @@ def insert_snapshot(session: Session, bench_id: int, sequence: int, state: str) 
 
 def _sha(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+# --- what the audit chain holds of each record (DESIGN.md §9) -----------------------------
+
+
+def _bench_content(row: Any) -> dict[str, Any]:
+    """A bench's row without ``last_sequence`` (which every event advances; the events are
+    chained themselves). Mutable: a rename is chained with the new state."""
+    return {
+        "name": row.name,
+        "site_id": row.site_id,
+        "latitude_deg": row.latitude_deg,
+        "seed": row.seed,
+        "readout_device": row.readout_device,
+        "earth_preset": row.earth_preset,
+        "shelf_size": row.shelf_size,
+        "shelf_one_of_each_fault": bool(row.shelf_one_of_each_fault),
+        "simulation_version": row.simulation_version,
+        "created_at": row.created_at,
+        "created_by": row.created_by,
+    }
+
+
+def _event_content(row: Any) -> dict[str, Any]:
+    """An event as stored: its parameters' text, its readings' SHA-256 (they can be long),
+    the bench chain's hash, who and when."""
+    return {
+        "bench_id": row.bench_id,
+        "sequence": row.sequence,
+        "action": row.action,
+        "params": row.params,
+        "readings_sha256": _sha(row.readings),
+        "sim_time_s": row.sim_time_s,
+        "chain_hash": row.chain_hash,
+        "user": row.user,
+        "at": row.at,
+    }
+
+
+def _platform_content(row: Any) -> dict[str, Any]:
+    return {
+        "bench_id": row.bench_id,
+        "model": row.model,
+        "serial": row.serial,
+        "created_at": row.created_at,
+    }
+
+
+register_audited("benches", BenchRecord, _bench_content, mutable=True)
+register_audited("bench_events", BenchEvent, _event_content)
+register_audited("platforms", PlatformRecord, _platform_content)

@@ -10,6 +10,7 @@ import enum
 from datetime import datetime
 
 from sqlalchemy import (
+    Boolean,
     CheckConstraint,
     Enum,
     Float,
@@ -18,6 +19,7 @@ from sqlalchemy import (
     Integer,
     String,
     Text,
+    false,
 )
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
@@ -89,6 +91,8 @@ class ApiToken(Base):
     expires_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
     revoked_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
     last_used_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    #: A read-only token may only GET and HEAD (``app.deps.api_user`` refuses the rest).
+    read_only: Mapped[bool] = mapped_column(Boolean, server_default=false())
 
     user: Mapped[User] = relationship(back_populates="tokens")
 
@@ -146,14 +150,16 @@ class Site(Base):
 
 
 class AuditEntry(Base):
-    """One link of the tamper-evident audit chain.
+    """One link of the keyed, tamper-evident audit chain (``app/db/audit.py``).
 
-    ``entry_hash = sha256(prev_hash | id | at | actor | action | entity | entity_id |
-    content_hash)``; ``content_hash`` is the SHA-256 of the canonical JSON of the record covered.
-    Rows are only ever inserted.
+    ``entry_hash`` is the entry's MAC: HMAC-SHA256, keyed by a key derived from the app's secret
+    key, over ``prev_hash``, ``id``, ``at``, ``actor``, ``action``, ``entity``, ``entity_id``
+    and ``content_hash`` (the SHA-256 of ``content``, the canonical JSON of the record
+    covered). Rows are only ever inserted (triggers refuse UPDATE and DELETE, migration 0007).
     """
 
     __tablename__ = "audit_log"
+    __table_args__ = (Index("ix_audit_log_entity_entity_id", "entity", "entity_id"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
     at: Mapped[datetime] = mapped_column(UTCDateTime())
@@ -168,10 +174,17 @@ class AuditEntry(Base):
 
 
 class AuditHead(Base):
-    """The single row naming the last audit entry; locked while appending so the chain is linear."""
+    """The single row naming the last audit entry; locked while appending so the chain is linear.
+
+    ``key_id`` names the key the chain is written with (None: a chain from before keying, to
+    re-key); ``signature`` is a MAC of ``last_id`` and ``last_hash``, so moving the head back
+    over removed entries needs the key.
+    """
 
     __tablename__ = "audit_head"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
     last_id: Mapped[int] = mapped_column(Integer, default=0)
     last_hash: Mapped[str] = mapped_column(String(64))
+    key_id: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    signature: Mapped[str | None] = mapped_column(String(64), nullable=True)

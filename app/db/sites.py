@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.db.audit import append_audit
+from app.db.audit import append_record, register_audited
 from app.db.models import ReadoutDevice, Site
 from app.db.users import Identity
 
@@ -47,19 +49,28 @@ def insert_site(
     )
     session.add(site)
     session.flush()
-    append_audit(
+    append_record(
         session,
         actor=actor.username if actor else None,
         action="site.create",
         entity="sites",
-        entity_id=site.id,
-        content={
-            "name": name,
-            "latitude_deg": latitude_deg,
-            "latitude_uncertainty_arcmin": latitude_uncertainty_arcmin,
-            "readout_device": readout_device.value,
-            "table_model": table_model,
-            "platform_model": platform_model,
-        },
+        record=site,
     )
     return site
+
+
+def _site_content(row: Any) -> dict[str, Any]:
+    """What the audit chain holds of a site (every column)."""
+    return {
+        "name": row.name,
+        "latitude_deg": row.latitude_deg,
+        "latitude_uncertainty_arcmin": row.latitude_uncertainty_arcmin,
+        "readout_device": row.readout_device,
+        "table_model": row.table_model,
+        "platform_model": row.platform_model,
+        "created_at": row.created_at,
+        "created_by_id": row.created_by_id,
+    }
+
+
+register_audited("sites", Site, _site_content)

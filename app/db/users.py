@@ -1,19 +1,23 @@
 """Repository functions for users, API tokens, web sessions and login throttling.
 
-Every write appends to the audit chain in the same transaction.
+Every write appends to the audit chain in the same transaction, and the chain's content of
+each record is defined here once (the canonicalisers registered at the end of the module):
+users (mutable: role), API tokens (mutable: ``revoked_at``, ``last_used_at``), browser
+sessions (logins and logouts) and failed logins (DESIGN.md §9).
 """
 
 from __future__ import annotations
 
+import hashlib
 import secrets
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import Protocol
+from typing import Any, Protocol
 
-from sqlalchemy import bindparam, func, or_, select
+from sqlalchemy import bindparam, func, or_, select, update
 from sqlalchemy.orm import Session, contains_eager
 
-from app.db.audit import append_audit
+from app.db.audit import append_record, register_audited
 from app.db.base import utcnow
 from app.db.lookups import Lookup
 from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
@@ -38,6 +42,8 @@ __all__ = [
     "resolve_token",
     "revoke_session",
     "revoke_token",
+    "set_role",
+    "touch_token",
 ]
 
 USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
@@ -83,20 +89,36 @@ def insert_user(
     user = User(username=username, full_name=full_name, password_hash=password_hash, role=role)
     session.add(user)
     session.flush()
-    append_audit(
-        session,
-        actor=actor or username,
-        action="user.create",
-        entity="users",
-        entity_id=user.id,
-        content={"username": username, "role": role.value, "full_name": full_name},
+    append_record(
+        session, actor=actor or username, action="user.create", entity="users", record=user
     )
     return user
 
 
-def record_login_attempt(session: Session, *, username: str, address: str, succeeded: bool) -> None:
-    session.add(LoginAttempt(username=username[:64], address=address[:64], succeeded=succeeded))
+def set_role(session: Session, user: User, role: Role, *, actor: str) -> None:
+    """Give ``user`` the role ``role`` (with its audit entry, the user's whole new state)."""
+    user.role = role
     session.flush()
+    append_record(session, actor=actor, action="user.role", entity="users", record=user)
+
+
+def record_login_attempt(
+    session: Session, *, username: str, address: str, succeeded: bool
+) -> LoginAttempt:
+    """Store a login attempt; a failed one is chained (``user.login_failed``), a successful
+    one is chained as its browser session (``user.login``)."""
+    attempt = LoginAttempt(username=username[:64], address=address[:64], succeeded=succeeded)
+    session.add(attempt)
+    session.flush()
+    if not succeeded:
+        append_record(
+            session,
+            actor=None,
+            action="user.login_failed",
+            entity="login_attempts",
+            record=attempt,
+        )
+    return attempt
 
 
 def login_wait_s(
@@ -157,8 +179,11 @@ def create_token(
     label: str = "",
     expires_at: datetime | None = None,
     actor: str | None = None,
+    read_only: bool = False,
 ) -> IssuedToken:
-    """Issue an API bearer token; only its hash is stored. The plain token is returned once."""
+    """Issue an API bearer token; only its hash is stored. The plain token is returned once.
+
+    A ``read_only`` token may only read (``GET``, ``HEAD``)."""
     token = new_token()
     record = ApiToken(
         user_id=user.id,
@@ -166,16 +191,16 @@ def create_token(
         token_hash=hash_token(token),
         prefix=token[:10],
         expires_at=expires_at,
+        read_only=read_only,
     )
     session.add(record)
     session.flush()
-    append_audit(
+    append_record(
         session,
         actor=actor or user.username,
         action="token.create",
         entity="api_tokens",
-        entity_id=record.id,
-        content={"user": user.username, "label": label, "prefix": record.prefix},
+        record=record,
     )
     return IssuedToken(token=token, record=record)
 
@@ -214,10 +239,21 @@ class Principal:
 
 _PRINCIPAL_COLUMNS = (User.id, User.username, User.full_name, User.role, User.created_at)
 
+
+@dataclass(frozen=True)
+class TokenBearer:
+    """What a bearer token resolves to: its user, and the token's own id, flags and last use."""
+
+    principal: Principal
+    token_id: int
+    read_only: bool
+    last_used_at: datetime | None
+
+
 #: The token check of every API request: one statement, compiled once, on the unique index of
 #: ``token_hash``, joined to the user; plain rows, no ORM identity map.
 _TOKEN_LOOKUP = (
-    select(*_PRINCIPAL_COLUMNS)
+    select(*_PRINCIPAL_COLUMNS, ApiToken.id, ApiToken.read_only, ApiToken.last_used_at)
     .join(ApiToken, ApiToken.user_id == User.id)
     .where(
         ApiToken.token_hash == bindparam("token_hash"),
@@ -232,26 +268,53 @@ _TOKEN_LOOKUP = (
 _TOKEN_CHECK = Lookup(_TOKEN_LOOKUP)
 
 
-def resolve_token(session: Session, token: str) -> Principal | None:
-    """The active user for a bearer token, or None (unknown, revoked, expired, inactive).
+def resolve_token(session: Session, token: str) -> TokenBearer | None:
+    """The active user for a bearer token and the token's flags, or None (unknown, revoked,
+    expired, inactive).
 
     Checked against the database on every request, so a revoked token is refused at once.
     """
     row = _TOKEN_CHECK.one_or_none(session, {"token_hash": hash_token(token), "now": utcnow()})
-    return Principal(*row) if row is not None else None
+    if row is None:
+        return None
+    *user, token_id, read_only, last_used_at = row
+    return TokenBearer(Principal(*user), token_id, bool(read_only), last_used_at)
+
+
+_TOKENS = ApiToken.__table__
+
+
+def touch_token(session: Session, token_id: int, *, now: datetime, every_s: float) -> bool:
+    """Record a use of the token at ``now`` unless one was recorded less than ``every_s``
+    seconds ago (a compare-and-set: of two processes, one records it), with its audit entry
+    (``token.use``). In the caller's write transaction; True when recorded."""
+    since = now - timedelta(seconds=every_s)
+    result = session.connection().execute(
+        update(_TOKENS)
+        .where(
+            _TOKENS.c.id == token_id,
+            or_(_TOKENS.c.last_used_at.is_(None), _TOKENS.c.last_used_at < since),
+        )
+        .values(last_used_at=now)
+    )
+    if getattr(result, "rowcount", 0) != 1:
+        return False
+    row = session.connection().execute(select(_TOKENS).where(_TOKENS.c.id == token_id)).one()
+    user = (
+        session.connection()
+        .execute(select(User.username).where(User.id == row.user_id))
+        .scalar_one()
+    )
+    append_record(session, actor=user, action="token.use", entity="api_tokens", record=row)
+    return True
 
 
 def revoke_token(session: Session, record: ApiToken, *, actor: str) -> None:
     if record.revoked_at is None:
         record.revoked_at = utcnow()
         session.flush()
-        append_audit(
-            session,
-            actor=actor,
-            action="token.revoke",
-            entity="api_tokens",
-            entity_id=record.id,
-            content={"prefix": record.prefix, "revoked_at": record.revoked_at},
+        append_record(
+            session, actor=actor, action="token.revoke", entity="api_tokens", record=record
         )
 
 
@@ -272,6 +335,9 @@ def create_session(session: Session, *, user: User, lifetime_s: int) -> IssuedSe
     )
     session.add(record)
     session.flush()
+    append_record(
+        session, actor=user.username, action="user.login", entity="web_sessions", record=record
+    )
     return IssuedSession(cookie_value=cookie_value, record=record)
 
 
@@ -358,6 +424,70 @@ def check_session(session: Session, cookie_value: str) -> WebSession | None:
     )
 
 
-def revoke_session(session: Session, record: WebSession) -> None:
+def revoke_session(session: Session, record: WebSession, *, action: str = "user.logout") -> None:
+    """End a browser session (``user.logout``; ``session.replace`` when a new login replaces
+    it), with its audit entry."""
     record.revoked_at = utcnow()
     session.flush()
+    append_record(
+        session, actor=record.user.username, action=action, entity="web_sessions", record=record
+    )
+
+
+# --- what the chain holds of each record (DESIGN.md §9) ---------------------------------
+
+
+def _sha(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _user_content(row: Any) -> dict[str, Any]:
+    return {
+        "username": row.username,
+        "full_name": row.full_name,
+        "role": row.role,
+        "is_active": bool(row.is_active),
+        "created_at": row.created_at,
+        "password_sha256": _sha(row.password_hash),
+    }
+
+
+def _token_content(row: Any) -> dict[str, Any]:
+    return {
+        "user_id": row.user_id,
+        "label": row.label,
+        "token_hash": row.token_hash,
+        "prefix": row.prefix,
+        "created_at": row.created_at,
+        "expires_at": row.expires_at,
+        "revoked_at": row.revoked_at,
+        "last_used_at": row.last_used_at,
+        "read_only": bool(row.read_only),
+    }
+
+
+def _session_content(row: Any) -> dict[str, Any]:
+    return {
+        "user_id": row.user_id,
+        "token_hash": row.token_hash,
+        "created_at": row.created_at,
+        "expires_at": row.expires_at,
+        "revoked_at": row.revoked_at,
+    }
+
+
+def _attempt_content(row: Any) -> dict[str, Any]:
+    return {
+        "username": row.username,
+        "address": row.address,
+        "at": row.at,
+        "succeeded": bool(row.succeeded),
+    }
+
+
+register_audited("users", User, _user_content, mutable=True)
+register_audited("api_tokens", ApiToken, _token_content, mutable=True)
+#: Sessions from before sessions were chained have no entry: not every row is required.
+register_audited("web_sessions", WebSession, _session_content, mutable=True, every_row=False)
+#: Only failed attempts are chained (a success is its session's ``user.login``).
+register_audited("login_attempts", LoginAttempt, _attempt_content, every_row=False)

@@ -11,28 +11,34 @@ import re
 from dataclasses import dataclass
 from datetime import timedelta
 
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
 from app.db import users as store
 from app.db.base import utcnow
 from app.db.models import ApiToken, Role, User
-from app.db.session import end_read, writing
-from app.db.users import Identity
+from app.db.session import end_read, is_database_busy, writing
+from app.db.users import Identity, TokenBearer
 from app.security import hash_password, verify_password
 from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthenticated
 
 __all__ = [
     "MIN_PASSWORD_LENGTH",
+    "TOKEN_USE_EVERY_S",
     "USERNAME_PATTERN",
     "add_user",
+    "authenticate_token",
+    "change_role",
     "issue_token",
     "issue_token_for",
     "list_tokens",
     "list_users",
     "log_in",
     "log_out",
+    "record_token_use",
     "revoke_own_token",
     "setup_first_admin",
+    "token_use_due",
     "user_count",
 ]
 
@@ -161,7 +167,7 @@ def log_in(
             if old_cookie:
                 old = store.resolve_session(session, old_cookie)
                 if old is not None:
-                    store.revoke_session(session, old)
+                    store.revoke_session(session, old, action="session.replace")
             issued = store.create_session(session, user=user, lifetime_s=lifetime_s)
     if user is None or issued is None:
         raise Unauthenticated("Wrong username or password.")
@@ -192,24 +198,86 @@ def issue_token(
     label: str = "",
     expires_in_days: int | None = None,
     actor: str | None = None,
+    read_only: bool = False,
 ) -> store.IssuedToken:
-    """Issue an API token; the plain token is in the result, once."""
+    """Issue an API token; the plain token is in the result, once. A ``read_only`` token
+    may only read (every other request is a 403)."""
     if expires_in_days is not None and not 1 <= expires_in_days <= 3650:
         raise Invalid(
             "expires_in_days: a whole number of days from 1 to 3650", field="expires_in_days"
         )
     expires = utcnow() + timedelta(days=expires_in_days) if expires_in_days else None
     with writing(session):
-        return store.create_token(session, user=user, label=label, expires_at=expires, actor=actor)
+        return store.create_token(
+            session,
+            user=user,
+            label=label,
+            expires_at=expires,
+            actor=actor,
+            read_only=read_only,
+        )
 
 
-def issue_token_for(session: Session, username: str, *, label: str, actor: str) -> str:
+def issue_token_for(
+    session: Session, username: str, *, label: str, actor: str, read_only: bool = False
+) -> str:
     """Issue a token for the user named ``username`` (the CLI); return the plain token."""
     user = store.get_user_by_username(session, username)
     if user is None:
         end_read(session)
         raise NotFound(f"no user named {username!r} (create one with 'surveyless user add')")
-    return issue_token(session, user, label=label, actor=actor).token
+    return issue_token(session, user, label=label, actor=actor, read_only=read_only).token
+
+
+#: A token's use is recorded (``last_used_at`` and a ``token.use`` audit entry) at most this
+#: often: a request in between changes nothing and takes no write lock.
+TOKEN_USE_EVERY_S = 600.0
+
+
+def authenticate_token(session: Session, token: str) -> TokenBearer | None:
+    """The bearer of an API token, or None (unknown, revoked, expired, inactive user): one
+    driver-level indexed lookup, no transaction (``app/db/lookups.py``), no write."""
+    bearer = store.resolve_token(session, token)
+    end_read(session)
+    return bearer
+
+
+def token_use_due(bearer: TokenBearer) -> bool:
+    """Whether the token's recorded use is older than :data:`TOKEN_USE_EVERY_S`."""
+    last = bearer.last_used_at
+    return last is None or (utcnow() - last).total_seconds() >= TOKEN_USE_EVERY_S
+
+
+def record_token_use(session: Session, bearer: TokenBearer) -> None:
+    """Record the token's use now (``last_used_at`` and a ``token.use`` audit entry) in one
+    short write, unless another request recorded one within :data:`TOKEN_USE_EVERY_S`.
+
+    At most once per ten minutes per token, so an ordinary read almost never writes. A
+    database too busy for the write does not fail the request: a later one records the use.
+    """
+    try:
+        with writing(session):
+            store.touch_token(session, bearer.token_id, now=utcnow(), every_s=TOKEN_USE_EVERY_S)
+    except OperationalError as exc:
+        if not is_database_busy(exc):
+            raise
+
+
+def change_role(session: Session, username: str, role: Role, *, actor: str) -> User:
+    """Give the user ``username`` the role ``role`` (audited as ``user.role``).
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    """
+    with writing(session):
+        user = store.get_user_by_username(session, username)
+        if user is None:
+            raise NotFound(f"no user named {username!r}")
+        if user.role != role:
+            store.set_role(session, user, role, actor=actor)
+    return user
 
 
 def revoke_own_token(session: Session, user: Identity, token_id: int) -> ApiToken:

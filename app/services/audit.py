@@ -1,17 +1,61 @@
-"""Audit use cases: verify the tamper-evident chain (the logbook's trust model, DESIGN.md §9)."""
+"""Audit use cases: verify the keyed chain, issue and check checkpoints, re-key an old chain
+(the logbook's trust model, DESIGN.md §9)."""
 
 from __future__ import annotations
 
 from sqlalchemy.orm import Session
 
-from app.db.audit import AuditVerification, verify_audit
-from app.db.session import end_read
+from app.db import audit as store
+from app.db.audit import AuditVerification, Checkpoint, RekeyResult
+from app.db.session import end_read, writing
 
-__all__ = ["verify"]
+__all__ = ["checkpoint", "rekey", "rekey_if_unkeyed", "verify", "verify_against"]
 
 
 def verify(session: Session) -> AuditVerification:
-    """Recompute the chain from the stored entries; the first bad entry, if any."""
-    result = verify_audit(session)
+    """Recompute the chain from the stored records; the first bad or missing entry, if any."""
+    result = store.verify_audit(session)
     end_read(session)
     return result
+
+
+def checkpoint(session: Session) -> Checkpoint:
+    """A signed statement of the chain's head, to keep outside the database."""
+    result = store.checkpoint(session)
+    end_read(session)
+    return result
+
+
+def verify_against(session: Session, cp: Checkpoint) -> AuditVerification:
+    """Verify the chain and that it still reaches ``cp``.
+
+    A checkpoint whose signature is not this server's key's (forged, altered, or from another
+    installation) is not ok, with the reason, and the chain is not walked.
+    """
+    if not store.checkpoint_is_genuine(cp):
+        return AuditVerification(
+            ok=False,
+            entries=0,
+            first_bad_entry=None,
+            reason="the checkpoint's signature is not this server's: it was altered, forged "
+            "or issued with another secret key",
+        )
+    result = store.verify_audit(session, against=cp)
+    end_read(session)
+    return result
+
+
+def rekey(session: Session, *, actor: str, force: bool = False) -> RekeyResult:
+    """Chain every entry under this server's key (``surveyless audit rekey``)."""
+    with writing(session):
+        return store.rekey(session, actor=actor, force=force)
+
+
+def rekey_if_unkeyed(session: Session, *, actor: str) -> RekeyResult | None:
+    """After an upgrade: re-key a chain written before keying, when it verifies as written;
+    None when the chain is keyed (or empty) already."""
+    unkeyed = store.is_unkeyed(session)
+    end_read(session)
+    if not unkeyed:
+        return None
+    return rekey(session, actor=actor)

@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import pytest
-from sqlalchemy import Engine, delete, select
+from sqlalchemy import Engine, select
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.db.bench_models import BenchEvent, BenchRecord
@@ -49,10 +49,7 @@ def bench_id(factory: sessionmaker[Session]) -> Iterator[int]:
     with factory() as session:
         body = BenchCreate(name="concurrent", latitude_deg=40.0, seed=5)
         bid = svc.create_bench(session, body, actor="test").id
-    yield bid
-    with factory() as session:
-        session.execute(delete(BenchRecord).where(BenchRecord.id == bid))
-        session.commit()
+    yield bid  # kept: bench events are append-only, and the audit chain covers them
     state_cache.clear()
 
 

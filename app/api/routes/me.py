@@ -20,6 +20,8 @@ router = APIRouter(tags=["account"])
 class TokenCreate(RequestModel):
     label: str = Field(default="", max_length=200)
     expires_in_days: int | None = Field(default=None, ge=1, le=3650)
+    #: A read-only token may only GET and HEAD: every other request is a 403.
+    read_only: bool = False
 
 
 class TokenPublic(ApiModel):
@@ -29,6 +31,8 @@ class TokenPublic(ApiModel):
     created_at: datetime
     expires_at: datetime | None
     revoked_at: datetime | None
+    last_used_at: datetime | None
+    read_only: bool
 
 
 class TokenCreated(TokenPublic):
@@ -60,7 +64,11 @@ def list_tokens(user: ApiUser, session: SessionDep) -> TokensPublic:
 )
 def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCreated:
     issued = accounts.issue_token(
-        session, user, label=body.label, expires_in_days=body.expires_in_days
+        session,
+        user,
+        label=body.label,
+        expires_in_days=body.expires_in_days,
+        read_only=body.read_only,
     )
     return TokenCreated(
         **TokenPublic.model_validate(issued.record).model_dump(), token=issued.token
