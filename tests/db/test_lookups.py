@@ -45,11 +45,7 @@ def user(factory: sessionmaker[Session]) -> Iterator[User]:
             role=Role.supervisor,
             full_name="Lookup Tester",
         )
-    yield record
-    with factory() as session:
-        session.execute(delete(ApiToken).where(ApiToken.user_id == record.id))
-        session.execute(delete(User).where(User.id == record.id))
-        session.commit()
+    yield record  # kept: users and tokens are chained, a deleted one would break the chain
 
 
 def _token(factory: sessionmaker[Session], user: User, **kwargs: object) -> str:
@@ -81,9 +77,11 @@ def test_token_lookup_equals_the_ordinary_statement(
     fast, ordinary = _both(factory, token)
     assert fast == ordinary
     assert fast is not None
-    assert fast.role is Role.supervisor  # type: ignore[attr-defined]
-    assert fast.full_name == "Lookup Tester"  # type: ignore[attr-defined]
-    assert fast.created_at.tzinfo is not None  # type: ignore[attr-defined]
+    assert fast.principal.role is Role.supervisor  # type: ignore[attr-defined]
+    assert fast.principal.full_name == "Lookup Tester"  # type: ignore[attr-defined]
+    assert fast.principal.created_at.tzinfo is not None  # type: ignore[attr-defined]
+    assert fast.read_only is False  # type: ignore[attr-defined]
+    assert fast.last_used_at is None  # type: ignore[attr-defined]
     assert _both(factory, "svl_not-a-token") == (None, None)
 
 
