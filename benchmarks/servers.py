@@ -38,6 +38,7 @@ __all__ = [
     "lock_error_lines",
     "postgres_database",
     "surveyless_server",
+    "surveyless_servers",
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,6 +65,7 @@ class Server:
     process: subprocess.Popen[bytes]
     token: str = ""
     database_url: str = ""
+    secret_key: str = ""
 
     def log_text(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
@@ -223,6 +225,24 @@ def surveyless_server(
     Server
         With ``token``: an API token of the demo technician (``surveyless token add``).
     """
+    with surveyless_servers(
+        name, count=1, postgres_url=postgres_url, log_dir=log_dir, database_label=database_label
+    ) as servers:
+        yield servers[0]
+
+
+@contextlib.contextmanager
+def surveyless_servers(
+    name: str = "surveyless",
+    *,
+    count: int = 2,
+    postgres_url: str | None = None,
+    log_dir: Path | None = None,
+    database_label: str = "bench",
+) -> Iterator[list[Server]]:
+    """``count`` server processes (one uvicorn worker each) on one fresh database with one
+    secret key, as :func:`surveyless_server` starts one; each has its own demo technician
+    token."""
     with contextlib.ExitStack() as stack:
         var_dir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="surveyless-")))
         if postgres_url:
@@ -230,15 +250,30 @@ def surveyless_server(
         else:
             database_url = f"sqlite:///{var_dir / 'surveyless.db'}"
         env = _base_env()
+        secret_key = secrets.token_urlsafe(48)
         env.update(
             SURVEYLESS_VAR_DIR=str(var_dir),
             SURVEYLESS_DATABASE_URL=database_url,
-            SURVEYLESS_SECRET_KEY=secrets.token_urlsafe(48),
+            SURVEYLESS_SECRET_KEY=secret_key,
             SURVEYLESS_ENVIRONMENT="development",
         )
         _cli(env, "demo")
-        token = _cli(env, "token", "add", DEMO_TECHNICIAN[0], "--label", name).strip().splitlines()
-        url, log_path, process = stack.enter_context(
-            _uvicorn(name, "app.asgi:app", env, log_dir or var_dir, "/health")
-        )
-        yield Server(name, url, log_path, process, token=token[-1], database_url=database_url)
+        servers = []
+        for k in range(count):
+            label = name if count == 1 else f"{name}-{k}"
+            token = _cli(env, "token", "add", DEMO_TECHNICIAN[0], "--label", label)
+            url, log_path, process = stack.enter_context(
+                _uvicorn(label, "app.asgi:app", env, log_dir or var_dir, "/health")
+            )
+            servers.append(
+                Server(
+                    label,
+                    url,
+                    log_path,
+                    process,
+                    token=token.strip().splitlines()[-1],
+                    database_url=database_url,
+                    secret_key=secret_key,
+                )
+            )
+        yield servers

@@ -97,3 +97,112 @@ def test_demo_refused_in_production(
     get_settings.cache_clear()
     assert main(["demo"]) == 2
     assert "not allowed in production" in capsys.readouterr().err
+
+
+def test_user_role_is_changed_and_chained(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from app.db.models import AuditEntry
+
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "bob", "--role", "technician"]) == 0
+    assert main(["user", "role", "bob", "supervisor"]) == 0
+    assert "'bob' is supervisor" in capsys.readouterr().out
+    assert main(["user", "role", "nobody", "admin"]) == 2
+    assert "no user named 'nobody'" in capsys.readouterr().err
+    with _session(cli_db) as session:
+        user = session.execute(select(User).where(User.username == "bob")).scalar_one()
+        assert user.role is Role.supervisor
+        actions = session.execute(
+            select(AuditEntry.action, AuditEntry.actor).where(AuditEntry.entity_id == str(user.id))
+        ).all()
+        assert ("user.role", "cli") in [tuple(a) for a in actions]
+
+
+def test_read_only_token_from_the_cli(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "carol", "--role", "admin"]) == 0
+    capsys.readouterr()
+    assert main(["token", "add", "carol", "--read-only"]) == 0
+    token = capsys.readouterr().out.strip()
+    with _session(cli_db) as session:
+        bearer = resolve_token(session, token)
+        assert bearer is not None and bearer.read_only
+
+
+def test_audit_checkpoint_and_verify(
+    cli_db: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from sqlalchemy import delete, update
+
+    from app.db import append_only
+    from app.db.models import AuditEntry, AuditHead
+
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "dave", "--role", "admin"]) == 0
+    capsys.readouterr()
+    with _session(cli_db) as session:
+        old_head = session.execute(select(AuditHead.__table__)).one()
+    assert main(["user", "add", "erin", "--role", "technician"]) == 0
+    capsys.readouterr()
+    assert main(["audit", "checkpoint"]) == 0
+    checkpoint = json.loads(capsys.readouterr().out)
+    assert checkpoint["entries"] == 2
+    path = tmp_path / "checkpoint.json"
+    path.write_text(json.dumps(checkpoint))
+    assert main(["audit", "verify", "--checkpoint", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["ok"] is True
+
+    with _session(cli_db) as session:  # the owner removes erin's entry and restores the head
+        with append_only.suspended(session.connection(), "audit_log"):
+            session.execute(delete(AuditEntry).where(AuditEntry.id > old_head.last_id))
+            session.execute(delete(User).where(User.username == "erin"))
+            session.execute(
+                update(AuditHead).values(
+                    last_id=old_head.last_id,
+                    last_hash=old_head.last_hash,
+                    signature=old_head.signature,
+                )
+            )
+        session.commit()
+    assert main(["audit", "verify"]) == 0  # without the checkpoint: a genuine old head
+    capsys.readouterr()
+    assert main(["audit", "verify", "--checkpoint", str(path)]) == 1
+    result = json.loads(capsys.readouterr().out)
+    assert result["ok"] is False and result["first_bad_entry"] == 2
+
+    path.write_text(json.dumps({**checkpoint, "head": "xyz"}))
+    assert main(["audit", "verify", "--checkpoint", str(path)]) == 2
+    assert "head" in capsys.readouterr().err
+    assert main(["audit", "verify", "--checkpoint", str(tmp_path / "absent.json")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_audit_rekey_of_a_keyed_chain_does_nothing(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "frank", "--role", "admin"]) == 0
+    capsys.readouterr()
+    assert main(["audit", "rekey"]) == 0
+    assert "keyed already" in capsys.readouterr().out
+
+
+def test_migrate_rekeys_an_old_chain(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from tests.db.test_audit import _make_legacy
+
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "gail", "--role", "admin"]) == 0
+    with _session(cli_db) as session:
+        _make_legacy(session)  # as migrations 0001-0005 left it
+        session.commit()
+    capsys.readouterr()
+    assert main(["migrate"]) == 0
+    assert "audit chain: re-keyed 1 entries (plain SHA-256 chain)" in capsys.readouterr().err
+    assert main(["audit", "verify"]) == 0

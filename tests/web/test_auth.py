@@ -183,3 +183,48 @@ def test_role_gate_on_pages(client: TestClient, technician: User) -> None:
     )
     assert response.status_code == 403
     assert "supervisor" in response.text
+
+
+def _security_events(db: Session, since: int) -> list[tuple[str, str | None, str]]:
+    from app.db.models import AuditEntry
+
+    rows = db.execute(
+        select(AuditEntry.action, AuditEntry.actor, AuditEntry.entity)
+        .where(AuditEntry.id > since)
+        .order_by(AuditEntry.id)
+    ).all()
+    return [tuple(r) for r in rows]  # type: ignore[misc]
+
+
+def test_logins_failures_and_logouts_are_chained(
+    client: TestClient, technician: User, db: Session
+) -> None:
+    from app.db.audit import verify_audit
+    from app.db.models import AuditEntry
+
+    since = int(db.execute(select(func.coalesce(func.max(AuditEntry.id), 0))).scalar_one())
+    page = client.get("/login")
+    client.post(
+        "/login", data={"username": "tech", "password": "wrong", "csrf_token": csrf_from(page.text)}
+    )
+    login(client, "tech")
+    login(client, "tech")  # a second login replaces the first session
+    home = client.get("/")
+    client.post("/logout", data={"csrf_token": csrf_from(home.text)})
+    assert _security_events(db, since) == [
+        ("user.login_failed", None, "login_attempts"),
+        ("user.login", "tech", "web_sessions"),
+        ("session.replace", "tech", "web_sessions"),
+        ("user.login", "tech", "web_sessions"),
+        ("user.logout", "tech", "web_sessions"),
+    ]
+    failed = db.execute(
+        select(AuditEntry.content).where(
+            AuditEntry.id > since, AuditEntry.action == "user.login_failed"
+        )
+    ).scalar_one()
+    assert '"username":"tech"' in failed and "wrong" not in failed  # never the password
+    assert verify_audit(db).ok
+    # a logout undone behind the app's back is found
+    db.execute(WebSession.__table__.update().values(revoked_at=None))
+    assert not verify_audit(db).ok
