@@ -43,6 +43,7 @@ from __future__ import annotations
 import hashlib
 import hmac
 import json
+import typing
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -79,8 +80,8 @@ __all__ = [
 
 GENESIS_HASH = "0" * 64
 KEY_LABEL = b"surveyless audit chain v1"
-_ENTRIES = AuditEntry.__table__
-_HEAD = AuditHead.__table__
+_ENTRIES = typing.cast(Table, AuditEntry.__table__)
+_HEAD = typing.cast(Table, AuditHead.__table__)
 
 
 # --- canonical content --------------------------------------------------------------------

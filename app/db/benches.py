@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+import typing
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import and_, bindparam, func, insert, select, update
+from sqlalchemy import Table, and_, bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_record, canonical_json, register_audited
@@ -328,7 +329,7 @@ def claim_next_sequence(session: Session, bench_id: int, previous: int) -> bool:
     return bool(getattr(result, "rowcount", 0) == 1)
 
 
-_EVENTS = BenchEvent.__table__
+_EVENTS = typing.cast(Table, BenchEvent.__table__)
 
 
 def insert_event(

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import hashlib
 import secrets
+import typing
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, Protocol
 
-from sqlalchemy import bindparam, func, or_, select, update
+from sqlalchemy import Table, bindparam, func, or_, select, update
 from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_record, register_audited
@@ -281,7 +282,7 @@ def resolve_token(session: Session, token: str) -> TokenBearer | None:
     return TokenBearer(Principal(*user), token_id, bool(read_only), last_used_at)
 
 
-_TOKENS = ApiToken.__table__
+_TOKENS = typing.cast(Table, ApiToken.__table__)
 
 
 def touch_token(session: Session, token_id: int, *, now: datetime, every_s: float) -> bool:

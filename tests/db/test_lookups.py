@@ -22,7 +22,7 @@ from sqlalchemy.pool import StaticPool
 from app.db.base import utcnow
 from app.db.bench_models import BenchRecord
 from app.db.benches import bench_stamp
-from app.db.models import ApiToken, Role, User
+from app.db.models import Role, User
 from app.db.users import check_session, create_session, resolve_session, resolve_token
 from app.schemas.benches import BenchCreate
 from app.services import accounts
