@@ -35,7 +35,8 @@ nothing else.
 
 Chains written before the key (plain SHA-256, migration 0007 and earlier) have a head without a
 key id: they verify as not ok with a reason until ``surveyless audit rekey`` (:func:`rekey`)
-has checked the old hashes and re-chained them under the key (``docs/operations.md``).
+has checked the old hashes and re-chained them under the key (``docs/architecture.md``,
+"The audit chain").
 """
 
 from __future__ import annotations
