@@ -106,9 +106,7 @@ def run(n: int = ENTRIES) -> dict[str, float]:
                 verify_audit(session)
 
         with factory() as session:
-            contents = [
-                c.encode() for c in session.execute(select(AuditEntry.content)).scalars()
-            ]
+            contents = [c.encode() for c in session.execute(select(AuditEntry.content)).scalars()]
 
         def plain_hashlib() -> None:
             for data in contents:

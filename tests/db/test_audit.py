@@ -31,11 +31,14 @@ from app.db.audit import (
     verify_audit,
 )
 from app.db.bench_models import BenchEvent
+from app.db.benches import register_platform
 from app.db.models import ApiToken, AuditEntry, AuditHead, Role, User
 from app.db.session import writing
 from app.schemas.benches import BenchCreate
+from app.schemas.sites import SiteCreate
 from app.services import accounts
 from app.services import benches as bench_svc
+from app.services.sites import create_site
 from tests.conftest import make_user
 
 ENTRIES = AuditEntry.__table__
@@ -104,10 +107,17 @@ def test_chain_of_records_verifies(db: Session) -> None:
         )
     accounts.revoke_own_token(db, user, issued.record.id)
     accounts.change_role(db, "keyed", Role.admin, actor="test")
+    create_site(db, SiteCreate(name="Chained site", latitude_deg=-33.5), actor=user)
+    with writing(db):
+        register_platform(db, bench.id, "LN-12", "SN-CHAIN", actor="keyed")
     result = verify_audit(db)
     assert result.ok, result
-    # user, token, bench, 3 events, revocation, role change
-    assert result.entries == before.entries + 8
+    # user, token, bench, 3 events, revocation, role change, site, platform
+    assert result.entries == before.entries + 10
+    entities = set(
+        db.execute(select(ENTRIES.c.entity).where(ENTRIES.c.id > before.entries)).scalars()
+    )
+    assert entities == {"users", "api_tokens", "benches", "bench_events", "sites", "platforms"}
     assert result.first_bad_entry is None
     assert result.head == _head(db).last_hash
 
