@@ -215,6 +215,7 @@ def account_token_create(
     session: SessionDep,
     label: Annotated[str, Form(max_length=200)] = "",
     expires_in_days: Annotated[str, Form(max_length=10)] = "",
+    read_only: Annotated[str, Form(max_length=10)] = "",
 ) -> Response:
     days = None
     if expires_in_days.strip():
@@ -227,7 +228,9 @@ def account_token_create(
                 error="Expiry must be a whole number of days from 1 to 3650.",
             )
         days = int(expires_in_days)
-    issued = accounts.issue_token(session, user, label=label.strip(), expires_in_days=days)
+    issued = accounts.issue_token(
+        session, user, label=label.strip(), expires_in_days=days, read_only=bool(read_only)
+    )
     return _account_page(request, user, session, new_token=issued.token)
 
 

@@ -101,6 +101,25 @@ def test_tokens_page_issues_and_revokes(client: TestClient, technician: User) ->
     assert client.get("/api/v1/me", headers=headers).status_code == 401
 
 
+def test_tokens_page_issues_read_only_tokens(client: TestClient, technician: User) -> None:
+    import re
+
+    login(client, "tech")
+    page = client.get("/account")
+    assert 'name="read_only"' in page.text
+    created = client.post(
+        "/account/tokens",
+        data={"label": "reader", "read_only": "1", "csrf_token": csrf_from(page.text)},
+    )
+    token = re.search(r'<code class="token">([^<]+)</code>', created.text)
+    assert token
+    headers = {"Authorization": f"Bearer {token.group(1)}"}
+    assert client.get("/api/v1/me", headers=headers).status_code == 200
+    assert client.post("/api/v1/me/tokens", json={}, headers=headers).status_code == 403
+    listed = client.get("/account").text
+    assert "read-only" in listed and "UTC" in listed  # its access and its last use
+
+
 def test_dashboard_lists_benches(client: TestClient, technician: User, db: Session) -> None:
     from app.schemas.benches import BenchCreate
     from app.services import benches as svc
