@@ -14,16 +14,21 @@ readings of a realistic size. Then:
   verification from the records has to do at least).
 
 The ratios say what keying, canonicalising and checking cost over plain hashing. The append
-figure is one event's write transaction (event row, audit entry, head), mean and p99.
+figure is one event's write transaction (event row, audit entry, head), mean and p99. With
+``SURVEYLESS_BENCH_POSTGRES_URL`` set, the same again on a fresh PostgreSQL database beside it
+(dropped afterwards).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import statistics
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from sqlalchemy import select
@@ -88,10 +93,24 @@ def _best(fn, repeat: int = 3) -> float:  # type: ignore[no-untyped-def]
     return best
 
 
-def run(n: int = ENTRIES) -> dict[str, float]:
-    use_secret("benchmark-secret-key-" + "x" * 32)
+POSTGRES_ENV = "SURVEYLESS_BENCH_POSTGRES_URL"
+
+
+@contextlib.contextmanager
+def _database(postgres_url: str | None) -> Iterator[str]:
+    if postgres_url:
+        from benchmarks.servers import postgres_database
+
+        with postgres_database(postgres_url, "audit") as url:
+            yield url
+        return
     with tempfile.TemporaryDirectory() as tmp:
-        url = f"sqlite:///{Path(tmp) / 'audit.db'}"
+        yield f"sqlite:///{Path(tmp) / 'audit.db'}"
+
+
+def run(n: int = ENTRIES, postgres_url: str | None = None) -> dict[str, float]:
+    use_secret("benchmark-secret-key-" + "x" * 32)
+    with _database(postgres_url) as url:
         upgrade(url)
         engine = make_engine(url)
         factory = sessionmaker(bind=engine, expire_on_commit=False)
@@ -138,8 +157,16 @@ def run(n: int = ENTRIES) -> dict[str, float]:
 
 
 def main() -> None:
-    r = run()
-    print(f"audit chain of {r['entries']:.0f} entries (bench events), SQLite, one process")
+    _report(run(), "SQLite")
+    postgres_url = os.environ.get(POSTGRES_ENV)
+    if postgres_url:
+        _report(run(postgres_url=postgres_url), "PostgreSQL")
+    else:
+        print(f"  (set {POSTGRES_ENV} to measure on PostgreSQL too)")
+
+
+def _report(r: dict[str, float], database: str) -> None:
+    print(f"audit chain of {r['entries']:.0f} entries (bench events), {database}, one process")
     print(f"  verify from the records      {r['verify_s_per_10k'] * 1000:8.1f} ms per 10 000")
     print(f"  baseline: hashlib only       {r['hashlib_s_per_10k'] * 1000:8.1f} ms per 10 000")
     print(f"  baseline: read + hashlib     {r['read_hashlib_s_per_10k'] * 1000:8.1f} ms per 10 000")
