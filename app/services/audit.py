@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from sqlalchemy import Engine
 from sqlalchemy.orm import Session
 
 from app.db import audit as store
@@ -12,8 +13,25 @@ from app.db.session import end_read, writing
 __all__ = ["checkpoint", "rekey", "rekey_if_unkeyed", "verify", "verify_against"]
 
 
+def _snapshot(session: Session) -> None:
+    """Read the chain and the records at one point in time, while others append.
+
+    SQLite's read transaction has one snapshot (WAL) from its first read; PostgreSQL's default
+    READ COMMITTED gives each statement its own, so the walk runs REPEATABLE READ there (else an
+    entry appended, or a token's use recorded, between two batches would look like tampering).
+    """
+    bind = session.get_bind()
+    if (
+        isinstance(bind, Engine)  # (not a test's connection, already in its transaction)
+        and bind.dialect.name == "postgresql"
+        and not session.in_transaction()
+    ):
+        session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
+
+
 def verify(session: Session) -> AuditVerification:
     """Recompute the chain from the stored records; the first bad or missing entry, if any."""
+    _snapshot(session)
     result = store.verify_audit(session)
     end_read(session)
     return result
@@ -40,6 +58,7 @@ def verify_against(session: Session, cp: Checkpoint) -> AuditVerification:
             reason="the checkpoint's signature is not this server's: it was altered, forged "
             "or issued with another secret key",
         )
+    _snapshot(session)
     result = store.verify_audit(session, against=cp)
     end_read(session)
     return result

@@ -3,7 +3,8 @@ processes").
 
 Two uvicorn processes share one fresh database and one secret key. Threads send writes to both
 at once: actions on one shared bench and on a bench of each server's own, new benches, and new
-API tokens — every one of them appends to the one chain, whose head row both processes lock
+API tokens, while a thread per server verifies the chain over and over (each verification must
+be ok: it reads one snapshot) — every one of them appends to the one chain, whose head row both processes lock
 (``FOR UPDATE`` on PostgreSQL; SQLite's ``BEGIN IMMEDIATE``). Afterwards the chain verifies (by
 either server's ``GET /api/v1/audit/verify`` and, independently, in this process with the
 servers' key), its entries are numbered 1…n without a gap, and every acknowledged write has
@@ -100,16 +101,32 @@ def test_two_processes_write_one_valid_chain(servers: list[Server]) -> None:
         with lock:
             acknowledged.extend(done)
 
+    writing_done = threading.Event()
+    verdicts: list[Any] = []
+
+    def verifier(server: Server) -> None:
+        """Verifies while both processes append: always ok (one snapshot per walk)."""
+        with _client(server) as client:
+            while not writing_done.is_set():
+                verdicts.append(client.get("/api/v1/audit/verify").json())
+
     threads = [
         threading.Thread(target=worker, args=(server, k))
         for server in servers
         for k in range(THREADS_PER_SERVER)
     ]
-    for t in threads:
+    checkers = [threading.Thread(target=verifier, args=(server,)) for server in servers]
+    for t in threads + checkers:
         t.start()
     for t in threads:
         t.join(timeout=300)
+    writing_done.set()
+    for t in checkers:
+        t.join(timeout=300)
     assert not failures, failures[:5]
+    assert verdicts and all(v.get("ok") is True for v in verdicts), [
+        v for v in verdicts if v.get("ok") is not True
+    ][:3]
     assert len(acknowledged) == len(servers) * THREADS_PER_SERVER * (1 + WRITES_PER_THREAD)
     for server in servers:
         assert not lock_error_lines(server), lock_error_lines(server)[:5]
