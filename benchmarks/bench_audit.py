@@ -61,11 +61,11 @@ def _populate(factory: sessionmaker[Session], n: int) -> list[float]:
             session, BenchCreate(name="audit", latitude_deg=40.0, seed=1), actor="bench"
         ).id
     times = []
-    chain = "0" * 64
     with factory() as session:
+        chain = store.genesis_hash(store.bench_config(store.get_bench(session, bench_id)))  # type: ignore[arg-type]
         for i in range(1, n):  # the bench's entry is the first
             params = {"direction": "cw" if i % 2 else "ccw"}
-            chain = store.next_chain_hash(chain, "tap_barrel", json.dumps(params))
+            chain = store.next_chain_hash(chain, "tap_barrel", json.dumps(params, sort_keys=True))
             t0 = time.perf_counter()
             with writing(session):
                 store.claim_next_sequence(session, bench_id, i - 1)

@@ -189,7 +189,13 @@ class Audited:
     canonical: Callable[[Any], Mapping[str, Any]]
     mutable: bool
     every_row: bool
+    follows: Follows | None = None
 
+
+#: ``follows(row, state, session)``: checks a record against those of its entity before it in
+#: the chain (``state``: a dict the check keeps for itself during one verification); a message
+#: when it does not follow, else None.
+Follows = Callable[[Any, dict[Any, Any], Session], str | None]
 
 _registry: dict[str, Audited] = {}
 
@@ -201,6 +207,7 @@ def register_audited(
     *,
     mutable: bool = False,
     every_row: bool = True,
+    follows: Follows | None = None,
 ) -> None:
     """Declare that rows of ``model`` are chained as ``entity`` with content
     ``canonical(row)``.
@@ -212,11 +219,13 @@ def register_audited(
 
     ``mutable``: the row may change later, each change appended with its whole new state; the
     newest entry must match the current row. ``every_row``: every row must have an entry
-    (False for tables only some of whose rows are chained, e.g. failed logins).
+    (False for tables only some of whose rows are chained, e.g. failed logins). ``follows``:
+    an extra check of each current record in chain order (:data:`Follows`; bench events check
+    their own bench's sequence and chain hash with it).
     Registering an entity again replaces it (a module imported twice).
     """
     table = getattr(model, "__table__", model)
-    _registry[entity] = Audited(entity, table, canonical, mutable, every_row)
+    _registry[entity] = Audited(entity, table, canonical, mutable, every_row, follows)
 
 
 def registered() -> dict[str, Audited]:
@@ -408,6 +417,7 @@ def verify_audit(
             f"{key.key_id}: use the secret key the chain was written with",
         )
     newest = _newest_entries(session, [e for e, a in audited.items() if a.mutable])
+    follow_state: dict[str, dict[Any, Any]] = {entity: {} for entity in audited}
     prev = GENESIS_HASH
     count = 0
     last_id = 0
@@ -448,6 +458,10 @@ def verify_audit(
                         f"entry {row.id}: {row.entity} {row.entity_id} differs from what was "
                         "recorded",
                     )
+                if spec.follows is not None:
+                    problem = spec.follows(record, follow_state[row.entity], session)
+                    if problem is not None:
+                        return _bad(count, row.id, f"entry {row.id}: {problem}")
             mac = key.entry_mac(
                 prev,
                 row.id,

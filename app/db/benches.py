@@ -425,6 +425,25 @@ def _platform_content(row: Any) -> dict[str, Any]:
     }
 
 
+def _event_follows(row: Any, state: dict[Any, Any], session: Session) -> str | None:
+    """A bench event, in chain order, continues its own bench's history: the next sequence,
+    and the bench chain's hash recomputed from the previous one (the bench's genesis hash
+    from its configuration for the first)."""
+    before = state.get(row.bench_id)
+    if before is None:
+        bench = session.get(BenchRecord, row.bench_id)
+        if bench is None:
+            return f"the bench {row.bench_id} of bench event {row.id} is missing"
+        before = (0, genesis_hash(bench_config(bench)))
+    sequence, chain = before
+    if row.sequence != sequence + 1:
+        return f"bench {row.bench_id}: event {row.sequence} follows event {sequence}"
+    if row.chain_hash != next_chain_hash(chain, row.action, row.params):
+        return f"bench {row.bench_id}: event {row.sequence}'s chain hash does not follow"
+    state[row.bench_id] = (row.sequence, row.chain_hash)
+    return None
+
+
 register_audited("benches", BenchRecord, _bench_content, mutable=True)
-register_audited("bench_events", BenchEvent, _event_content)
+register_audited("bench_events", BenchEvent, _event_content, follows=_event_follows)
 register_audited("platforms", PlatformRecord, _platform_content)

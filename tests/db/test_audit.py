@@ -387,3 +387,26 @@ def test_rekey_refuses_a_broken_old_chain(db: Session) -> None:
     assert not outcome.rekeyed
     assert outcome.message.startswith("refused") and f"entry {ids[1]}" in outcome.message
     assert not verify_audit(db).ok
+
+
+def test_bench_events_follow_their_own_bench_chain(db: Session) -> None:
+    from app.db import benches as store
+
+    bench_id, events = _bench_with_events(db)
+    with writing(db):  # a well-keyed entry for an event that does not continue the bench chain
+        store.claim_next_sequence(db, bench_id, len(events))
+        event = store.insert_event(
+            db,
+            bench_id=bench_id,
+            sequence=len(events) + 1,
+            action="tap_barrel",
+            params={"direction": "cw"},
+            readings={},
+            sim_time_s=0.0,
+            chain_hash="f" * 64,
+            actor="t",
+        )
+    result = verify_audit(db)
+    assert not result.ok
+    assert result.first_bad_entry == _entry_of(db, "bench_events", event.id)
+    assert "chain hash does not follow" in (result.reason or "")
