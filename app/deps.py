@@ -13,12 +13,14 @@ from urllib.parse import quote
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.config import Settings
 from app.db.models import Role, User, WebSession
 from app.db.session import end_read
-from app.db.users import Principal, check_session_async, resolve_token_async
+from app.db.users import Principal, check_session_async
 from app.security import constant_time_equal
+from app.services import accounts
 
 __all__ = [
     "CSRF_COOKIE",
@@ -44,6 +46,8 @@ CSRF_COOKIE = "surveyless_csrf"
 CSRF_FIELD = "csrf_token"
 CSRF_HEADER = "x-csrf-token"
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+#: What a read-only API token may send; any other method is a 403.
+READ_METHODS = frozenset({"GET", "HEAD"})
 
 
 async def get_db(request: Request) -> AsyncIterator[Session]:
@@ -101,12 +105,19 @@ async def api_user(
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise _unauthorized("Authorization header must be 'Bearer <token>'")
-    user = await resolve_token_async(session, token.strip())
-    end_read(session)  # the handler may compute for a while: hold no snapshot meanwhile
-    if user is None:
+    # the handler may compute for a while: the lookup holds no snapshot afterwards
+    bearer = await accounts.authenticate_token_async(session, token.strip())
+    if bearer is None:
         raise _unauthorized("token is unknown, revoked or expired")
-    request.state.user = user
-    return user
+    if bearer.read_only and request.method not in READ_METHODS:
+        raise HTTPException(
+            status_code=status.HTTP_403_FORBIDDEN,
+            detail="this token is read-only: it may only GET and HEAD",
+        )
+    if accounts.token_use_due(bearer):  # at most every ten minutes per token: a short write
+        await run_in_threadpool(accounts.record_token_use, session, bearer)
+    request.state.user = bearer.principal
+    return bearer.principal
 
 
 ApiUser = Annotated[Principal, Depends(api_user)]

@@ -14,14 +14,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+import typing
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import and_, bindparam, func, select, update
+from sqlalchemy import Table, and_, bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
-from app.db.audit import append_audit, canonical_json
+from app.db.audit import append_record, canonical_json, register_audited
+from app.db.base import utcnow
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
 from app.db.lookups import Lookup
 from app.sim import BenchConfig
@@ -138,24 +140,7 @@ def insert_bench(
     )
     session.add(record)
     session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action="bench.create",
-        entity="benches",
-        entity_id=record.id,
-        content={
-            "name": name,
-            "latitude_deg": latitude_deg,
-            "seed": seed,
-            "readout_device": readout_device,
-            "earth_preset": earth_preset,
-            "site_id": site_id,
-            "simulation_version": simulation_version,
-            "shelf_size": shelf_size,
-            "shelf_one_of_each_fault": shelf_one_of_each_fault,
-        },
-    )
+    append_record(session, actor=actor, action="bench.create", entity="benches", record=record)
     return record
 
 
@@ -185,13 +170,8 @@ def register_platform(
     record = PlatformRecord(bench_id=bench_id, model=model, serial=serial)
     session.add(record)
     session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action="platform.register",
-        entity="platforms",
-        entity_id=record.id,
-        content={"bench_id": bench_id, "model": model, "serial": serial},
+    append_record(
+        session, actor=actor, action="platform.register", entity="platforms", record=record
     )
     return record
 
@@ -368,6 +348,9 @@ def claim_next_sequence(session: Session, bench_id: int, previous: int) -> bool:
     return bool(getattr(result, "rowcount", 0) == 1)
 
 
+_EVENTS = typing.cast(Table, BenchEvent.__table__)
+
+
 def insert_event(
     session: Session,
     *,
@@ -380,34 +363,28 @@ def insert_event(
     chain_hash: str,
     actor: str | None,
 ) -> BenchEvent:
-    """Append one event row (with its audit entry)."""
-    params_json = json.dumps(params, sort_keys=True)
+    """Append one event row with its audit entry: one Core ``INSERT … RETURNING`` (no unit of
+    work, no flush) and the chain's three statements. The returned event belongs to no
+    session (a plain value; events are never changed)."""
     event = BenchEvent(
         bench_id=bench_id,
         sequence=sequence,
         action=action,
-        params=params_json,
+        params=json.dumps(params, sort_keys=True),
         chain_hash=chain_hash,
         readings=json.dumps(readings, sort_keys=True),
         sim_time_s=sim_time_s,
         user=actor,
+        at=utcnow(),
     )
-    session.add(event)
-    session.flush()
-    append_audit(
-        session,
-        actor=actor,
-        action=f"bench.{action}",
-        entity="bench_events",
-        entity_id=event.id,
-        content={
-            "bench_id": bench_id,
-            "sequence": sequence,
-            "action": action,
-            "params": dict(params),
-            "readings_sha256": _sha(event.readings),
-            "sim_time_s": sim_time_s,
-        },
+    values = {c.key: getattr(event, c.key) for c in _EVENTS.columns if c.key != "id"}
+    event.id = (
+        session.connection()
+        .execute(insert(_EVENTS).values(values).returning(_EVENTS.c.id))
+        .scalar_one()
+    )
+    append_record(
+        session, actor=actor, action=f"bench.{action}", entity="bench_events", record=event
     )
     return event
 
@@ -419,3 +396,73 @@ def insert_snapshot(session: Session, bench_id: int, sequence: int, state: str) 
 
 def _sha(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+# --- what the audit chain holds of each record (DESIGN.md §9) -----------------------------
+
+
+def _bench_content(row: Any) -> dict[str, Any]:
+    """A bench's row without ``last_sequence`` (which every event advances; the events are
+    chained themselves). Mutable: a rename is chained with the new state."""
+    return {
+        "name": row.name,
+        "site_id": row.site_id,
+        "latitude_deg": row.latitude_deg,
+        "seed": row.seed,
+        "readout_device": row.readout_device,
+        "earth_preset": row.earth_preset,
+        "shelf_size": row.shelf_size,
+        "shelf_one_of_each_fault": bool(row.shelf_one_of_each_fault),
+        "simulation_version": row.simulation_version,
+        "created_at": row.created_at,
+        "created_by": row.created_by,
+    }
+
+
+def _event_content(row: Any) -> dict[str, Any]:
+    """An event as stored: its parameters' text, its readings' SHA-256 (they can be long),
+    the bench chain's hash, who and when."""
+    return {
+        "bench_id": row.bench_id,
+        "sequence": row.sequence,
+        "action": row.action,
+        "params": row.params,
+        "readings_sha256": _sha(row.readings),
+        "sim_time_s": row.sim_time_s,
+        "chain_hash": row.chain_hash,
+        "user": row.user,
+        "at": row.at,
+    }
+
+
+def _platform_content(row: Any) -> dict[str, Any]:
+    return {
+        "bench_id": row.bench_id,
+        "model": row.model,
+        "serial": row.serial,
+        "created_at": row.created_at,
+    }
+
+
+def _event_follows(row: Any, state: dict[Any, Any], session: Session) -> str | None:
+    """A bench event, in chain order, continues its own bench's history: the next sequence,
+    and the bench chain's hash recomputed from the previous one (the bench's genesis hash
+    from its configuration for the first)."""
+    before = state.get(row.bench_id)
+    if before is None:
+        bench = session.get(BenchRecord, row.bench_id)
+        if bench is None:
+            return f"the bench {row.bench_id} of bench event {row.id} is missing"
+        before = (0, genesis_hash(bench_config(bench)))
+    sequence, chain = before
+    if row.sequence != sequence + 1:
+        return f"bench {row.bench_id}: event {row.sequence} follows event {sequence}"
+    if row.chain_hash != next_chain_hash(chain, row.action, row.params):
+        return f"bench {row.bench_id}: event {row.sequence}'s chain hash does not follow"
+    state[row.bench_id] = (row.sequence, row.chain_hash)
+    return None
+
+
+register_audited("benches", BenchRecord, _bench_content, mutable=True)
+register_audited("bench_events", BenchEvent, _event_content, follows=_event_follows)
+register_audited("platforms", PlatformRecord, _platform_content)

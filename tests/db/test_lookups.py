@@ -22,7 +22,7 @@ from sqlalchemy.pool import StaticPool
 from app.db.base import utcnow
 from app.db.bench_models import BenchRecord
 from app.db.benches import bench_stamp
-from app.db.models import ApiToken, Role, User
+from app.db.models import Role, User
 from app.db.users import check_session, create_session, resolve_session, resolve_token
 from app.schemas.benches import BenchCreate
 from app.services import accounts
@@ -45,11 +45,7 @@ def user(factory: sessionmaker[Session]) -> Iterator[User]:
             role=Role.supervisor,
             full_name="Lookup Tester",
         )
-    yield record
-    with factory() as session:
-        session.execute(delete(ApiToken).where(ApiToken.user_id == record.id))
-        session.execute(delete(User).where(User.id == record.id))
-        session.commit()
+    yield record  # kept: users and tokens are chained, a deleted one would break the chain
 
 
 def _token(factory: sessionmaker[Session], user: User, **kwargs: object) -> str:
@@ -81,9 +77,11 @@ def test_token_lookup_equals_the_ordinary_statement(
     fast, ordinary = _both(factory, token)
     assert fast == ordinary
     assert fast is not None
-    assert fast.role is Role.supervisor  # type: ignore[attr-defined]
-    assert fast.full_name == "Lookup Tester"  # type: ignore[attr-defined]
-    assert fast.created_at.tzinfo is not None  # type: ignore[attr-defined]
+    assert fast.principal.role is Role.supervisor  # type: ignore[attr-defined]
+    assert fast.principal.full_name == "Lookup Tester"  # type: ignore[attr-defined]
+    assert fast.principal.created_at.tzinfo is not None  # type: ignore[attr-defined]
+    assert fast.read_only is False  # type: ignore[attr-defined]
+    assert fast.last_used_at is None  # type: ignore[attr-defined]
     assert _both(factory, "svl_not-a-token") == (None, None)
 
 
@@ -223,24 +221,19 @@ def test_the_event_loop_lookups_answer_the_same(
         finally:
             await lookups.close_async_lookups(engine)
 
-    try:
-        assert asyncio.run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
-        got, used = asyncio.run(with_pool())
-        assert got == expected
-        if engine.dialect.name == "postgresql":
-            assert used >= 4  # the four lookups went through the loop's own pool
-        else:
-            assert used == 0  # SQLite never opens one
-        with factory() as session:
-            session.execute(
-                text("UPDATE api_tokens SET revoked_at = :now WHERE user_id = :uid"),
-                {"now": utcnow(), "uid": user.id},
-            )
-            session.commit()
-        got, _ = asyncio.run(with_pool())
-        assert got[0] is None  # revoked: refused at once on the loop too
-    finally:
-        with factory() as session:
-            session.execute(text("DELETE FROM web_sessions WHERE user_id = :uid"), {"uid": user.id})
-            session.execute(delete(BenchRecord).where(BenchRecord.id == record.id))
-            session.commit()
+    # the rows are kept: benches and sessions are chained, a deleted one would break the chain
+    assert asyncio.run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
+    got, used = asyncio.run(with_pool())
+    assert got == expected
+    if engine.dialect.name == "postgresql":
+        assert used >= 4  # the four lookups went through the loop's own pool
+    else:
+        assert used == 0  # SQLite never opens one
+    with factory() as session:
+        session.execute(
+            text("UPDATE api_tokens SET revoked_at = :now WHERE user_id = :uid"),
+            {"now": utcnow(), "uid": user.id},
+        )
+        session.commit()
+    got, _ = asyncio.run(with_pool())
+    assert got[0] is None  # revoked: refused at once on the loop too
