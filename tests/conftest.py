@@ -159,6 +159,44 @@ def engine(database_url: str) -> Iterator[Engine]:
     eng.dispose()
 
 
+@pytest.fixture(scope="module")
+def own_engine(
+    database_url: str, tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureRequest
+) -> Iterator[Engine]:
+    """A database of the test module's own, migrated, for tests that must commit.
+
+    Committed rows cannot be deleted afterwards (the audit chain and the append-only tables
+    keep them), so a module that commits works here rather than in the shared database, where
+    its rows would show up in other tests.
+    """
+    if database_url.startswith("sqlite"):
+        url = f"sqlite:///{tmp_path_factory.mktemp('own') / 'own.db'}"
+        upgrade(url)
+        eng = make_engine(url)
+        yield eng
+        eng.dispose()
+        return
+    base = make_url(database_url)
+    name = f"{base.database}_{abs(hash(request.module.__name__)) % 10**8}".lower()
+    admin = _admin_engine(database_url)
+    drop = text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+    try:
+        with admin.connect() as conn:
+            conn.execute(drop)
+            conn.execute(text(f'CREATE DATABASE "{name}"'))
+        url = base.set(database=name).render_as_string(hide_password=False)
+        upgrade(url)
+        eng = make_engine(url)
+        try:
+            yield eng
+        finally:
+            eng.dispose()
+            with admin.connect() as conn:
+                conn.execute(drop)
+    finally:
+        admin.dispose()
+
+
 @pytest.fixture
 def db(engine: Engine) -> Iterator[Session]:
     connection = engine.connect()

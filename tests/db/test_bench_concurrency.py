@@ -40,8 +40,9 @@ def processes(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -
 
 
 @pytest.fixture
-def factory(engine: Engine) -> sessionmaker[Session]:
-    return sessionmaker(bind=engine, expire_on_commit=False)
+def factory(own_engine: Engine) -> sessionmaker[Session]:
+    """Sessions on the module's own database: these tests commit (``own_engine``)."""
+    return sessionmaker(bind=own_engine, expire_on_commit=False)
 
 
 @pytest.fixture

@@ -31,8 +31,9 @@ from tests.conftest import PASSWORD
 
 
 @pytest.fixture
-def factory(engine: Engine) -> sessionmaker[Session]:
-    return sessionmaker(bind=engine, expire_on_commit=False)
+def factory(own_engine: Engine) -> sessionmaker[Session]:
+    """Sessions on the module's own database: these tests commit (``own_engine``)."""
+    return sessionmaker(bind=own_engine, expire_on_commit=False)
 
 
 @pytest.fixture
@@ -121,9 +122,9 @@ def test_bench_stamp_equals_the_record(factory: sessionmaker[Session]) -> None:
             session.commit()
 
 
-def test_the_connection_returns_with_transactions_on(engine: Engine, user: User) -> None:
+def test_the_connection_returns_with_transactions_on(own_engine: Engine, user: User) -> None:
     # one connection only, so the next user is the lookup's own connection
-    single = create_engine(engine.url, poolclass=StaticPool)
+    single = create_engine(own_engine.url, poolclass=StaticPool)
     try:
         factory = sessionmaker(bind=single, expire_on_commit=False)
         token = _token(factory, user)
@@ -174,7 +175,7 @@ def test_session_check_equals_the_ordinary_statement(
 
 
 def test_the_event_loop_lookups_answer_the_same(
-    engine: Engine, factory: sessionmaker[Session], user: User
+    own_engine: Engine, factory: sessionmaker[Session], user: User
 ) -> None:
     """``one_or_none_async``: on PostgreSQL through the server's asynchronous pool (opened as
     the app's lifespan opens it) or, without one, a worker thread; on SQLite inline. Each
@@ -212,20 +213,20 @@ def test_the_event_loop_lookups_answer_the_same(
         )
 
     async def with_pool() -> tuple[tuple[object, ...], int]:
-        await lookups.open_async_lookups(engine)
+        await lookups.open_async_lookups(own_engine)
         try:
             got = await answers()
-            pool = lookups._async_pool_for(engine)
+            pool = lookups._async_pool_for(own_engine)
             used = pool.get_stats().get("requests_num", 0) if pool is not None else 0
             return got, used
         finally:
-            await lookups.close_async_lookups(engine)
+            await lookups.close_async_lookups(own_engine)
 
     # the rows are kept: benches and sessions are chained, a deleted one would break the chain
     assert asyncio.run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
     got, used = asyncio.run(with_pool())
     assert got == expected
-    if engine.dialect.name == "postgresql":
+    if own_engine.dialect.name == "postgresql":
         assert used >= 4  # the four lookups went through the loop's own pool
     else:
         assert used == 0  # SQLite never opens one
