@@ -43,6 +43,7 @@ __all__ = [
     "confidence_half_interval",
     "half_interval_with_floor",
     "mean_confidence_interval",
+    "mean_interval_from_sums",
     "normal_quantile_two_sided",
     "platforms_required",
     "platforms_required_with_floor",
@@ -495,6 +496,53 @@ def mean_confidence_interval(values: npt.ArrayLike, confidence: float = 0.95) ->
     std = float(np.std(x, ddof=1))
     half = _t_quantile(gamma, n - 1) * std / math.sqrt(n)
     return MeanInterval(n=n, mean=mean, std=std, half_width=half, confidence=gamma)
+
+
+def mean_interval_from_sums(
+    n: int, total: float, total_sq: float, confidence: float = 0.95
+) -> MeanInterval:
+    """The Student-t interval of :func:`mean_confidence_interval` from the sums of the values.
+
+    The logbook's running average is aggregated in the database (``COUNT``, ``SUM(x)``,
+    ``SUM(x²)`` of an epoch, thesis VIII); this turns those sums into the same interval:
+    ``s² = (Σx² − (Σx)²/n)/(n − 1)`` (clamped at 0 against rounding),
+    ``half_width = t_{(1+γ)/2, n−1} s/√n``.
+
+    Parameters
+    ----------
+    n : int
+        Number of values, ≥ 0.
+    total : float
+        Σx.
+    total_sq : float
+        Σx².
+    confidence : float, optional
+        γ, two-sided, default 0.95.
+
+    Returns
+    -------
+    MeanInterval
+        As :func:`mean_confidence_interval` of the values.
+
+    Examples
+    --------
+    >>> r = mean_interval_from_sums(4, -9.0, 39.0)
+    >>> r.mean, round(r.std, 3), round(r.half_width, 3)
+    (-2.25, 2.5, 3.978)
+    """
+    gamma = check_open_unit("confidence", confidence)
+    count = check_int_at_least("n", n, 0)
+    if not (math.isfinite(total) and math.isfinite(total_sq)):
+        raise ValueError("total and total_sq must be finite")
+    if count == 0:
+        return MeanInterval(n=0, mean=None, std=None, half_width=None, confidence=gamma)
+    mean = total / count
+    if count == 1:
+        return MeanInterval(n=1, mean=mean, std=None, half_width=None, confidence=gamma)
+    variance = max(total_sq - total * total / count, 0.0) / (count - 1)
+    std = math.sqrt(variance)
+    half = _t_quantile(gamma, count - 1) * std / math.sqrt(count)
+    return MeanInterval(n=count, mean=mean, std=std, half_width=half, confidence=gamma)
 
 
 def running_statistics(values_arcmin: npt.ArrayLike, confidence: float = 0.95) -> RunningStatistics:
