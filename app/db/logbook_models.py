@@ -97,6 +97,9 @@ class Realignment(Base):
     bench_id: Mapped[int] = mapped_column(ForeignKey("benches.id"))
     epoch: Mapped[int] = mapped_column(Integer)
     azimuth_correction_arcmin: Mapped[float] = mapped_column(Float)
+    #: How many platforms' results the correction is the mean of: the table's σy afterwards is
+    #: σx/√(platforms_averaged) (thesis VI.D, VII.B).
+    platforms_averaged: Mapped[int] = mapped_column(Integer)
     note: Mapped[str] = mapped_column(Text, default="")
     recorded_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     recorded_by: Mapped[str] = mapped_column(String(64))

@@ -38,8 +38,8 @@ from app.stats.averaging import MeanInterval, mean_confidence_interval, mean_int
 __all__ = [
     "CusumResult",
     "EwmaResult",
-    "Recommendation",
     "RealignmentDecision",
+    "Recommendation",
     "ShiftDetectorState",
     "WindowSums",
     "advance_shift_detector",

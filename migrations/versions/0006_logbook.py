@@ -77,6 +77,7 @@ def upgrade() -> None:
         sa.Column("bench_id", sa.Integer(), nullable=False),
         sa.Column("epoch", sa.Integer(), nullable=False),
         sa.Column("azimuth_correction_arcmin", sa.Float(), nullable=False),
+        sa.Column("platforms_averaged", sa.Integer(), nullable=False),
         sa.Column("note", sa.Text(), nullable=False),
         sa.Column("recorded_at", sa.DateTime(timezone=True), nullable=False),
         sa.Column("recorded_by", sa.String(length=64), nullable=False),
@@ -118,7 +119,5 @@ def downgrade() -> None:
     op.drop_index("ix_gyrocompass_results_bench_epoch_corrects", table_name="gyrocompass_results")
     op.drop_index("ix_gyrocompass_results_serial_id", table_name="gyrocompass_results")
     op.drop_index("ix_gyrocompass_results_bench_id_id", table_name="gyrocompass_results")
-    op.drop_index(
-        "ix_gyrocompass_results_bench_epoch_id_azimuth", table_name="gyrocompass_results"
-    )
+    op.drop_index("ix_gyrocompass_results_bench_epoch_id_azimuth", table_name="gyrocompass_results")
     op.drop_table("gyrocompass_results")

@@ -1,0 +1,536 @@
+"""Rows and queries of the maintenance logbook: gyrocompass results, realignment epochs,
+exclusions and corrections (thesis VIII; DESIGN.md §4, §5, §9).
+
+Append-only: every function here inserts or reads; nothing is updated or deleted. Each insert
+appends an audit entry whose content is exactly ``canonical_<record>(row)`` of the stored row,
+so a verifier can recompute it from the row itself (:data:`AUDITED`).
+
+The running average is aggregated here, in SQL, over one bench's epoch: ``COUNT``, ``SUM(x)``
+and ``SUM(x²)`` of all its results read from the covering index
+``(bench_id, epoch, id, azimuth_difference_arcmin)``, minus the same sums over the few results
+that have left the average (excluded, or superseded by a correction). A correction keeps the
+epoch of the result it corrects and takes its place (``position``) in the series.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import Select, and_, func, select, union
+from sqlalchemy.orm import Session, aliased
+
+from app.db.audit import append_audit
+from app.db.base import utcnow
+from app.db.logbook_models import Exclusion, GyrocompassResult, Realignment
+
+__all__ = [
+    "AUDITED",
+    "EpochStamp",
+    "EpochSums",
+    "ResultFilters",
+    "ResultRow",
+    "canonical_exclusion",
+    "canonical_realignment",
+    "canonical_result",
+    "correction_of",
+    "current_epoch",
+    "decode_cursor",
+    "encode_cursor",
+    "epoch_stamp",
+    "epoch_sums",
+    "epoch_values",
+    "exclusion_of",
+    "first_result_at",
+    "get_realignment",
+    "get_result",
+    "insert_exclusion",
+    "insert_realignment",
+    "insert_result",
+    "last_realignment",
+    "list_exclusions",
+    "list_realignments",
+    "list_results",
+    "result_chain",
+]
+
+
+# --- canonical content (what the audit entry of each row covers) ---------------------------
+
+
+def _iso(value: datetime) -> str:
+    """UTC ISO text with microseconds, as the audit log writes datetimes."""
+    if value.tzinfo is None:
+        value = value.replace(tzinfo=UTC)
+    return value.astimezone(UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def canonical_result(row: GyrocompassResult) -> dict[str, Any]:
+    """The audited content of a gyrocompass result: every stored column."""
+    return {
+        "id": row.id,
+        "bench_id": row.bench_id,
+        "epoch": row.epoch,
+        "platform_model": row.platform_model,
+        "platform_serial": row.platform_serial,
+        "azimuth_difference_arcmin": row.azimuth_difference_arcmin,
+        "level_north_south_arcmin": row.level_north_south_arcmin,
+        "level_east_west_arcmin": row.level_east_west_arcmin,
+        "azimuth_limit_arcmin": row.azimuth_limit_arcmin,
+        "level_limit_arcmin": row.level_limit_arcmin,
+        "accepted": bool(row.accepted),
+        "source": row.source,
+        "note": row.note,
+        "corrects_id": row.corrects_id,
+        "position": row.position,
+        "reason": row.reason,
+        "recorded_at": _iso(row.recorded_at),
+        "recorded_by": row.recorded_by,
+    }
+
+
+def canonical_realignment(row: Realignment) -> dict[str, Any]:
+    """The audited content of a realignment epoch: every stored column."""
+    return {
+        "id": row.id,
+        "bench_id": row.bench_id,
+        "epoch": row.epoch,
+        "azimuth_correction_arcmin": row.azimuth_correction_arcmin,
+        "platforms_averaged": row.platforms_averaged,
+        "note": row.note,
+        "recorded_at": _iso(row.recorded_at),
+        "recorded_by": row.recorded_by,
+    }
+
+
+def canonical_exclusion(row: Exclusion) -> dict[str, Any]:
+    """The audited content of an exclusion: every stored column."""
+    return {
+        "id": row.id,
+        "bench_id": row.bench_id,
+        "epoch": row.epoch,
+        "result_id": row.result_id,
+        "reason": row.reason,
+        "recorded_at": _iso(row.recorded_at),
+        "recorded_by": row.recorded_by,
+    }
+
+
+#: Every logbook table with its model and canonical-content function, for the audit verifier.
+AUDITED: dict[str, tuple[type[Any], Callable[[Any], dict[str, Any]]]] = {
+    "gyrocompass_results": (GyrocompassResult, canonical_result),
+    "realignments": (Realignment, canonical_realignment),
+    "logbook_exclusions": (Exclusion, canonical_exclusion),
+}
+
+
+# --- writes -----------------------------------------------------------------------------------
+
+
+def current_epoch(session: Session, bench_id: int) -> int:
+    """The bench's epoch: how many realignments it has had (0 before the first)."""
+    value = session.execute(
+        select(func.max(Realignment.epoch)).where(Realignment.bench_id == bench_id)
+    ).scalar_one()
+    return int(value or 0)
+
+
+def insert_result(
+    session: Session,
+    *,
+    bench_id: int,
+    epoch: int,
+    platform_model: str,
+    platform_serial: str,
+    azimuth_difference_arcmin: float,
+    level_north_south_arcmin: float,
+    level_east_west_arcmin: float,
+    azimuth_limit_arcmin: float,
+    level_limit_arcmin: float,
+    accepted: bool,
+    source: str,
+    recorded_by: str,
+    note: str = "",
+    corrects: GyrocompassResult | None = None,
+    reason: str = "",
+) -> GyrocompassResult:
+    """Insert a result (an original, or the correction of ``corrects``) with its audit entry."""
+    row = GyrocompassResult(
+        bench_id=bench_id,
+        epoch=epoch,
+        platform_model=platform_model,
+        platform_serial=platform_serial,
+        azimuth_difference_arcmin=azimuth_difference_arcmin,
+        level_north_south_arcmin=level_north_south_arcmin,
+        level_east_west_arcmin=level_east_west_arcmin,
+        azimuth_limit_arcmin=azimuth_limit_arcmin,
+        level_limit_arcmin=level_limit_arcmin,
+        accepted=accepted,
+        source=source,
+        note=note,
+        corrects_id=None if corrects is None else corrects.id,
+        position=None if corrects is None else (corrects.position or corrects.id),
+        reason=reason,
+        recorded_at=utcnow(),
+        recorded_by=recorded_by,
+    )
+    session.add(row)
+    session.flush()
+    append_audit(
+        session,
+        actor=recorded_by,
+        action="gyrocompass_result.correct"
+        if corrects is not None
+        else "gyrocompass_result.record",
+        entity="gyrocompass_results",
+        entity_id=row.id,
+        content=canonical_result(row),
+    )
+    return row
+
+
+def insert_realignment(
+    session: Session,
+    *,
+    bench_id: int,
+    epoch: int,
+    azimuth_correction_arcmin: float,
+    platforms_averaged: int,
+    note: str,
+    recorded_by: str,
+) -> Realignment:
+    """Insert the realignment that starts ``epoch`` (with its audit entry)."""
+    row = Realignment(
+        bench_id=bench_id,
+        epoch=epoch,
+        azimuth_correction_arcmin=azimuth_correction_arcmin,
+        platforms_averaged=platforms_averaged,
+        note=note,
+        recorded_at=utcnow(),
+        recorded_by=recorded_by,
+    )
+    session.add(row)
+    session.flush()
+    append_audit(
+        session,
+        actor=recorded_by,
+        action="realignment.record",
+        entity="realignments",
+        entity_id=row.id,
+        content=canonical_realignment(row),
+    )
+    return row
+
+
+def insert_exclusion(
+    session: Session, *, result: GyrocompassResult, reason: str, recorded_by: str
+) -> Exclusion:
+    """Insert the exclusion of ``result`` from the running average (with its audit entry)."""
+    row = Exclusion(
+        bench_id=result.bench_id,
+        epoch=result.epoch,
+        result_id=result.id,
+        reason=reason,
+        recorded_at=utcnow(),
+        recorded_by=recorded_by,
+    )
+    session.add(row)
+    session.flush()
+    append_audit(
+        session,
+        actor=recorded_by,
+        action="gyrocompass_result.exclude",
+        entity="logbook_exclusions",
+        entity_id=row.id,
+        content=canonical_exclusion(row),
+    )
+    return row
+
+
+# --- single records ---------------------------------------------------------------------------
+
+
+def get_result(session: Session, result_id: int) -> GyrocompassResult | None:
+    return session.get(GyrocompassResult, result_id)
+
+
+def get_realignment(session: Session, realignment_id: int) -> Realignment | None:
+    return session.get(Realignment, realignment_id)
+
+
+def correction_of(session: Session, result_id: int) -> GyrocompassResult | None:
+    """The result that corrects ``result_id``, if any (at most one)."""
+    return session.execute(
+        select(GyrocompassResult).where(GyrocompassResult.corrects_id == result_id)
+    ).scalar_one_or_none()
+
+
+def exclusion_of(session: Session, result_id: int) -> Exclusion | None:
+    return session.execute(
+        select(Exclusion).where(Exclusion.result_id == result_id)
+    ).scalar_one_or_none()
+
+
+def result_chain(session: Session, result: GyrocompassResult) -> list[GyrocompassResult]:
+    """The original and every correction of it, oldest first (the record's history)."""
+    root = result.position or result.id
+    return list(
+        session.execute(
+            select(GyrocompassResult)
+            .where((GyrocompassResult.id == root) | (GyrocompassResult.position == root))
+            .order_by(GyrocompassResult.id)
+        ).scalars()
+    )
+
+
+def last_realignment(session: Session, bench_id: int) -> Realignment | None:
+    return session.execute(
+        select(Realignment)
+        .where(Realignment.bench_id == bench_id)
+        .order_by(Realignment.epoch.desc())
+        .limit(1)
+    ).scalar_one_or_none()
+
+
+def first_result_at(session: Session, bench_id: int) -> datetime | None:
+    """When the bench's first result was recorded (None before any)."""
+    first = session.execute(
+        select(GyrocompassResult.recorded_at)
+        .where(GyrocompassResult.bench_id == bench_id)
+        .order_by(GyrocompassResult.id)
+        .limit(1)
+    ).scalar_one_or_none()
+    return first
+
+
+# --- the running average's aggregates ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EpochSums:
+    """COUNT, Σx, Σx² of the azimuth differences in the running average."""
+
+    n: int
+    total: float
+    total_sq: float
+
+
+@dataclass(frozen=True)
+class EpochStamp:
+    """What identifies an epoch's series: its last result and what has left the average."""
+
+    last_id: int
+    removed: tuple[int, int, int, int]
+
+
+def _removed_ids(bench_id: int, epoch: int, stamp: EpochStamp | None) -> Any:
+    excluded = select(Exclusion.result_id.label("rid")).where(
+        Exclusion.bench_id == bench_id, Exclusion.epoch == epoch
+    )
+    superseded = select(GyrocompassResult.corrects_id.label("rid")).where(
+        GyrocompassResult.bench_id == bench_id,
+        GyrocompassResult.epoch == epoch,
+        GyrocompassResult.corrects_id.is_not(None),
+    )
+    if stamp is not None:
+        excluded = excluded.where(Exclusion.id <= stamp.removed[1])
+        superseded = superseded.where(GyrocompassResult.id <= stamp.removed[3])
+    return union(excluded, superseded).subquery()
+
+
+def epoch_sums(
+    session: Session, bench_id: int, epoch: int, stamp: EpochStamp | None = None
+) -> EpochSums:
+    """The running average's sums: all of the epoch's results minus those that left it.
+
+    With ``stamp``, exactly the records that stamp saw (the writes of one bench are serialised
+    on its row, so its ids grow in commit order): the sums and the detector state read in
+    separate statements then describe the same series, even on PostgreSQL's read committed.
+    """
+    x = GyrocompassResult.azimuth_difference_arcmin
+    in_epoch = and_(GyrocompassResult.bench_id == bench_id, GyrocompassResult.epoch == epoch)
+    if stamp is not None:
+        in_epoch = and_(in_epoch, GyrocompassResult.id <= stamp.last_id)
+    n, total, total_sq = session.execute(
+        select(func.count(), func.coalesce(func.sum(x), 0.0), func.coalesce(func.sum(x * x), 0.0))
+        .select_from(GyrocompassResult)
+        .where(in_epoch)
+    ).one()
+    removed = _removed_ids(bench_id, epoch, stamp)
+    rn, rtotal, rtotal_sq = session.execute(
+        select(func.count(), func.coalesce(func.sum(x), 0.0), func.coalesce(func.sum(x * x), 0.0))
+        .select_from(GyrocompassResult)
+        .join(removed, removed.c.rid == GyrocompassResult.id)
+    ).one()
+    return EpochSums(
+        n=int(n) - int(rn),
+        total=float(total) - float(rtotal),
+        total_sq=float(total_sq) - float(rtotal_sq),
+    )
+
+
+def epoch_stamp(session: Session, bench_id: int, epoch: int) -> EpochStamp:
+    """The epoch's last result id and (count, max id) of its exclusions and corrections."""
+    last = session.execute(
+        select(func.coalesce(func.max(GyrocompassResult.id), 0)).where(
+            GyrocompassResult.bench_id == bench_id, GyrocompassResult.epoch == epoch
+        )
+    ).scalar_one()
+    ex_n, ex_max = session.execute(
+        select(func.count(), func.coalesce(func.max(Exclusion.id), 0)).where(
+            Exclusion.bench_id == bench_id, Exclusion.epoch == epoch
+        )
+    ).one()
+    co_n, co_max = session.execute(
+        select(func.count(), func.coalesce(func.max(GyrocompassResult.id), 0)).where(
+            GyrocompassResult.bench_id == bench_id,
+            GyrocompassResult.epoch == epoch,
+            GyrocompassResult.corrects_id.is_not(None),
+        )
+    ).one()
+    return EpochStamp(last_id=int(last), removed=(int(ex_n), int(ex_max), int(co_n), int(co_max)))
+
+
+def epoch_values(
+    session: Session,
+    bench_id: int,
+    epoch: int,
+    *,
+    after_id: int = 0,
+    stamp: EpochStamp | None = None,
+) -> list[tuple[int, float]]:
+    """The epoch's series in the running average, in order: ``(result id, azimuth)``.
+
+    With ``after_id`` only the results stored after it (the caller knows nothing else changed:
+    the :func:`epoch_stamp`'s removed part is the same); with ``stamp`` only what it saw.
+    """
+    removed = _removed_ids(bench_id, epoch, stamp)
+    order = func.coalesce(GyrocompassResult.position, GyrocompassResult.id)
+    query = (
+        select(GyrocompassResult.id, GyrocompassResult.azimuth_difference_arcmin)
+        .outerjoin(removed, removed.c.rid == GyrocompassResult.id)
+        .where(
+            GyrocompassResult.bench_id == bench_id,
+            GyrocompassResult.epoch == epoch,
+            GyrocompassResult.id > after_id,
+            removed.c.rid.is_(None),
+        )
+        .order_by(order, GyrocompassResult.id)
+    )
+    if stamp is not None:
+        query = query.where(GyrocompassResult.id <= stamp.last_id)
+    return [(int(i), float(v)) for i, v in session.execute(query).tuples()]
+
+
+# --- listings (keyset pagination) -------------------------------------------------------------
+
+
+def encode_cursor(last_id: int) -> str:
+    """An opaque cursor: the position after which the next page starts."""
+    raw = json.dumps({"after": last_id}, separators=(",", ":")).encode()
+    return base64.urlsafe_b64encode(raw).decode().rstrip("=")
+
+
+def decode_cursor(cursor: str) -> int:
+    """The id a cursor names; ValueError when it is not one this server issued."""
+    try:
+        padded = cursor + "=" * (-len(cursor) % 4)
+        data = json.loads(base64.urlsafe_b64decode(padded.encode("ascii")))
+        value = data["after"]
+    except (ValueError, KeyError, TypeError, UnicodeError, binascii.Error) as exc:
+        raise ValueError("cursor is not a cursor this server issued") from exc
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0 or value > 2**62:
+        raise ValueError("cursor is not a cursor this server issued")
+    return value
+
+
+@dataclass(frozen=True)
+class ResultFilters:
+    """Filters of the results listing; None means any."""
+
+    bench_id: int | None = None
+    serial: str | None = None
+    accepted: bool | None = None
+    recorded_from: datetime | None = None
+    recorded_to: datetime | None = None
+    current_only: bool = True
+    corrections_only: bool = False
+    newest_first: bool = False
+
+
+@dataclass(frozen=True)
+class ResultRow:
+    """A result with what later records say of it."""
+
+    result: GyrocompassResult
+    exclusion: Exclusion | None
+    superseded_by: int | None
+
+
+def _results_query(filters: ResultFilters) -> Select[Any]:
+    later = aliased(GyrocompassResult)
+    query = (
+        select(GyrocompassResult, Exclusion, later.id)
+        .outerjoin(Exclusion, Exclusion.result_id == GyrocompassResult.id)
+        .outerjoin(later, later.corrects_id == GyrocompassResult.id)
+    )
+    if filters.bench_id is not None:
+        query = query.where(GyrocompassResult.bench_id == filters.bench_id)
+    if filters.serial is not None:
+        query = query.where(GyrocompassResult.platform_serial == filters.serial)
+    if filters.accepted is not None:
+        query = query.where(GyrocompassResult.accepted.is_(filters.accepted))
+    if filters.recorded_from is not None:
+        query = query.where(GyrocompassResult.recorded_at >= filters.recorded_from)
+    if filters.recorded_to is not None:
+        query = query.where(GyrocompassResult.recorded_at < filters.recorded_to)
+    if filters.current_only:
+        query = query.where(later.id.is_(None))
+    if filters.corrections_only:
+        query = query.where(GyrocompassResult.corrects_id.is_not(None))
+    return query
+
+
+def list_results(
+    session: Session, filters: ResultFilters, *, after: int | None, limit: int
+) -> list[ResultRow]:
+    """One page of results: ``limit`` rows after the cursor position ``after`` (an id), in id
+    order (or newest first)."""
+    query = _results_query(filters)
+    if filters.newest_first:
+        if after is not None:
+            query = query.where(GyrocompassResult.id < after)
+        query = query.order_by(GyrocompassResult.id.desc())
+    else:
+        if after is not None:
+            query = query.where(GyrocompassResult.id > after)
+        query = query.order_by(GyrocompassResult.id)
+    rows = session.execute(query.limit(limit)).tuples().all()
+    return [ResultRow(result=r, exclusion=e, superseded_by=s) for r, e, s in rows]
+
+
+def list_realignments(
+    session: Session, *, bench_id: int | None, after: int | None, limit: int
+) -> list[Realignment]:
+    query = select(Realignment)
+    if bench_id is not None:
+        query = query.where(Realignment.bench_id == bench_id)
+    if after is not None:
+        query = query.where(Realignment.id > after)
+    return list(session.execute(query.order_by(Realignment.id).limit(limit)).scalars())
+
+
+def list_exclusions(
+    session: Session, *, bench_id: int | None, after: int | None, limit: int
+) -> list[Exclusion]:
+    query = select(Exclusion)
+    if bench_id is not None:
+        query = query.where(Exclusion.bench_id == bench_id)
+    if after is not None:
+        query = query.where(Exclusion.id > after)
+    return list(session.execute(query.order_by(Exclusion.id).limit(limit)).scalars())
