@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.api.routes import analysis, audit, benches, me, shelf, sites
+from app.api.routes import analysis, audit, benches, logbook, me, shelf, sites
 from app.api.schemas import ERROR_RESPONSES
 
 __all__ = ["router"]
@@ -14,5 +14,6 @@ router.include_router(me.router)
 router.include_router(sites.router)
 router.include_router(benches.router)
 router.include_router(shelf.router)
+router.include_router(logbook.router)
 router.include_router(audit.router)
 router.include_router(analysis.router)

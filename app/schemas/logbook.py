@@ -25,6 +25,7 @@ __all__ = [
     "DEFAULT_LEVEL_LIMIT_ARCMIN",
     "MAX_LIMIT",
     "AcceptancePublic",
+    "ChartParams",
     "ChartsPublic",
     "ControlChartPublic",
     "DetectorPublic",
@@ -237,6 +238,12 @@ class RunningAverageParams(BaseModel):
         description="platforms averaged for the table's alignment before its first recorded "
         "realignment (4, thesis VIII)",
     )
+
+
+class ChartParams(RunningAverageParams):
+    """The running average's configuration and how many of the latest results to plot."""
+
+    points: int = Field(default=200, ge=1, le=5000, description="latest results to plot")
 
 
 class FloorPublic(ApiModel):

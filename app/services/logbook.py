@@ -19,7 +19,7 @@ it from the stored series.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -385,21 +385,18 @@ def list_results(session: Session, query: ResultQuery) -> GyrocompassResultsPubl
 
 
 def export_results(
-    factory: Callable[[], Session], query: ResultQuery, *, everything: bool
+    session: Session, query: ResultQuery, *, everything: bool
 ) -> Iterator[GyrocompassResultPublic]:
     """Every result of the listing from the cursor on (or one page when not ``everything``),
-    read :data:`EXPORT_CHUNK` rows at a time, each chunk in its own short read: constant
-    memory, and no transaction held while the rows are sent."""
+    read :data:`EXPORT_CHUNK` rows at a time, each chunk in its own short read transaction:
+    constant memory, and no transaction held while the rows are sent."""
     after = _after(query.cursor)
     remaining = None if everything else _check_limit(query.limit)
     while remaining is None or remaining > 0:
         size = EXPORT_CHUNK if remaining is None else min(EXPORT_CHUNK, remaining)
-        session = factory()
-        try:
-            rows = store.list_results(session, query.filters, after=after, limit=size)
-            end_read(session)
-        finally:
-            session.close()
+        rows = store.list_results(session, query.filters, after=after, limit=size)
+        end_read(session)
+        session.expunge_all()  # the rows sent are not kept in the identity map
         if not rows:
             return
         for r in rows:

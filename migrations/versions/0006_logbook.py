@@ -12,7 +12,6 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-
 revision: str = "0006_logbook"
 down_revision: str | None = "0005_bench_shelf"
 branch_labels: str | Sequence[str] | None = None
