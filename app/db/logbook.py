@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import Select, and_, func, select, union
+from sqlalchemy import Select, func, select, union
 from sqlalchemy.orm import Session, aliased
 
 from app.db.audit import append_audit
@@ -89,6 +89,9 @@ def canonical_result(row: GyrocompassResult) -> dict[str, Any]:
         "corrects_id": row.corrects_id,
         "position": row.position,
         "reason": row.reason,
+        "epoch_count": row.epoch_count,
+        "epoch_sum_arcmin": row.epoch_sum_arcmin,
+        "epoch_sum_sq_arcmin2": row.epoch_sum_sq_arcmin2,
         "recorded_at": _iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
@@ -159,8 +162,16 @@ def insert_result(
     corrects: GyrocompassResult | None = None,
     reason: str = "",
 ) -> GyrocompassResult:
-    """Insert a result (an original, or the correction of ``corrects``) with its audit entry."""
+    """Insert a result (an original, or the correction of ``corrects``) with its audit entry.
+
+    The caller holds the bench's lock (its rows' running sums are computed from the last one).
+    """
+    last = _last_row(session, bench_id, epoch)
+    x = azimuth_difference_arcmin
     row = GyrocompassResult(
+        epoch_count=(last[1] if last else 0) + 1,
+        epoch_sum_arcmin=(last[2] if last else 0.0) + x,
+        epoch_sum_sq_arcmin2=(last[3] if last else 0.0) + x * x,
         bench_id=bench_id,
         epoch=epoch,
         platform_model=platform_model,
@@ -322,10 +333,30 @@ class EpochSums:
 
 @dataclass(frozen=True)
 class EpochStamp:
-    """What identifies an epoch's series: its last result and what has left the average."""
+    """What identifies an epoch's series: its last row (with the running sums stored on it)
+    and (count, max id) of its exclusions and of its corrections."""
 
     last_id: int
+    sums: EpochSums
     removed: tuple[int, int, int, int]
+
+
+def _last_row(session: Session, bench_id: int, epoch: int) -> tuple[int, int, float, float] | None:
+    """(id, count, Σx, Σx²) of the epoch's newest row: one step down the covering index."""
+    row = session.execute(
+        select(
+            GyrocompassResult.id,
+            GyrocompassResult.epoch_count,
+            GyrocompassResult.epoch_sum_arcmin,
+            GyrocompassResult.epoch_sum_sq_arcmin2,
+        )
+        .where(GyrocompassResult.bench_id == bench_id, GyrocompassResult.epoch == epoch)
+        .order_by(GyrocompassResult.id.desc())
+        .limit(1)
+    ).one_or_none()
+    if row is None:
+        return None
+    return int(row[0]), int(row[1]), float(row[2]), float(row[3])
 
 
 def _removed_ids(bench_id: int, epoch: int, stamp: EpochStamp | None) -> Any:
@@ -343,44 +374,10 @@ def _removed_ids(bench_id: int, epoch: int, stamp: EpochStamp | None) -> Any:
     return union(excluded, superseded).subquery()
 
 
-def epoch_sums(
-    session: Session, bench_id: int, epoch: int, stamp: EpochStamp | None = None
-) -> EpochSums:
-    """The running average's sums: all of the epoch's results minus those that left it.
-
-    With ``stamp``, exactly the records that stamp saw (the writes of one bench are serialised
-    on its row, so its ids grow in commit order): the sums and the detector state read in
-    separate statements then describe the same series, even on PostgreSQL's read committed.
-    """
-    x = GyrocompassResult.azimuth_difference_arcmin
-    in_epoch = and_(GyrocompassResult.bench_id == bench_id, GyrocompassResult.epoch == epoch)
-    if stamp is not None:
-        in_epoch = and_(in_epoch, GyrocompassResult.id <= stamp.last_id)
-    n, total, total_sq = session.execute(
-        select(func.count(), func.coalesce(func.sum(x), 0.0), func.coalesce(func.sum(x * x), 0.0))
-        .select_from(GyrocompassResult)
-        .where(in_epoch)
-    ).one()
-    removed = _removed_ids(bench_id, epoch, stamp)
-    rn, rtotal, rtotal_sq = session.execute(
-        select(func.count(), func.coalesce(func.sum(x), 0.0), func.coalesce(func.sum(x * x), 0.0))
-        .select_from(GyrocompassResult)
-        .join(removed, removed.c.rid == GyrocompassResult.id)
-    ).one()
-    return EpochSums(
-        n=int(n) - int(rn),
-        total=float(total) - float(rtotal),
-        total_sq=float(total_sq) - float(rtotal_sq),
-    )
-
-
 def epoch_stamp(session: Session, bench_id: int, epoch: int) -> EpochStamp:
-    """The epoch's last result id and (count, max id) of its exclusions and corrections."""
-    last = session.execute(
-        select(func.coalesce(func.max(GyrocompassResult.id), 0)).where(
-            GyrocompassResult.bench_id == bench_id, GyrocompassResult.epoch == epoch
-        )
-    ).scalar_one()
+    """The epoch's last row with its running sums, and (count, max id) of its exclusions and
+    corrections: a few index lookups."""
+    last = _last_row(session, bench_id, epoch)
     ex_n, ex_max = session.execute(
         select(func.count(), func.coalesce(func.max(Exclusion.id), 0)).where(
             Exclusion.bench_id == bench_id, Exclusion.epoch == epoch
@@ -393,7 +390,39 @@ def epoch_stamp(session: Session, bench_id: int, epoch: int) -> EpochStamp:
             GyrocompassResult.corrects_id.is_not(None),
         )
     ).one()
-    return EpochStamp(last_id=int(last), removed=(int(ex_n), int(ex_max), int(co_n), int(co_max)))
+    sums = EpochSums(0, 0.0, 0.0) if last is None else EpochSums(last[1], last[2], last[3])
+    return EpochStamp(
+        last_id=0 if last is None else last[0],
+        sums=sums,
+        removed=(int(ex_n), int(ex_max), int(co_n), int(co_max)),
+    )
+
+
+def epoch_sums(
+    session: Session, bench_id: int, epoch: int, stamp: EpochStamp | None = None
+) -> EpochSums:
+    """The running average's sums: the epoch's running sums on its last row minus the sums of
+    the rows that have left the average (excluded, or superseded by a correction).
+
+    With ``stamp``, exactly the records that stamp saw (a bench's writes are serialised on its
+    row, so its ids grow in commit order): the sums and the detector state read in separate
+    statements describe the same series, on PostgreSQL's read committed too.
+    """
+    if stamp is None:
+        stamp = epoch_stamp(session, bench_id, epoch)
+    x = GyrocompassResult.azimuth_difference_arcmin
+    removed = _removed_ids(bench_id, epoch, stamp)
+    rn, rtotal, rtotal_sq = session.execute(
+        select(func.count(), func.coalesce(func.sum(x), 0.0), func.coalesce(func.sum(x * x), 0.0))
+        .select_from(removed)
+        .join(GyrocompassResult, removed.c.rid == GyrocompassResult.id)
+        .where(GyrocompassResult.id <= stamp.last_id)
+    ).one()
+    return EpochSums(
+        n=stamp.sums.n - int(rn),
+        total=stamp.sums.total - float(rtotal),
+        total_sq=stamp.sums.total_sq - float(rtotal_sq),
+    )
 
 
 def epoch_values(

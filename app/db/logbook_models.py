@@ -4,6 +4,9 @@ Every row here is only ever inserted: a correction is a new result that referenc
 corrects (``corrects_id``), an exclusion is a row that references a result, a realignment is a
 row that starts a new epoch. Nothing is updated or deleted.
 
+The running sums of an epoch are stored with each row (``epoch_count``, ``epoch_sum_arcmin``,
+``epoch_sum_sq_arcmin2``), computed when the row is inserted under the bench's lock.
+
 A result's ``epoch`` is the number of realignments recorded on its bench before it (0 before
 the first); a correction keeps the epoch of the result it corrects, so it takes that result's
 place in the running average (``position``: the id of the original result it replaces).
@@ -54,7 +57,7 @@ class GyrocompassResult(Base):
             "ix_gyrocompass_results_bench_epoch_corrects",
             "bench_id",
             "epoch",
-            "corrects_id",
+            "id",
             sqlite_where=text("corrects_id IS NOT NULL"),
             postgresql_where=text("corrects_id IS NOT NULL"),
         ),
@@ -83,6 +86,13 @@ class GyrocompassResult(Base):
     position: Mapped[int | None] = mapped_column(Integer, nullable=True)
     #: Why it was corrected (empty for an original).
     reason: Mapped[str] = mapped_column(Text, default="")
+    #: The epoch's running sums up to and including this row, over every row of the epoch in
+    #: id order (corrections included; what has left the average is subtracted when read):
+    #: COUNT, Σ azimuth, Σ azimuth². The running average is then one indexed row read plus
+    #: the sums of the few removed rows, whatever the epoch's length.
+    epoch_count: Mapped[int] = mapped_column(Integer)
+    epoch_sum_arcmin: Mapped[float] = mapped_column(Float)
+    epoch_sum_sq_arcmin2: Mapped[float] = mapped_column(Float)
     recorded_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     recorded_by: Mapped[str] = mapped_column(String(64))
 

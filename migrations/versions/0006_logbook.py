@@ -37,6 +37,9 @@ def upgrade() -> None:
         sa.Column("corrects_id", sa.Integer(), nullable=True),
         sa.Column("position", sa.Integer(), nullable=True),
         sa.Column("reason", sa.Text(), nullable=False),
+        sa.Column("epoch_count", sa.Integer(), nullable=False),
+        sa.Column("epoch_sum_arcmin", sa.Float(), nullable=False),
+        sa.Column("epoch_sum_sq_arcmin2", sa.Float(), nullable=False),
         sa.Column("recorded_at", sa.DateTime(timezone=True), nullable=False),
         sa.Column("recorded_by", sa.String(length=64), nullable=False),
         sa.CheckConstraint(
@@ -66,7 +69,7 @@ def upgrade() -> None:
     op.create_index(
         "ix_gyrocompass_results_bench_epoch_corrects",
         "gyrocompass_results",
-        ["bench_id", "epoch", "corrects_id"],
+        ["bench_id", "epoch", "id"],
         sqlite_where=sa.text("corrects_id IS NOT NULL"),
         postgresql_where=sa.text("corrects_id IS NOT NULL"),
     )
