@@ -1,8 +1,11 @@
 """The maintenance logbook's request and response bodies (API.md "Logbook", thesis VII.B, VIII).
 
-Angles are arc minutes. Sign conventions: an azimuth difference is the platform's azimuth minus
-the table's, positive east of north (clockwise seen from above); a level difference is positive
-with the north (north–south) or east (east–west) side up.
+Angles are arc minutes, in the senses of the pickoff synchros the bench reads
+(``read_synchros``, docs/api.md): the azimuth difference is positive when the case — the table
+it is mounted on — is turned clockwise (east) of the gyrocompassed stable element's north, seen
+from above; the north–south level is positive when the case's east side is down, the east–west
+level when its north side is up. A realignment's correction is the misalignment removed, in the
+azimuth difference's sense (normally the running mean).
 
 The acceptance limits default to the thesis's gyrocompass test (VII.A.1, VII.B, Table III):
 azimuth ±a with a = 2σx = 17′ (σx = 8.5′, eq 6.4) and level ±12′ (2 × the 6′ level σ of
@@ -60,17 +63,18 @@ class _Measured(RequestModel):
     azimuth_difference_arcmin: float = Field(
         ge=-MAX_ANGLE_ARCMIN,
         le=MAX_ANGLE_ARCMIN,
-        description="platform azimuth − table azimuth, arc minutes, positive east of north",
+        description="table (case) azimuth against the platform's north, arc minutes, positive "
+        "clockwise: east of north",
     )
     level_north_south_arcmin: float = Field(
         ge=-MAX_ANGLE_ARCMIN,
         le=MAX_ANGLE_ARCMIN,
-        description="level difference about the east–west axis, positive north up",
+        description="north–south level, arc minutes, positive with the case's east side down",
     )
     level_east_west_arcmin: float = Field(
         ge=-MAX_ANGLE_ARCMIN,
         le=MAX_ANGLE_ARCMIN,
-        description="level difference about the north–south axis, positive east up",
+        description="east–west level, arc minutes, positive with the case's north side up",
     )
     azimuth_limit_arcmin: float = Field(
         default=DEFAULT_AZIMUTH_LIMIT_ARCMIN,
@@ -118,8 +122,8 @@ class RealignmentCreate(RequestModel):
     azimuth_correction_arcmin: float = Field(
         ge=-MAX_ANGLE_ARCMIN,
         le=MAX_ANGLE_ARCMIN,
-        description="the correction applied to the table azimuth, arc minutes, positive "
-        "turning the table east (clockwise); normally the running mean",
+        description="the azimuth misalignment removed, arc minutes, in the results' sense "
+        "(+: the table was east of north and was turned back west); normally the running mean",
     )
     platforms_averaged: int | None = Field(
         default=None,
@@ -322,6 +326,7 @@ class ControlChartPublic(ApiModel):
     """The epoch's results in order with the detector's statistic and limits (last ``limit``)."""
 
     first_index: int
+    positions: list[int]
     result_ids: list[int]
     azimuth_difference_arcmin: list[float]
     cusum_upper_sigma: list[float]
@@ -337,10 +342,10 @@ class HistogramPublic(ApiModel):
     """The epoch's azimuth differences in bins, against N(mean, σx²) scaled to counts."""
 
     bin_edges_arcmin: list[float]
+    bin_centers_arcmin: list[float]
     counts: list[int]
     normal_mean_arcmin: float | None
     normal_sigma_arcmin: float
-    normal_x_arcmin: list[float]
     normal_expected_count: list[float]
 
 

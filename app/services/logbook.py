@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy import special
 from sqlalchemy.orm import Session
 
 from app.db import benches as bench_store
@@ -689,6 +690,7 @@ def charts(
     start = max(n - points, 0)
     chart = ControlChartPublic(
         first_index=start,
+        positions=list(range(start + 1, n + 1)),
         result_ids=ids[start:],
         azimuth_difference_arcmin=x[start:].tolist(),
         cusum_upper_sigma=c.upper_sigma[start:].tolist(),
@@ -708,10 +710,10 @@ def _histogram(x: np.ndarray, sigma: float) -> HistogramPublic:
     if x.size == 0:
         return HistogramPublic(
             bin_edges_arcmin=[],
+            bin_centers_arcmin=[],
             counts=[],
             normal_mean_arcmin=None,
             normal_sigma_arcmin=sigma,
-            normal_x_arcmin=[],
             normal_expected_count=[],
         )
     mean = float(x.mean())
@@ -722,14 +724,14 @@ def _histogram(x: np.ndarray, sigma: float) -> HistogramPublic:
     if edges.size > 201:  # far outliers: fewer, wider bins
         edges = np.linspace(lo, hi, 201)
     counts, edges = np.histogram(x, bins=edges)
-    grid = np.linspace(edges[0], edges[-1], 121)
-    bin_width = float(edges[1] - edges[0])
-    density = np.exp(-0.5 * ((grid - mean) / sigma) ** 2) / (sigma * math.sqrt(2 * math.pi))
+    centers = 0.5 * (edges[:-1] + edges[1:])
+    # the expected count in each bin under N(mean, σx²): n (Φ(hi) − Φ(lo))
+    cdf = 0.5 * (1.0 + special.erf((edges - mean) / (sigma * math.sqrt(2.0))))
     return HistogramPublic(
         bin_edges_arcmin=edges.tolist(),
+        bin_centers_arcmin=centers.tolist(),
         counts=[int(c) for c in counts],
         normal_mean_arcmin=mean,
         normal_sigma_arcmin=sigma,
-        normal_x_arcmin=grid.tolist(),
-        normal_expected_count=(density * x.size * bin_width).tolist(),
+        normal_expected_count=(x.size * np.diff(cdf)).tolist(),
     )

@@ -149,19 +149,6 @@ AREAS = {
         "first": "Not built yet: until the procedures are, work a bench's actions directly from "
         "its page (Benches), with the thesis references beside each control.",
     },
-    "logbook": {
-        "title": "Logbook",
-        "lead": "The maintenance logbook keeps every platform's gyrocompass result per tilt "
-        "table, append-only and audited.",
-        "will_hold": [
-            "every result with its limits, verdict and who recorded it",
-            "the running average since the last realignment, with its 95 % interval (thesis VIII)",
-            "the realignment recommendation after 16 more platforms or a detected shift",
-            "CSV and JSON export, and the verification of the audit chain",
-        ],
-        "first": "Not built yet: no result is recorded so far. The bench's supervisor panel grades "
-        "a unit's hidden errors meanwhile.",
-    },
 }
 
 
@@ -172,11 +159,6 @@ def _area(request: Request, key: str) -> Response:
 @router.get("/procedures")
 def procedures_page(request: Request, user: PageUser) -> Response:
     return _area(request, "procedures")
-
-
-@router.get("/logbook")
-def logbook_page(request: Request, user: PageUser) -> Response:
-    return _area(request, "logbook")
 
 
 def _account_page(

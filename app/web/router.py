@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import analysis, auth, pages
+from app.web import analysis, auth, logbook, pages
 from app.web.benches.routes import router as benches_router
 
 __all__ = ["router"]
@@ -13,4 +13,5 @@ router = APIRouter()
 router.include_router(auth.router)
 router.include_router(pages.router)
 router.include_router(analysis.router)
+router.include_router(logbook.router)
 router.include_router(benches_router)

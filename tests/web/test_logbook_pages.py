@@ -1,0 +1,192 @@
+"""The logbook pages: the browser filters and pages, a bench's logbook shows the service's
+numbers with their signs and senses, the supervisor's forms work and a technician gets none,
+a record shows its history."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy.orm import Session
+
+from app.db.models import Role, User
+from app.schemas.benches import BenchCreate
+from app.schemas.logbook import GyrocompassResultCreate, RunningAverageParams
+from app.services import benches as bench_service
+from app.services import logbook as svc
+from tests.conftest import csrf_from, login
+
+
+@pytest.fixture
+def bench_id(db: Session) -> int:
+    svc.clear_caches()
+    bench = bench_service.create_bench(
+        db,
+        BenchCreate(name="Page bench", latitude_deg=40.0, seed=4),
+        actor="super",
+        role=Role.supervisor,
+    )
+    for i, az in enumerate((0.53, -2.5, 4.0, 1.25)):
+        svc.record_result(
+            db,
+            bench.id,
+            GyrocompassResultCreate(
+                platform_serial=f"12-00{i % 2}",
+                platform_model="LN-12",
+                azimuth_difference_arcmin=az,
+                level_north_south_arcmin=1.2,
+                level_east_west_arcmin=-0.4,
+            ),
+            actor="tech",
+        )
+    return bench.id
+
+
+def test_bench_logbook_shows_the_running_average(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    login(client, "tech")
+    page = client.get(f"/logbook/benches/{bench_id}")
+    assert page.status_code == 200, page.text
+    ra = svc.running_average(db, bench_id, RunningAveragePublicDefaults())
+    assert f"{ra.mean_arcmin:+.2f}′ east of north" in page.text
+    assert f"±{ra.ci95_half_width_arcmin:.2f}′" in page.text
+    assert f"±{ra.floor.ci95_half_width_with_floor_arcmin:.2f}′" in page.text
+    assert ra.reason in page.text
+    assert "+0.53′ east of north" in page.text and "−2.50′ west of north" in page.text
+    assert "+1.20′ east side down" in page.text and "−0.40′ north side down" in page.text
+    assert page.text.count("data-plot") == 3
+    assert "Record the realignment" not in page.text  # a technician has no realignment form
+
+
+def RunningAveragePublicDefaults() -> RunningAverageParams:
+    return RunningAverageParams()
+
+
+def test_supervisor_records_a_realignment(
+    client: TestClient, supervisor: User, bench_id: int
+) -> None:
+    login(client, "super")
+    page = client.get(f"/logbook/benches/{bench_id}")
+    assert "Record the realignment (starts epoch 1)" in page.text
+    token = csrf_from(page.text)
+    bad = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "700", "csrf_token": token},
+    )
+    assert bad.status_code == 422 and "600" in bad.text
+    ok = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "0.82", "note": "by the mean", "csrf_token": token},
+    )
+    assert ok.status_code == 303
+    after = client.get(f"/logbook/benches/{bench_id}").text
+    assert "Running average, epoch 1" in after and "+0.82′ east of north" in after
+
+
+def test_technician_cannot_realign_by_post(
+    client: TestClient, technician: User, bench_id: int
+) -> None:
+    login(client, "tech")
+    token = csrf_from(client.get(f"/logbook/benches/{bench_id}").text)
+    r = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "1", "csrf_token": token},
+    )
+    assert r.status_code == 403 and "supervisor" in r.text
+
+
+def test_record_form_and_browser_filters(
+    client: TestClient, technician: User, bench_id: int
+) -> None:
+    login(client, "tech")
+    token = csrf_from(client.get(f"/logbook/benches/{bench_id}").text)
+    r = client.post(
+        f"/logbook/benches/{bench_id}/results",
+        data={
+            "platform_serial": "=HYPERLINK(1)",
+            "azimuth_difference_arcmin": "20",
+            "level_north_south_arcmin": "0",
+            "level_east_west_arcmin": "0",
+            "csrf_token": token,
+        },
+    )
+    assert r.status_code == 303
+    browser = client.get("/logbook")
+    assert browser.status_code == 200 and browser.text.count('href="/logbook/results/') == 5
+    rejected = client.get("/logbook?verdict=rejected")
+    assert rejected.text.count('href="/logbook/results/') == 1
+    by_serial = client.get("/logbook?serial=12-001")
+    assert by_serial.text.count('href="/logbook/results/') == 2
+    bad = client.get("/logbook?date_from=15/12/2026")
+    assert bad.status_code == 422 and "YYYY-MM-DD" in bad.text
+    export = client.get("/logbook/export.csv?verdict=rejected")
+    assert export.status_code == 200 and "'=HYPERLINK(1)" in export.text
+
+
+def test_browser_paginates(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    for i in range(55):
+        svc.record_result(
+            db,
+            bench_id,
+            GyrocompassResultCreate(
+                platform_serial="P",
+                platform_model="M",
+                azimuth_difference_arcmin=float(i % 5),
+                level_north_south_arcmin=0.0,
+                level_east_west_arcmin=0.0,
+            ),
+            actor="tech",
+        )
+    login(client, "tech")
+    first = client.get("/logbook")
+    assert first.text.count('href="/logbook/results/') == 50
+    match = re.search(r'href="/logbook\?cursor=([^"]+)">Next page', first.text)
+    assert match
+    second = client.get(f"/logbook?cursor={match.group(1)}")
+    assert second.text.count('href="/logbook/results/') == 9
+
+
+def test_result_page_history_and_forms(
+    client: TestClient, db: Session, supervisor: User, bench_id: int
+) -> None:
+    login(client, "super")
+    rid = (
+        svc.list_results(
+            db, svc.ResultQuery(filters=svc.store.ResultFilters(bench_id=bench_id), limit=1)
+        )
+        .data[0]
+        .id
+    )
+    page = client.get(f"/logbook/results/{rid}")
+    assert page.status_code == 200 and "Value in force" in page.text
+    token = csrf_from(page.text)
+    c = client.post(
+        f"/logbook/results/{rid}/corrections",
+        data={
+            "azimuth_difference_arcmin": "-0.53",
+            "level_north_south_arcmin": "1.2",
+            "level_east_west_arcmin": "-0.4",
+            "reason": "sign",
+            "csrf_token": token,
+        },
+    )
+    assert c.status_code == 303
+    old = client.get(f"/logbook/results/{rid}").text
+    assert "This record was corrected" in old and "−0.53′ west of north" in old
+    new_id = int(c.headers["location"].rsplit("/", 1)[1])
+    x = client.post(
+        f"/logbook/results/{new_id}/exclusion", data={"reason": "", "csrf_token": token}
+    )
+    assert x.status_code == 422 and "reason" in x.text
+    x = client.post(
+        f"/logbook/results/{new_id}/exclusion", data={"reason": "mount loose", "csrf_token": token}
+    )
+    assert x.status_code == 303
+    assert "excluded: mount loose" in client.get(f"/logbook/results/{new_id}").text
+    assert client.get("/logbook/platforms/12-000").text.count('href="/logbook/results/') >= 2
+    assert client.get("/logbook/results/999999").status_code == 404
+    assert client.get("/logbook/benches/999999").status_code == 404
