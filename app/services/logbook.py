@@ -535,9 +535,9 @@ def running_average(
 ) -> RunningAveragePublic:
     """The running average since the last realignment (API.md; thesis VIII, DESIGN §4).
 
-    ``n``, mean, sample σ and the Student-t 95 % half width of the epoch's results (excluded
-    and superseded ones left out); beside it the half width including the fixed floor
-    ``1.96 √(s²/n + σ_f²)`` (VI.E); the recommendation with its reason; the shift detector's
+    ``n``, mean, sample σ and the Student-t 95 % half width h_t of the epoch's results
+    (excluded and superseded ones left out); beside it the half width including the fixed
+    floor, ``√(h_t² + (c σ_f)²)`` with c = 1.96 (VI.E; never narrower than h_t); the recommendation with its reason; the shift detector's
     limits; P(A|G), P(A|Ḡ) for the table's σy and the risk given its estimated offset.
 
     Raises
@@ -564,21 +564,17 @@ def running_average(
     device_arcmin, latitude_arcmin, fixed = _floor(
         bench.latitude_deg, latitude_error, bench.readout_device, bench.earth_preset
     )
+    floor_half = float(half_interval_with_floor(1.0, fixed, 1, _CONFIDENCE).floor_arcmin)
     with_floor = None
-    if interval.std is not None and interval.std > 0:
-        with_floor = float(
-            half_interval_with_floor(
-                interval.std, fixed, interval.n, _CONFIDENCE
-            ).half_interval_arcmin[0]
-        )
-    elif interval.n >= 2:
-        with_floor = 1.959963984540054 * fixed
+    if interval.half_width is not None:
+        # the Student-t interval of the random part combined with the floor c σ_f (VI.E)
+        with_floor = math.hypot(interval.half_width, floor_half)
     floor = FloorPublic(
         readout_device=bench.readout_device,
         readout_device_arcmin=device_arcmin,
         latitude_error_arcmin=latitude_arcmin,
         fixed_floor_arcmin=fixed,
-        floor_half_width_arcmin=1.959963984540054 * fixed,
+        floor_half_width_arcmin=floor_half,
         ci95_half_width_with_floor_arcmin=with_floor,
     )
     sigma = params.platform_sigma_arcmin

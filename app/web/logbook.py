@@ -77,6 +77,11 @@ def format_half_width(value: float | None) -> str:
     return "—" if value is None else f"±{value:.2f}′"
 
 
+def format_signed_arcmin(value: float | None) -> str:
+    """``+4.2′`` / ``−4.2′`` with a true minus (a bin edge; the heading states the sense)."""
+    return "—" if value is None else f"{_num(value, 1)}′"
+
+
 def format_probability(value: float | None) -> str:
     return "—" if value is None else f"{100 * value:.2f} %"
 
@@ -87,6 +92,7 @@ templates.env.filters.update(
     level_ew=format_level_ew,
     half_width=format_half_width,
     probability=format_probability,
+    signed_arcmin=format_signed_arcmin,
 )
 
 

@@ -274,6 +274,6 @@ def test_charts_and_floor(client: TestClient, tech: dict[str, str], bench_id: in
     assert sum(ch["histogram"]["counts"]) == 5
     ra = client.get(f"/api/v1/benches/{bench_id}/running-average", headers=tech).json()
     assert ra["floor"]["readout_device"] == "synchro_bridge"
-    assert ra["floor"]["ci95_half_width_with_floor_arcmin"] >= ra["ci95_half_width_arcmin"] * 0
+    assert ra["floor"]["ci95_half_width_with_floor_arcmin"] >= ra["ci95_half_width_arcmin"]
     assert 0 < ra["acceptance"]["p_accept_given_good"] <= 1
     assert ra["shift_detector"]["cusum_limit_arcmin"] == pytest.approx(5 * 8.5)

@@ -146,7 +146,7 @@ def get_bench_results(
         "`n`, `mean_arcmin`, `std_arcmin` (sample), `ci95_half_width_arcmin` (Student t, n − 1 "
         "degrees of freedom) of the current epoch's results (excluded and superseded ones left "
         "out); `floor`: the fixed errors (readout device, latitude; thesis VI.E) and the half "
-        "width including them, 1.96 √(s²/n + σ_f²). `realignment_recommended` and `reason`: a "
+        "width including them, √(h² + (1.96 σ_f)²). `realignment_recommended` and `reason`: a "
         "shift detected (CUSUM or EWMA, limits in `shift_detector`), `realign_every` results "
         "(default 16, thesis VIII), or the interval excluding zero by more than "
         "`offset_tolerance_arcmin`. `acceptance`: P(A|G), P(A|Ḡ) for the table's σy, and given "
