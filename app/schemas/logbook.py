@@ -26,6 +26,7 @@ from app.schemas.base import ApiModel, RequestModel
 __all__ = [
     "DEFAULT_AZIMUTH_LIMIT_ARCMIN",
     "DEFAULT_LEVEL_LIMIT_ARCMIN",
+    "MAX_ID",
     "MAX_LIMIT",
     "AcceptancePublic",
     "ChartParams",
@@ -57,6 +58,14 @@ DEFAULT_LEVEL_LIMIT_ARCMIN = 2.0 * LEVEL_SIGMA_ARCMIN
 MAX_ANGLE_ARCMIN = 600.0
 #: Largest page of a listing.
 MAX_LIMIT = 1000
+#: Largest record id (a 32-bit integer column on both databases).
+MAX_ID = 2**31 - 1
+#: Text with no control character (PostgreSQL refuses NUL) and at least one non-space.
+LINE_PATTERN = r"^[^\x00-\x1f\x7f]*[^\s\x00-\x1f\x7f][^\x00-\x1f\x7f]*$"
+#: Free text: anything but NUL, with at least one non-space.
+TEXT_PATTERN = r"^[^\x00]*[^\s\x00][^\x00]*$"
+#: Free text that may be empty.
+NOTE_PATTERN = r"^[^\x00]*$"
 
 
 class _Measured(RequestModel):
@@ -88,17 +97,18 @@ class _Measured(RequestModel):
         le=60.0,
         description="accept when both |level differences| ≤ this (default 12′ = 2 × 6′, eq 6.3)",
     )
-    note: str = Field(default="", max_length=2000)
+    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
 
 
 class GyrocompassResultCreate(_Measured):
     """A gyrocompass test result on a bench's tilt table (API.md)."""
 
-    platform_serial: str = Field(min_length=1, max_length=64, pattern=r"\S")
+    platform_serial: str = Field(min_length=1, max_length=64, pattern=LINE_PATTERN)
     platform_model: str | None = Field(
         default=None,
         min_length=1,
         max_length=64,
+        pattern=LINE_PATTERN,
         description="the platform model; default the model mounted with that serial on the "
         "bench, else the site's platform model",
     )
@@ -111,11 +121,11 @@ class GyrocompassResultCreate(_Measured):
 class GyrocompassCorrectionCreate(_Measured):
     """A correction: a new record that takes the corrected one's place, with the reason."""
 
-    reason: str = Field(min_length=1, max_length=2000, pattern=r"\S")
+    reason: str = Field(min_length=1, max_length=2000, pattern=TEXT_PATTERN)
 
 
 class ExclusionCreate(RequestModel):
-    reason: str = Field(min_length=1, max_length=2000, pattern=r"\S")
+    reason: str = Field(min_length=1, max_length=2000, pattern=TEXT_PATTERN)
 
 
 class RealignmentCreate(RequestModel):
@@ -132,7 +142,7 @@ class RealignmentCreate(RequestModel):
         description="how many platforms' results the correction is the mean of (σy = σx/√n "
         "afterwards); default the results in the running average now",
     )
-    note: str = Field(default="", max_length=2000)
+    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
 
 
 class GyrocompassResultPublic(ApiModel):

@@ -13,7 +13,7 @@ import math
 from datetime import UTC, datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Form, Query, Request
+from fastapi import APIRouter, Depends, Form, Path, Query, Request
 from fastapi.responses import RedirectResponse, Response
 
 from app.csvout import csv_stream
@@ -21,6 +21,7 @@ from app.db.logbook import ResultFilters
 from app.db.models import Role, User
 from app.deps import PageUser, SessionDep, csrf_guard
 from app.schemas.logbook import (
+    MAX_ID,
     ExclusionCreate,
     GyrocompassCorrectionCreate,
     GyrocompassResultCreate,
@@ -36,6 +37,9 @@ from app.web.templating import render, templates
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
 PAGE_SIZE = 50
+BenchId = Annotated[int, Path(ge=1, le=MAX_ID)]
+ResultId = Annotated[int, Path(ge=1, le=MAX_ID)]
+_NO_CONTROL = r"^[^\x00-\x1f\x7f]*$"
 
 
 # --- angle formatting: every angle with its sign and its sense ------------------------------
@@ -109,6 +113,10 @@ def _parse_filters(
             bench = int(bench_id)
         except ValueError:
             errors["bench_id"] = "Choose a bench from the list."
+        else:
+            if not 1 <= bench <= MAX_ID:
+                errors["bench_id"] = "Choose a bench from the list."
+                bench = None
     accepted = {"accepted": True, "rejected": False}.get(verdict)
     if verdict and verdict not in ("accepted", "rejected"):
         errors["verdict"] = "Choose accepted, rejected or any."
@@ -142,8 +150,8 @@ def logbook_browser(
     request: Request,
     user: PageUser,
     session: SessionDep,
-    bench_id: Annotated[str, Query(max_length=20)] = "",
-    serial: Annotated[str, Query(max_length=64)] = "",
+    bench_id: Annotated[str, Query(max_length=10)] = "",
+    serial: Annotated[str, Query(max_length=64, pattern=_NO_CONTROL)] = "",
     verdict: Annotated[str, Query(max_length=20)] = "",
     date_from: Annotated[str, Query(max_length=20)] = "",
     date_to: Annotated[str, Query(max_length=20)] = "",
@@ -189,8 +197,8 @@ def logbook_browser(
 def logbook_export(
     user: PageUser,
     session: SessionDep,
-    bench_id: Annotated[str, Query(max_length=20)] = "",
-    serial: Annotated[str, Query(max_length=64)] = "",
+    bench_id: Annotated[str, Query(max_length=10)] = "",
+    serial: Annotated[str, Query(max_length=64, pattern=_NO_CONTROL)] = "",
     verdict: Annotated[str, Query(max_length=20)] = "",
     date_from: Annotated[str, Query(max_length=20)] = "",
     date_to: Annotated[str, Query(max_length=20)] = "",
@@ -301,7 +309,9 @@ def _bench_page(
 
 
 @router.get("/logbook/benches/{bench_id}")
-def bench_logbook(request: Request, bench_id: int, user: PageUser, session: SessionDep) -> Response:
+def bench_logbook(
+    request: Request, bench_id: BenchId, user: PageUser, session: SessionDep
+) -> Response:
     return _bench_page(request, session, user, bench_id)
 
 
@@ -319,7 +329,7 @@ def _float(raw: str, field: str, errors: dict[str, str]) -> float:
 @router.post("/logbook/benches/{bench_id}/realignments")
 def bench_realign(
     request: Request,
-    bench_id: int,
+    bench_id: BenchId,
     user: PageUser,
     session: SessionDep,
     azimuth_correction_arcmin: Annotated[str, Form(max_length=50)] = "",
@@ -348,7 +358,7 @@ def bench_realign(
 @router.post("/logbook/benches/{bench_id}/results")
 def bench_record_result(
     request: Request,
-    bench_id: int,
+    bench_id: BenchId,
     user: PageUser,
     session: SessionDep,
     platform_serial: Annotated[str, Form(max_length=64)] = "",
@@ -419,14 +429,16 @@ def _result_page(
 
 
 @router.get("/logbook/results/{result_id}")
-def result_page(request: Request, result_id: int, user: PageUser, session: SessionDep) -> Response:
+def result_page(
+    request: Request, result_id: ResultId, user: PageUser, session: SessionDep
+) -> Response:
     return _result_page(request, session, user, result_id)
 
 
 @router.post("/logbook/results/{result_id}/exclusion")
 def result_exclude(
     request: Request,
-    result_id: int,
+    result_id: ResultId,
     user: PageUser,
     session: SessionDep,
     reason: Annotated[str, Form(max_length=2000)] = "",
@@ -452,7 +464,7 @@ def result_exclude(
 @router.post("/logbook/results/{result_id}/corrections")
 def result_correct(
     request: Request,
-    result_id: int,
+    result_id: ResultId,
     user: PageUser,
     session: SessionDep,
     azimuth_difference_arcmin: Annotated[str, Form(max_length=50)] = "",
@@ -492,7 +504,7 @@ def result_correct(
 @router.get("/logbook/platforms/{serial}")
 def platform_page(
     request: Request,
-    serial: str,
+    serial: Annotated[str, Path(max_length=64, pattern=r"^[^\x00-\x1f\x7f]+$")],
     user: PageUser,
     session: SessionDep,
     cursor: Annotated[str, Query(max_length=200)] = "",

@@ -277,3 +277,70 @@ def test_charts_and_floor(client: TestClient, tech: dict[str, str], bench_id: in
     assert ra["floor"]["ci95_half_width_with_floor_arcmin"] >= ra["ci95_half_width_arcmin"]
     assert 0 < ra["acceptance"]["p_accept_given_good"] <= 1
     assert ra["shift_detector"]["cusum_limit_arcmin"] == pytest.approx(5 * 8.5)
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/api/v1/gyrocompass-results?bench_id=abc",
+        "/api/v1/gyrocompass-results?bench_id=99999999999999999999",
+        "/api/v1/gyrocompass-results?recorded_from=yesterday",
+        "/api/v1/gyrocompass-results?limit=-1",
+        "/api/v1/gyrocompass-results?accepted=maybe",
+        "/api/v1/gyrocompass-results?cursor=" + "A" * 199,
+        "/api/v1/gyrocompass-results?serial=%00%01",
+        "/api/v1/gyrocompass-results/99999999999999999999",
+        "/api/v1/gyrocompass-results/99999999999999999999/history",
+        "/api/v1/benches/99999999999999999999/running-average",
+        "/api/v1/benches/99999999999999999999/gyrocompass-results?format=csv",
+        "/api/v1/platforms/%E2%88%92%00x/gyrocompass-results",
+        "/api/v1/realignments?bench_id=-99999999999999999999",
+        "/api/v1/exclusions?cursor=eyJhZnRlciI6IC0xfQ",
+    ],
+)
+def test_odd_queries_never_500(client: TestClient, tech: dict[str, str], path: str) -> None:
+    r = client.get(path, headers=tech)
+    assert r.status_code in (200, 404, 422), (r.status_code, r.text)
+
+
+def test_odd_bodies_never_500(
+    client: TestClient, tech: dict[str, str], sup: dict[str, str], bench_id: int
+) -> None:
+    huge = 99999999999999999999
+    for path, body in (
+        (
+            f"/api/v1/benches/{huge}/gyrocompass-results",
+            {
+                "platform_serial": "x",
+                "azimuth_difference_arcmin": 1.0,
+                "level_north_south_arcmin": 0.0,
+                "level_east_west_arcmin": 0.0,
+            },
+        ),
+        (f"/api/v1/gyrocompass-results/{huge}/exclusion", {"reason": "x"}),
+        (
+            f"/api/v1/gyrocompass-results/{huge}/corrections",
+            {
+                "azimuth_difference_arcmin": 1.0,
+                "level_north_south_arcmin": 0.0,
+                "level_east_west_arcmin": 0.0,
+                "reason": "x",
+            },
+        ),
+        (f"/api/v1/benches/{huge}/realignments", {"azimuth_correction_arcmin": 1.0}),
+        (
+            f"/api/v1/benches/{bench_id}/realignments",
+            {"azimuth_correction_arcmin": 1.0, "platforms_averaged": 0},
+        ),
+        (
+            f"/api/v1/benches/{bench_id}/gyrocompass-results",
+            {
+                "platform_serial": "x" * 65,
+                "azimuth_difference_arcmin": 1.0,
+                "level_north_south_arcmin": 0.0,
+                "level_east_west_arcmin": 0.0,
+            },
+        ),
+    ):
+        r = client.post(path, json=body, headers=sup)
+        assert r.status_code in (404, 422), (path, r.status_code, r.text)

@@ -190,3 +190,22 @@ def test_result_page_history_and_forms(
     assert client.get("/logbook/platforms/12-000").text.count('href="/logbook/results/') >= 2
     assert client.get("/logbook/results/999999").status_code == 404
     assert client.get("/logbook/benches/999999").status_code == 404
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/logbook?bench_id=9999999999",
+        "/logbook?bench_id=-1",
+        "/logbook?serial=%00",
+        "/logbook?cursor=%00%00",
+        "/logbook/benches/99999999999999999999",
+        "/logbook/results/99999999999999999999",
+        "/logbook/platforms/%00",
+        "/logbook/export.csv?date_to=2026-13-45",
+    ],
+)
+def test_odd_page_queries_never_500(client: TestClient, technician: User, path: str) -> None:
+    login(client, "tech")
+    r = client.get(path)
+    assert r.status_code in (200, 404, 422), (r.status_code, r.text[:300])

@@ -16,7 +16,7 @@ from __future__ import annotations
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Query, Request, status
+from fastapi import APIRouter, Depends, Path, Query, Request, status
 
 from app.csvout import csv_stream, json_stream
 from app.db.logbook import ResultFilters
@@ -24,6 +24,7 @@ from app.db.models import Role
 from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.logbook import (
+    MAX_ID,
     MAX_LIMIT,
     ChartParams,
     ChartsPublic,
@@ -54,6 +55,13 @@ Format = Annotated[
 ]
 History = Annotated[
     bool, Query(description="include superseded records (the history of each correction)")
+]
+BenchId = Annotated[int, Path(ge=1, le=MAX_ID, description="the bench's id")]
+ResultId = Annotated[int, Path(ge=1, le=MAX_ID, description="the result's id")]
+BenchFilter = Annotated[int | None, Query(ge=1, le=MAX_ID, description="only this bench")]
+Serial = Annotated[str, Path(max_length=64, pattern=r"^[^\x00-\x1f\x7f]+$")]
+SerialFilter = Annotated[
+    str | None, Query(max_length=64, pattern=r"^[^\x00-\x1f\x7f]+$", description="only this serial")
 ]
 _CSV: dict[int | str, dict[str, Any]] = {200: {"content": {"text/csv": {}, "application/json": {}}}}
 _COLUMNS = list(GyrocompassResultPublic.model_fields)
@@ -101,7 +109,7 @@ def _results(
     ),
 )
 def post_result(
-    bench_id: int, body: GyrocompassResultCreate, user: ApiUser, session: SessionDep
+    bench_id: BenchId, body: GyrocompassResultCreate, user: ApiUser, session: SessionDep
 ) -> GyrocompassResultPublic:
     return svc.record_result(session, bench_id, body, actor=user.username)
 
@@ -118,7 +126,7 @@ def post_result(
 )
 def get_bench_results(
     request: Request,
-    bench_id: int,
+    bench_id: BenchId,
     _user: ApiUser,
     session: SessionDep,
     limit: Limit = None,
@@ -154,7 +162,7 @@ def get_bench_results(
     ),
 )
 def get_running_average(
-    bench_id: int,
+    bench_id: BenchId,
     _user: ApiUser,
     session: SessionDep,
     params: Annotated[RunningAverageParams, Query()],
@@ -173,7 +181,7 @@ def get_running_average(
     ),
 )
 def get_charts(
-    bench_id: int,
+    bench_id: BenchId,
     _user: ApiUser,
     session: SessionDep,
     params: Annotated[ChartParams, Query()],
@@ -193,7 +201,7 @@ def get_charts(
     ),
 )
 def post_realignment(
-    bench_id: int, body: RealignmentCreate, user: SupervisorUser, session: SessionDep
+    bench_id: BenchId, body: RealignmentCreate, user: SupervisorUser, session: SessionDep
 ) -> RealignmentPublic:
     return svc.record_realignment(session, bench_id, body, actor=user.username, role=user.role)
 
@@ -204,7 +212,7 @@ def post_realignment(
     summary="This bench's realignment epochs, oldest first",
 )
 def get_bench_realignments(
-    bench_id: int,
+    bench_id: BenchId,
     _user: ApiUser,
     session: SessionDep,
     limit: Limit = None,
@@ -228,8 +236,8 @@ def get_results(
     request: Request,
     _user: ApiUser,
     session: SessionDep,
-    bench_id: int | None = None,
-    serial: Annotated[str | None, Query(max_length=64)] = None,
+    bench_id: BenchFilter = None,
+    serial: SerialFilter = None,
     accepted: bool | None = None,
     recorded_from: datetime | None = None,
     recorded_to: datetime | None = None,
@@ -260,7 +268,7 @@ def get_results(
     response_model=GyrocompassResultPublic,
     summary="One result, with whether it is excluded or superseded",
 )
-def get_result(result_id: int, _user: ApiUser, session: SessionDep) -> GyrocompassResultPublic:
+def get_result(result_id: ResultId, _user: ApiUser, session: SessionDep) -> GyrocompassResultPublic:
     return svc.get_result(session, result_id)
 
 
@@ -269,7 +277,9 @@ def get_result(result_id: int, _user: ApiUser, session: SessionDep) -> Gyrocompa
     response_model=ResultHistoryPublic,
     summary="A result's history: the original and every correction, the current one last",
 )
-def get_result_history(result_id: int, _user: ApiUser, session: SessionDep) -> ResultHistoryPublic:
+def get_result_history(
+    result_id: ResultId, _user: ApiUser, session: SessionDep
+) -> ResultHistoryPublic:
     return svc.result_history(session, result_id)
 
 
@@ -285,7 +295,7 @@ def get_result_history(result_id: int, _user: ApiUser, session: SessionDep) -> R
     ),
 )
 def post_correction(
-    result_id: int, body: GyrocompassCorrectionCreate, user: ApiUser, session: SessionDep
+    result_id: ResultId, body: GyrocompassCorrectionCreate, user: ApiUser, session: SessionDep
 ) -> GyrocompassResultPublic:
     return svc.correct_result(session, result_id, body, actor=user.username, role=user.role)
 
@@ -298,7 +308,7 @@ def post_correction(
     description="409 when already excluded or superseded by a correction.",
 )
 def post_exclusion(
-    result_id: int, body: ExclusionCreate, user: SupervisorUser, session: SessionDep
+    result_id: ResultId, body: ExclusionCreate, user: SupervisorUser, session: SessionDep
 ) -> ExclusionPublic:
     return svc.exclude_result(session, result_id, body, actor=user.username, role=user.role)
 
@@ -313,7 +323,7 @@ def get_corrections(
     request: Request,
     _user: ApiUser,
     session: SessionDep,
-    bench_id: int | None = None,
+    bench_id: BenchFilter = None,
     limit: Limit = None,
     cursor: Cursor = None,
     format: Format = None,
@@ -334,7 +344,7 @@ def get_corrections(
 )
 def get_platform_history(
     request: Request,
-    serial: str,
+    serial: Serial,
     _user: ApiUser,
     session: SessionDep,
     history: History = False,
@@ -358,7 +368,7 @@ def get_platform_history(
 def get_realignments(
     _user: ApiUser,
     session: SessionDep,
-    bench_id: int | None = None,
+    bench_id: BenchFilter = None,
     limit: Limit = None,
     cursor: Cursor = None,
 ) -> RealignmentsPublic:
@@ -373,7 +383,7 @@ def get_realignments(
 def get_exclusions(
     _user: ApiUser,
     session: SessionDep,
-    bench_id: int | None = None,
+    bench_id: BenchFilter = None,
     limit: Limit = None,
     cursor: Cursor = None,
 ) -> ExclusionsPublic:
