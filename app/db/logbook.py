@@ -425,6 +425,26 @@ def epoch_sums(
     )
 
 
+def _fetch_plain(session: Session, query: Select[Any]) -> list[Any]:
+    """All rows of a query of plain integer and float columns, fetched on the session's own
+    DBAPI connection (in its transaction) without SQLAlchemy's per-row result objects: for an
+    epoch's 100 000-value series that is ~50 ms instead of ~450 ms."""
+    conn = session.connection()
+    compiled = query.compile(dialect=conn.dialect)
+    params = compiled.construct_params()
+    args: Any = (
+        tuple(params[name] for name in compiled.positiontup or ())
+        if compiled.positional
+        else params
+    )
+    cursor = conn.connection.dbapi_connection.cursor()  # type: ignore[union-attr]
+    try:
+        cursor.execute(str(compiled), args)
+        return list(cursor.fetchall())
+    finally:
+        cursor.close()
+
+
 def epoch_values(
     session: Session,
     bench_id: int,
@@ -435,25 +455,61 @@ def epoch_values(
 ) -> list[tuple[int, float]]:
     """The epoch's series in the running average, in order: ``(result id, azimuth)``.
 
-    With ``after_id`` only the results stored after it (the caller knows nothing else changed:
-    the :func:`epoch_stamp`'s removed part is the same); with ``stamp`` only what it saw.
+    Read in id order from the covering index; the few removed rows are left out, and a
+    correction in force takes the place of the original it replaces. With ``after_id`` only the
+    results stored after it (the caller knows nothing else changed: the :func:`epoch_stamp`'s
+    removed part is the same); with ``stamp`` only what it saw.
     """
-    removed = _removed_ids(bench_id, epoch, stamp)
-    order = func.coalesce(GyrocompassResult.position, GyrocompassResult.id)
+    removed_q = _removed_ids(bench_id, epoch, stamp)
+    removed = {int(r) for r in session.execute(select(removed_q.c.rid)).scalars()}
+    corrections = select(GyrocompassResult.id, GyrocompassResult.position).where(
+        GyrocompassResult.bench_id == bench_id,
+        GyrocompassResult.epoch == epoch,
+        GyrocompassResult.corrects_id.is_not(None),
+    )
+    if stamp is not None:
+        corrections = corrections.where(GyrocompassResult.id <= stamp.removed[3])
+    in_force = {
+        int(cid): int(pos or cid)
+        for cid, pos in session.execute(corrections).tuples()
+        if int(cid) not in removed
+    }
     query = (
         select(GyrocompassResult.id, GyrocompassResult.azimuth_difference_arcmin)
-        .outerjoin(removed, removed.c.rid == GyrocompassResult.id)
         .where(
             GyrocompassResult.bench_id == bench_id,
             GyrocompassResult.epoch == epoch,
             GyrocompassResult.id > after_id,
-            removed.c.rid.is_(None),
         )
-        .order_by(order, GyrocompassResult.id)
+        .order_by(GyrocompassResult.id)
     )
     if stamp is not None:
         query = query.where(GyrocompassResult.id <= stamp.last_id)
-    return [(int(i), float(v)) for i, v in session.execute(query).tuples()]
+    rows = _fetch_plain(session, query)
+    replacement_of = {pos: cid for cid, pos in in_force.items()}
+    values = {int(i): float(v) for i, v in rows if int(i) in in_force}
+    if len(values) < len(in_force):  # corrections stored before after_id (not re-read)
+        missing = [cid for cid in in_force if cid not in values]
+        values.update(
+            (int(i), float(v))
+            for i, v in session.execute(
+                select(GyrocompassResult.id, GyrocompassResult.azimuth_difference_arcmin).where(
+                    GyrocompassResult.id.in_(missing)
+                )
+            ).tuples()
+        )
+    out: list[tuple[int, float]] = []
+    for i, v in rows:
+        rid = int(i)
+        if rid in in_force:
+            continue  # placed at the original's position
+        if rid in removed:
+            cid = replacement_of.get(rid)
+            if cid is not None:
+                out.append((cid, values[cid]))
+            continue
+        out.append((rid, float(v)))
+    return out
 
 
 # --- listings (keyset pagination) -------------------------------------------------------------
