@@ -27,7 +27,7 @@ from sqlalchemy.orm import Session, aliased
 
 from app.db.audit import append_audit
 from app.db.base import utcnow
-from app.db.logbook_models import Exclusion, GyrocompassResult, Realignment
+from app.db.logbook_models import Adjustment, Exclusion, GyrocompassResult, Realignment
 
 __all__ = [
     "AUDITED",
@@ -35,6 +35,7 @@ __all__ = [
     "EpochSums",
     "ResultFilters",
     "ResultRow",
+    "canonical_adjustment",
     "canonical_exclusion",
     "canonical_realignment",
     "canonical_result",
@@ -49,10 +50,12 @@ __all__ = [
     "first_result_at",
     "get_realignment",
     "get_result",
+    "insert_adjustment",
     "insert_exclusion",
     "insert_realignment",
     "insert_result",
     "last_realignment",
+    "list_adjustments",
     "list_exclusions",
     "list_realignments",
     "list_results",
@@ -124,11 +127,27 @@ def canonical_exclusion(row: Exclusion) -> dict[str, Any]:
     }
 
 
+def canonical_adjustment(row: Adjustment) -> dict[str, Any]:
+    """The audited content of an adjustment: every stored column."""
+    return {
+        "id": row.id,
+        "bench_id": row.bench_id,
+        "kind": row.kind,
+        "screw": row.screw,
+        "amount": row.amount,
+        "unit": row.unit,
+        "note": row.note,
+        "recorded_at": _iso(row.recorded_at),
+        "recorded_by": row.recorded_by,
+    }
+
+
 #: Every logbook table with its model and canonical-content function, for the audit verifier.
 AUDITED: dict[str, tuple[type[Any], Callable[[Any], dict[str, Any]]]] = {
     "gyrocompass_results": (GyrocompassResult, canonical_result),
     "realignments": (Realignment, canonical_realignment),
     "logbook_exclusions": (Exclusion, canonical_exclusion),
+    "logbook_adjustments": (Adjustment, canonical_adjustment),
 }
 
 
@@ -261,6 +280,52 @@ def insert_exclusion(
         content=canonical_exclusion(row),
     )
     return row
+
+
+def insert_adjustment(
+    session: Session,
+    *,
+    bench_id: int,
+    kind: str,
+    screw: int | None,
+    amount: float,
+    unit: str,
+    note: str,
+    recorded_by: str,
+) -> Adjustment:
+    """Insert an adjustment record (with its audit entry)."""
+    row = Adjustment(
+        bench_id=bench_id,
+        kind=kind,
+        screw=screw,
+        amount=amount,
+        unit=unit,
+        note=note,
+        recorded_at=utcnow(),
+        recorded_by=recorded_by,
+    )
+    session.add(row)
+    session.flush()
+    append_audit(
+        session,
+        actor=recorded_by,
+        action="adjustment.record",
+        entity="logbook_adjustments",
+        entity_id=row.id,
+        content=canonical_adjustment(row),
+    )
+    return row
+
+
+def list_adjustments(
+    session: Session, *, bench_id: int | None, after: int | None, limit: int
+) -> list[Adjustment]:
+    query = select(Adjustment)
+    if bench_id is not None:
+        query = query.where(Adjustment.bench_id == bench_id)
+    if after is not None:
+        query = query.where(Adjustment.id > after)
+    return list(session.execute(query.order_by(Adjustment.id).limit(limit)).scalars())
 
 
 # --- single records ---------------------------------------------------------------------------

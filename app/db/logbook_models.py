@@ -32,7 +32,7 @@ from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db.base import Base, UTCDateTime, utcnow
 
-__all__ = ["Exclusion", "GyrocompassResult", "Realignment"]
+__all__ = ["Adjustment", "Exclusion", "GyrocompassResult", "Realignment"]
 
 
 class GyrocompassResult(Base):
@@ -127,5 +127,28 @@ class Exclusion(Base):
     epoch: Mapped[int] = mapped_column(Integer)
     result_id: Mapped[int] = mapped_column(ForeignKey("gyrocompass_results.id"), unique=True)
     reason: Mapped[str] = mapped_column(Text)
+    recorded_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    recorded_by: Mapped[str] = mapped_column(String(64))
+
+
+class Adjustment(Base):
+    """A mechanical adjustment of a bench's table: a leveling screw turned (VI.B, VII.A) or the
+    barrel rotated (VI.B), recorded with what was done and why."""
+
+    __tablename__ = "logbook_adjustments"
+    __table_args__ = (
+        Index("ix_logbook_adjustments_bench_id_id", "bench_id", "id"),
+        CheckConstraint("kind IN ('leveling', 'barrel')", name="kind"),
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    bench_id: Mapped[int] = mapped_column(ForeignKey("benches.id"))
+    kind: Mapped[str] = mapped_column(String(16))
+    #: The leveling screw (1 at north, 2 at 120°, 3 at 240°); None for the barrel.
+    screw: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    #: Turns of the screw (+ raises it) or degrees of barrel rotation (+ clockwise from above).
+    amount: Mapped[float] = mapped_column(Float)
+    unit: Mapped[str] = mapped_column(String(8))
+    note: Mapped[str] = mapped_column(Text, default="")
     recorded_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     recorded_by: Mapped[str] = mapped_column(String(64))

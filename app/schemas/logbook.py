@@ -29,6 +29,9 @@ __all__ = [
     "MAX_ID",
     "MAX_LIMIT",
     "AcceptancePublic",
+    "AdjustmentPublic",
+    "AdjustmentsPublic",
+    "BarrelAdjustment",
     "ChartParams",
     "ChartsPublic",
     "ControlChartPublic",
@@ -42,6 +45,7 @@ __all__ = [
     "GyrocompassResultPublic",
     "GyrocompassResultsPublic",
     "HistogramPublic",
+    "LevelingAdjustment",
     "RealignmentCreate",
     "RealignmentPublic",
     "RealignmentsPublic",
@@ -143,6 +147,43 @@ class RealignmentCreate(RequestModel):
         "afterwards); default the results in the running average now",
     )
     note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+
+
+class LevelingAdjustment(RequestModel):
+    """A leveling screw of the leveling plate turned (VI.B, VII.A)."""
+
+    kind: Literal["leveling"]
+    screw: Literal[1, 2, 3] = Field(description="1 at north, 2 at 120°, 3 at 240°")
+    turns: float = Field(ge=-5.0, le=5.0, description="turns, + raises the screw")
+    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+
+
+class BarrelAdjustment(RequestModel):
+    """The table's barrel rotated in azimuth (VI.B)."""
+
+    kind: Literal["barrel"]
+    degrees: float = Field(
+        ge=-360.0, le=360.0, description="rotation, degrees, + clockwise seen from above"
+    )
+    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+
+
+class AdjustmentPublic(ApiModel):
+    id: int
+    bench_id: int
+    kind: str
+    screw: int | None
+    amount: float
+    unit: str
+    note: str
+    recorded_at: datetime
+    recorded_by: str
+
+
+class AdjustmentsPublic(ApiModel):
+    data: list[AdjustmentPublic]
+    count: int
+    next_cursor: str | None = None
 
 
 class GyrocompassResultPublic(ApiModel):

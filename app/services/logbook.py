@@ -41,6 +41,9 @@ from app.physics.readout import readout_error_budget
 from app.schemas.logbook import (
     MAX_LIMIT,
     AcceptancePublic,
+    AdjustmentPublic,
+    AdjustmentsPublic,
+    BarrelAdjustment,
     ChartsPublic,
     ControlChartPublic,
     DetectorPublic,
@@ -53,6 +56,7 @@ from app.schemas.logbook import (
     GyrocompassResultPublic,
     GyrocompassResultsPublic,
     HistogramPublic,
+    LevelingAdjustment,
     RealignmentCreate,
     RealignmentPublic,
     RealignmentsPublic,
@@ -82,10 +86,12 @@ __all__ = [
     "exclude_result",
     "export_results",
     "get_result",
+    "list_adjustments",
     "list_exclusions",
     "list_realignments",
     "list_results",
     "public_result",
+    "record_adjustment",
     "record_realignment",
     "record_result",
     "result_history",
@@ -320,6 +326,57 @@ def record_realignment(
             recorded_by=actor,
         )
     return RealignmentPublic.model_validate(row)
+
+
+def record_adjustment(
+    session: Session,
+    bench_id: int,
+    body: LevelingAdjustment | BarrelAdjustment,
+    *,
+    actor: str,
+) -> AdjustmentPublic:
+    """Record a leveling or barrel adjustment of a bench's table (any signed-in role).
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    """
+    if isinstance(body, LevelingAdjustment):
+        kind, screw, amount, unit = "leveling", int(body.screw), body.turns, "turn"
+    else:
+        kind, screw, amount, unit = "barrel", None, body.degrees, "deg"
+    with writing(session):
+        if bench_store.lock_bench(session, bench_id) is None:
+            raise NotFound(f"no bench with id {bench_id}")
+        row = store.insert_adjustment(
+            session,
+            bench_id=bench_id,
+            kind=kind,
+            screw=screw,
+            amount=amount,
+            unit=unit,
+            note=body.note,
+            recorded_by=actor,
+        )
+    return AdjustmentPublic.model_validate(row)
+
+
+def list_adjustments(
+    session: Session, *, bench_id: int | None, cursor: str | None, limit: int
+) -> AdjustmentsPublic:
+    limit = _check_limit(limit)
+    after = _after(cursor)
+    if bench_id is not None:
+        _bench(session, bench_id)
+    rows = store.list_adjustments(session, bench_id=bench_id, after=after, limit=limit + 1)
+    end_read(session)
+    more = len(rows) > limit
+    rows = rows[:limit]
+    data = [AdjustmentPublic.model_validate(r) for r in rows]
+    return AdjustmentsPublic(
+        data=data, count=len(data), next_cursor=store.encode_cursor(rows[-1].id) if more else None
+    )
 
 
 # --- reads: records ---------------------------------------------------------------------------

@@ -287,6 +287,7 @@ def _bench_page(
         svc.ResultQuery(filters=ResultFilters(bench_id=bench_id, newest_first=True), limit=10),
     )
     epochs = svc.list_realignments(session, bench_id=bench_id, cursor=None, limit=1000)
+    adjustments = svc.list_adjustments(session, bench_id=bench_id, cursor=None, limit=1000)
     return render(
         request,
         "logbook/bench.html",
@@ -299,6 +300,7 @@ def _bench_page(
             "plots": _plots(charts, params.cusum_h_sigma),
             "recent": recent.data,
             "epochs": epochs.data,
+            "adjustments": adjustments.data,
             "can_supervise": user.role.at_least(Role.supervisor),
             "errors": errors or {},
             "values": values or {},

@@ -1,4 +1,4 @@
-"""maintenance logbook: gyrocompass results, realignment epochs, exclusions
+"""maintenance logbook: gyrocompass results, realignment epochs, exclusions, adjustments
 
 Revision ID: 0006_logbook
 Revises: 0005_bench_shelf
@@ -113,8 +113,31 @@ def upgrade() -> None:
         "ix_logbook_exclusions_bench_epoch", "logbook_exclusions", ["bench_id", "epoch"]
     )
 
+    op.create_table(
+        "logbook_adjustments",
+        sa.Column("id", sa.Integer(), nullable=False),
+        sa.Column("bench_id", sa.Integer(), nullable=False),
+        sa.Column("kind", sa.String(length=16), nullable=False),
+        sa.Column("screw", sa.Integer(), nullable=True),
+        sa.Column("amount", sa.Float(), nullable=False),
+        sa.Column("unit", sa.String(length=8), nullable=False),
+        sa.Column("note", sa.Text(), nullable=False),
+        sa.Column("recorded_at", sa.DateTime(timezone=True), nullable=False),
+        sa.Column("recorded_by", sa.String(length=64), nullable=False),
+        sa.CheckConstraint(
+            "kind IN ('leveling', 'barrel')", name=op.f("ck_logbook_adjustments_kind")
+        ),
+        sa.ForeignKeyConstraint(
+            ["bench_id"], ["benches.id"], name=op.f("fk_logbook_adjustments_bench_id_benches")
+        ),
+        sa.PrimaryKeyConstraint("id", name=op.f("pk_logbook_adjustments")),
+    )
+    op.create_index("ix_logbook_adjustments_bench_id_id", "logbook_adjustments", ["bench_id", "id"])
+
 
 def downgrade() -> None:
+    op.drop_index("ix_logbook_adjustments_bench_id_id", table_name="logbook_adjustments")
+    op.drop_table("logbook_adjustments")
     op.drop_index("ix_logbook_exclusions_bench_epoch", table_name="logbook_exclusions")
     op.drop_table("logbook_exclusions")
     op.drop_table("realignments")

@@ -344,3 +344,32 @@ def test_odd_bodies_never_500(
     ):
         r = client.post(path, json=body, headers=sup)
         assert r.status_code in (404, 422), (path, r.status_code, r.text)
+
+
+def test_adjustments(client: TestClient, tech: dict[str, str], bench_id: int) -> None:
+    path = f"/api/v1/benches/{bench_id}/adjustments"
+    r = client.post(path, json={"kind": "leveling", "screw": 2, "turns": -0.25}, headers=tech)
+    assert r.status_code == 201, r.text
+    assert r.json()["unit"] == "turn" and r.json()["screw"] == 2 and r.json()["amount"] == -0.25
+    r = client.post(
+        path, json={"kind": "barrel", "degrees": 0.5, "note": "by the mean"}, headers=tech
+    )
+    assert r.status_code == 201 and r.json()["unit"] == "deg" and r.json()["screw"] is None
+    for bad, field in (
+        ({"kind": "leveling", "screw": 4, "turns": 1.0}, "screw"),
+        ({"kind": "leveling", "screw": 1, "turns": 6.0}, "turns"),
+        ({"kind": "barrel", "degrees": 400.0}, "degrees"),
+        ({"kind": "shim", "degrees": 1.0}, "kind"),
+    ):
+        r = client.post(path, json=bad, headers=tech)
+        assert r.status_code == 422 and field in r.json()["message"], (bad, r.text)
+    got = client.get(path, headers=tech).json()
+    assert [a["kind"] for a in got["data"]] == ["leveling", "barrel"]
+    assert (
+        client.post(
+            "/api/v1/benches/999999/adjustments",
+            json={"kind": "barrel", "degrees": 1.0},
+            headers=tech,
+        ).status_code
+        == 404
+    )

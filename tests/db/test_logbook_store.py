@@ -20,6 +20,7 @@ from app.schemas.logbook import (
     ExclusionCreate,
     GyrocompassCorrectionCreate,
     GyrocompassResultCreate,
+    LevelingAdjustment,
     RealignmentCreate,
     RunningAverageParams,
 )
@@ -91,9 +92,15 @@ def test_records_are_audited_with_their_canonical_content(db: Session, bench_id:
         actor="sup",
         role=Role.supervisor,
     )
+    svc.record_adjustment(
+        db, bench_id, LevelingAdjustment(kind="leveling", screw=1, turns=0.5), actor="tech"
+    )
     db.expire_all()
+    assert len(store.AUDITED) == 4
     for table, (model, canonical) in store.AUDITED.items():
-        for row in db.execute(select(model)).scalars():
+        rows = list(db.execute(select(model)).scalars())
+        assert rows, table
+        for row in rows:
             stored = _audit_of(db, table, row.id)
             assert stored == json.loads(canonical_json(canonical(row))), table
     assert verify_audit(db).ok

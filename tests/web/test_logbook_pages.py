@@ -209,3 +209,18 @@ def test_odd_page_queries_never_500(client: TestClient, technician: User, path: 
     login(client, "tech")
     r = client.get(path)
     assert r.status_code in (200, 404, 422), (r.status_code, r.text[:300])
+
+
+def test_adjustments_listed_with_their_sense(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    from app.schemas.logbook import BarrelAdjustment, LevelingAdjustment
+
+    svc.record_adjustment(
+        db, bench_id, LevelingAdjustment(kind="leveling", screw=3, turns=-0.5), actor="tech"
+    )
+    svc.record_adjustment(db, bench_id, BarrelAdjustment(kind="barrel", degrees=0.25), actor="tech")
+    login(client, "tech")
+    text = client.get(f"/logbook/benches/{bench_id}").text
+    assert "leveling screw 3 turned −0.500 turn (lowered)" in text
+    assert "barrel rotated +0.250° (clockwise seen from above)" in text

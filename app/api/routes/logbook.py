@@ -16,7 +16,7 @@ from __future__ import annotations
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Path, Query, Request, status
+from fastapi import APIRouter, Body, Depends, Path, Query, Request, status
 
 from app.csvout import csv_stream, json_stream
 from app.db.logbook import ResultFilters
@@ -26,6 +26,9 @@ from app.deps import ApiUser, SessionDep, require_api_role
 from app.schemas.logbook import (
     MAX_ID,
     MAX_LIMIT,
+    AdjustmentPublic,
+    AdjustmentsPublic,
+    BarrelAdjustment,
     ChartParams,
     ChartsPublic,
     ExclusionCreate,
@@ -35,6 +38,7 @@ from app.schemas.logbook import (
     GyrocompassResultCreate,
     GyrocompassResultPublic,
     GyrocompassResultsPublic,
+    LevelingAdjustment,
     RealignmentCreate,
     RealignmentPublic,
     RealignmentsPublic,
@@ -373,6 +377,41 @@ def get_realignments(
     cursor: Cursor = None,
 ) -> RealignmentsPublic:
     return svc.list_realignments(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
+
+
+@router.post(
+    "/benches/{bench_id}/adjustments",
+    response_model=AdjustmentPublic,
+    status_code=status.HTTP_201_CREATED,
+    summary="Record an adjustment of the table: a leveling screw turned or the barrel rotated",
+    description=(
+        '`{"kind": "leveling", "screw": 1|2|3, "turns": ±5}` (+ raises the screw) or '
+        '`{"kind": "barrel", "degrees": ±360}` (+ clockwise seen from above), with an '
+        "optional `note`. Any signed-in role."
+    ),
+)
+def post_adjustment(
+    bench_id: BenchId,
+    body: Annotated[LevelingAdjustment | BarrelAdjustment, Body(discriminator="kind")],
+    user: ApiUser,
+    session: SessionDep,
+) -> AdjustmentPublic:
+    return svc.record_adjustment(session, bench_id, body, actor=user.username)
+
+
+@router.get(
+    "/benches/{bench_id}/adjustments",
+    response_model=AdjustmentsPublic,
+    summary="This bench's adjustments, oldest first",
+)
+def get_bench_adjustments(
+    bench_id: BenchId,
+    _user: ApiUser,
+    session: SessionDep,
+    limit: Limit = None,
+    cursor: Cursor = None,
+) -> AdjustmentsPublic:
+    return svc.list_adjustments(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
 
 
 @router.get(
