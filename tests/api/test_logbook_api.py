@@ -135,7 +135,7 @@ def test_exclusion_and_correction_roles(
     assert hist["current"]["azimuth_difference_arcmin"] == -3.0
     ra = client.get(f"/api/v1/benches/{bench_id}/running-average", headers=tech).json()
     assert ra["n"] == 1 and ra["mean_arcmin"] == -3.0
-    corr = client.get("/api/v1/gyrocompass-corrections", headers=tech).json()
+    corr = client.get(f"/api/v1/gyrocompass-corrections?bench_id={bench_id}", headers=tech).json()
     assert [d["id"] for d in corr["data"]] == [c.json()["id"]]
     ex = client.get(f"/api/v1/exclusions?bench_id={bench_id}", headers=tech).json()
     assert ex["count"] == 1 and ex["data"][0]["reason"] == "bump"
@@ -216,29 +216,36 @@ def test_cursor_pagination_and_filters(
     seen: list[int] = []
     cursor = None
     while True:
-        url = "/api/v1/gyrocompass-results?limit=10&order=oldest"
+        url = f"/api/v1/gyrocompass-results?bench_id={bench_id}&limit=10&order=oldest"
         r = client.get(url + (f"&cursor={cursor}" if cursor else ""), headers=tech).json()
         seen += [d["id"] for d in r["data"]]
         cursor = r["next_cursor"]
         if cursor is None:
             break
     assert seen == ids
-    newest = client.get("/api/v1/gyrocompass-results?limit=5", headers=tech).json()
+    newest = client.get(
+        f"/api/v1/gyrocompass-results?bench_id={bench_id}&limit=5", headers=tech
+    ).json()
     assert [d["id"] for d in newest["data"]] == ids[::-1][:5]
     bad = client.get("/api/v1/gyrocompass-results?cursor=zzz", headers=tech)
     assert bad.status_code == 422 and "cursor" in bad.json()["message"]
     big = client.get("/api/v1/gyrocompass-results?limit=1001", headers=tech)
     assert big.status_code == 422 and "limit" in big.json()["message"]
-    rejected = client.get("/api/v1/gyrocompass-results?accepted=false", headers=tech).json()
+    rejected = client.get(
+        f"/api/v1/gyrocompass-results?bench_id={bench_id}&accepted=false", headers=tech
+    ).json()
     assert {d["azimuth_difference_arcmin"] for d in rejected["data"]} == {
         float(i) for i in range(18, 25)
     }
     plat = client.get("/api/v1/platforms/P-1/gyrocompass-results", headers=tech).json()
     assert [d["id"] for d in plat["data"]] == [i for n, i in enumerate(ids) if n % 3 == 1]
-    later = client.get("/api/v1/gyrocompass-results?recorded_from=2999-01-01", headers=tech)
+    later = client.get(
+        f"/api/v1/gyrocompass-results?bench_id={bench_id}&recorded_from=2999-01-01", headers=tech
+    )
     assert later.status_code == 200 and later.json()["count"] == 0
     earlier = client.get(
-        "/api/v1/gyrocompass-results?recorded_to=2999-01-01T00:00:00", headers=tech
+        f"/api/v1/gyrocompass-results?bench_id={bench_id}&recorded_to=2999-01-01T00:00:00",
+        headers=tech,
     )
     assert earlier.json()["count"] == 25
     paged = client.get(f"/api/v1/benches/{bench_id}/gyrocompass-results?limit=20", headers=tech)

@@ -60,10 +60,12 @@ def _result(az: float, serial: str = "12-0001", **kw: object) -> GyrocompassResu
 
 
 def _audit_of(db: Session, entity: str, entity_id: int) -> dict[str, object]:
+    """The newest audit entry of a record (an id may repeat after another test's cleanup)."""
     entry = db.execute(
-        select(AuditEntry).where(
-            AuditEntry.entity == entity, AuditEntry.entity_id == str(entity_id)
-        )
+        select(AuditEntry)
+        .where(AuditEntry.entity == entity, AuditEntry.entity_id == str(entity_id))
+        .order_by(AuditEntry.id.desc())
+        .limit(1)
     ).scalar_one()
     return json.loads(entry.content)  # type: ignore[no-any-return]
 
@@ -98,13 +100,18 @@ def test_records_are_audited_with_their_canonical_content(db: Session, bench_id:
     db.expire_all()
     assert len(store.AUDITED) == 4
     for table, (model, canonical) in store.AUDITED.items():
-        rows = list(db.execute(select(model)).scalars())
+        rows = list(db.execute(select(model).where(model.bench_id == bench_id)).scalars())
         assert rows, table
         for row in rows:
             stored = _audit_of(db, table, row.id)
             assert stored == json.loads(canonical_json(canonical(row))), table
     assert verify_audit(db).ok
-    assert {r.id, c.id} == {row.id for row in db.execute(select(GyrocompassResult)).scalars()}
+    assert {r.id, c.id} == {
+        row.id
+        for row in db.execute(
+            select(GyrocompassResult).where(GyrocompassResult.bench_id == bench_id)
+        ).scalars()
+    }
     assert db.get(Exclusion, x.id) is not None and db.get(Realignment, a.id) is not None
     assert a.epoch == 1 and a.platforms_averaged == 1
 
@@ -183,7 +190,14 @@ def test_realignment_starts_an_epoch(db: Session, bench_id: int) -> None:
     svc.record_result(db, bench_id, _result(-1.0), actor="t")
     assert svc.running_average(db, bench_id, RunningAverageParams()).n == 1
     # the earlier epoch's results are still there, unchanged
-    assert db.scalar(select(func.count()).select_from(GyrocompassResult)) == 4
+    assert (
+        db.scalar(
+            select(func.count())
+            .select_from(GyrocompassResult)
+            .where(GyrocompassResult.bench_id == bench_id)
+        )
+        == 4
+    )
 
 
 def test_offset_rule(db: Session, bench_id: int) -> None:

@@ -113,15 +113,15 @@ def test_record_form_and_browser_filters(
         },
     )
     assert r.status_code == 303
-    browser = client.get("/logbook")
+    browser = client.get(f"/logbook?bench_id={bench_id}")
     assert browser.status_code == 200 and browser.text.count('href="/logbook/results/') == 5
-    rejected = client.get("/logbook?verdict=rejected")
+    rejected = client.get(f"/logbook?bench_id={bench_id}&verdict=rejected")
     assert rejected.text.count('href="/logbook/results/') == 1
-    by_serial = client.get("/logbook?serial=12-001")
+    by_serial = client.get(f"/logbook?bench_id={bench_id}&serial=12-001")
     assert by_serial.text.count('href="/logbook/results/') == 2
     bad = client.get("/logbook?date_from=15/12/2026")
     assert bad.status_code == 422 and "YYYY-MM-DD" in bad.text
-    export = client.get("/logbook/export.csv?verdict=rejected")
+    export = client.get(f"/logbook/export.csv?bench_id={bench_id}&verdict=rejected")
     assert export.status_code == 200 and "'=HYPERLINK(1)" in export.text
 
 
@@ -142,11 +142,11 @@ def test_browser_paginates(
             actor="tech",
         )
     login(client, "tech")
-    first = client.get("/logbook")
+    first = client.get(f"/logbook?bench_id={bench_id}")
     assert first.text.count('href="/logbook/results/') == 50
-    match = re.search(r'href="/logbook\?cursor=([^"]+)">Next page', first.text)
+    match = re.search(r'href="/logbook\?bench_id=\d+&cursor=([^"]+)">Next page', first.text)
     assert match
-    second = client.get(f"/logbook?cursor={match.group(1)}")
+    second = client.get(f"/logbook?bench_id={bench_id}&cursor={match.group(1)}")
     assert second.text.count('href="/logbook/results/') == 9
 
 
