@@ -37,8 +37,15 @@ __all__ = [
     "suspended",
 ]
 
-#: The tables made append-only by the migrations (0007).
-TABLES = ("audit_log", "bench_events")
+#: The tables made append-only by the migrations (the logbook's in 0006, the chain's in 0007).
+TABLES = (
+    "audit_log",
+    "bench_events",
+    "gyrocompass_results",
+    "realignments",
+    "logbook_exclusions",
+    "logbook_adjustments",
+)
 
 MESSAGE_PREFIX = "append-only:"
 

@@ -1,7 +1,7 @@
 """audit trust: keyed chain head, read-only tokens, append-only audit_log and bench_events
 
 Revision ID: 0007_audit_trust
-Revises: 0005_bench_shelf
+Revises: 0006_logbook
 Create Date: 2026-12-15 10:10:00
 
 The existing entries are left as they were written (plain SHA-256): the key is not the
@@ -23,7 +23,7 @@ from alembic import op
 from app.db import append_only
 
 revision: str = "0007_audit_trust"
-down_revision: str | None = "0005_bench_shelf"
+down_revision: str | None = "0006_logbook"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
@@ -39,12 +39,12 @@ def upgrade() -> None:
     op.create_index(
         "ix_audit_log_entity_entity_id", "audit_log", ["entity", "entity_id"], unique=False
     )
-    for table in append_only.TABLES:
+    for table in ("audit_log", "bench_events"):  # the logbook's tables: 0006
         append_only.create(op, table)
 
 
 def downgrade() -> None:
-    for table in append_only.TABLES:
+    for table in ("audit_log", "bench_events"):
         append_only.drop(op, table)
     op.drop_index("ix_audit_log_entity_entity_id", table_name="audit_log")
     with op.batch_alter_table("api_tokens", schema=None) as batch_op:

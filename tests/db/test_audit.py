@@ -410,3 +410,101 @@ def test_bench_events_follow_their_own_bench_chain(db: Session) -> None:
     assert not result.ok
     assert result.first_bad_entry == _entry_of(db, "bench_events", event.id)
     assert "chain hash does not follow" in (result.reason or "")
+
+
+# --- the logbook's records (app/db/logbook.py registers them) ------------------------------
+
+
+def _logbook(db: Session) -> tuple[int, Any, Any, Any]:
+    from app.schemas.logbook import (
+        BarrelAdjustment,
+        ExclusionCreate,
+        GyrocompassResultCreate,
+        RealignmentCreate,
+    )
+    from app.services import logbook as log_svc
+
+    bench = bench_svc.create_bench(
+        db, BenchCreate(name="logbook", latitude_deg=40.0, seed=9), actor="t", role=Role.supervisor
+    )
+    results = [
+        log_svc.record_result(
+            db,
+            bench.id,
+            GyrocompassResultCreate(
+                platform_serial=f"12-{i}",
+                platform_model="LN-12",
+                azimuth_difference_arcmin=float(i) - 1.5,
+                level_north_south_arcmin=0.5,
+                level_east_west_arcmin=-0.25,
+            ),
+            actor="tech",
+        )
+        for i in range(3)
+    ]
+    exclusion = log_svc.exclude_result(
+        db, results[0].id, ExclusionCreate(reason="bumped"), actor="boss", role=Role.supervisor
+    )
+    realignment = log_svc.record_realignment(
+        db,
+        bench.id,
+        RealignmentCreate(azimuth_correction_arcmin=-0.5),
+        actor="boss",
+        role=Role.supervisor,
+    )
+    log_svc.record_adjustment(
+        db, bench.id, BarrelAdjustment(kind="barrel", degrees=-0.5 / 60.0), actor="tech"
+    )
+    return bench.id, results, exclusion, realignment
+
+
+def test_logbook_records_verify(db: Session) -> None:
+    _logbook(db)
+    assert verify_audit(db).ok
+
+
+@pytest.mark.parametrize(
+    "table,column,value",
+    [
+        ("gyrocompass_results", "azimuth_difference_arcmin", 0.0),
+        ("gyrocompass_results", "accepted", False),  # it was accepted
+        ("logbook_exclusions", "reason", "never happened"),
+        ("realignments", "azimuth_correction_arcmin", 12.0),
+    ],
+)
+def test_edited_logbook_record_is_found(db: Session, table: str, column: str, value: Any) -> None:
+    _bench, results, exclusion, realignment = _logbook(db)
+    target = {
+        "gyrocompass_results": results[1],
+        "logbook_exclusions": exclusion,
+        "realignments": realignment,
+    }[table]
+    entry = _entry_of(db, table, target.id)
+    with tampering(db, table) as conn:
+        conn.execute(
+            text(f"UPDATE {table} SET {column} = :v WHERE id = :id"), {"v": value, "id": target.id}
+        )
+    result = verify_audit(db)
+    assert not result.ok
+    assert result.first_bad_entry == entry
+
+
+def test_deleted_logbook_result_is_found(db: Session) -> None:
+    _bench, results, _exclusion, _realignment = _logbook(db)
+    entry = _entry_of(db, "gyrocompass_results", results[2].id)
+    with tampering(db, "gyrocompass_results") as conn:
+        conn.execute(text("DELETE FROM gyrocompass_results WHERE id = :id"), {"id": results[2].id})
+    result = verify_audit(db)
+    assert not result.ok and result.first_bad_entry == entry
+
+
+@pytest.mark.parametrize(
+    "table", ["gyrocompass_results", "realignments", "logbook_exclusions", "logbook_adjustments"]
+)
+def test_logbook_tables_refuse_update_and_delete(db: Session, table: str) -> None:
+    _logbook(db)
+    for statement in (f"UPDATE {table} SET id = id", f"DELETE FROM {table}"):
+        with pytest.raises(DBAPIError) as caught, db.begin_nested():
+            db.execute(text(statement))
+        assert append_only.is_violation(caught.value)
+    assert verify_audit(db).ok
