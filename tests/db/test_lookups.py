@@ -13,6 +13,7 @@ from __future__ import annotations
 import secrets
 from collections.abc import Iterator
 from datetime import timedelta
+from typing import Any
 
 import pytest
 from sqlalchemy import Engine, create_engine, delete, text
@@ -181,6 +182,7 @@ def test_the_event_loop_lookups_answer_the_same(
     the app's lifespan opens it) or, without one, a worker thread; on SQLite inline. Each
     answers what the synchronous lookup answers, and sees a revocation at once."""
     import asyncio
+    from concurrent.futures import ThreadPoolExecutor
 
     from app.db import lookups
     from app.db.benches import bench_stamp_async
@@ -222,9 +224,15 @@ def test_the_event_loop_lookups_answer_the_same(
         finally:
             await lookups.close_async_lookups(own_engine)
 
+    def run(coroutine: Any) -> Any:
+        # in a thread of its own: a browser test of the same worker may leave this thread's
+        # event loop running
+        with ThreadPoolExecutor(1) as pool:
+            return pool.submit(asyncio.run, coroutine).result()
+
     # the rows are kept: benches and sessions are chained, a deleted one would break the chain
-    assert asyncio.run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
-    got, used = asyncio.run(with_pool())
+    assert run(answers()) == expected  # no pool: a thread (PostgreSQL) or inline
+    got, used = run(with_pool())
     assert got == expected
     if own_engine.dialect.name == "postgresql":
         assert used >= 4  # the four lookups went through the loop's own pool
@@ -236,5 +244,5 @@ def test_the_event_loop_lookups_answer_the_same(
             {"now": utcnow(), "uid": user.id},
         )
         session.commit()
-    got, _ = asyncio.run(with_pool())
+    got, _ = run(with_pool())
     assert got[0] is None  # revoked: refused at once on the loop too
