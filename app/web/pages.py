@@ -147,7 +147,11 @@ AREAS = {
             "acceptance tests in normal maintenance (III.B, VII.A)",
         ],
         "first": "Not built yet: until the procedures are, work a bench's actions directly from "
-        "its page (Benches), with the thesis references beside each control.",
+        "its page (Benches), with the thesis references beside each control. The analyses the "
+        "steps will show are served already by the API (API docs): the bias from a ±1 g "
+        "reversal and its pot turn (/api/v1/analysis/bias-reversal), a drift run judged for "
+        "trimming (…/drift-trim), the table's tilt by spirit-level reversal and the screw turns "
+        "(…/table-leveling), and the barrel turn onto north (…/barrel-correction).",
     },
 }
 
