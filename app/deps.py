@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any
 from urllib.parse import quote
 
-from fastapi import Depends, HTTPException, Request, status
+from fastapi import Depends, HTTPException, Path, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
@@ -19,6 +19,7 @@ from app.config import Settings
 from app.db.models import Role, User, WebSession
 from app.db.session import end_read
 from app.db.users import Principal, check_session_async
+from app.schemas.base import MAX_ID
 from app.security import constant_time_equal
 from app.services import accounts
 
@@ -28,11 +29,14 @@ __all__ = [
     "CSRF_HEADER",
     "SESSION_COOKIE",
     "ApiUser",
+    "BenchIdPath",
     "LoginRequired",
     "PageAuth",
     "PageUser",
+    "ResultIdPath",
     "SessionDep",
     "SettingsDep",
+    "TokenIdPath",
     "cookie_session",
     "csrf_guard",
     "get_db",
@@ -73,6 +77,12 @@ async def get_app_settings(request: Request) -> Settings:
 
 
 SessionDep = Annotated[Session, Depends(get_db)]
+
+#: Record ids in paths: 1 to :data:`~app.schemas.base.MAX_ID` (a larger one cannot name a record
+#: and would overflow PostgreSQL's ``integer``): outside, a 422 naming the parameter and range.
+BenchIdPath = Annotated[int, Path(ge=1, le=MAX_ID, description="the bench's id")]
+TokenIdPath = Annotated[int, Path(ge=1, le=MAX_ID, description="the token's id")]
+ResultIdPath = Annotated[int, Path(ge=1, le=MAX_ID, description="the result's id")]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 
 

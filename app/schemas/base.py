@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
-__all__ = ["ApiModel", "RequestModel"]
+__all__ = ["MAX_ID", "ApiModel", "RequestModel"]
+
+#: Largest record id: every id column is a 32-bit integer on both databases, so a larger id in
+#: a path or a query cannot name a record (and would overflow PostgreSQL's ``integer``).
+MAX_ID = 2**31 - 1
 
 
 class RequestModel(BaseModel):

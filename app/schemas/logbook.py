@@ -21,7 +21,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN, LEVEL_SIGMA_ARCMIN, PLATFORM_SIGMA_ARCMIN
-from app.schemas.base import ApiModel, RequestModel
+from app.schemas.base import MAX_ID, ApiModel, RequestModel
 
 __all__ = [
     "DEFAULT_AZIMUTH_LIMIT_ARCMIN",
@@ -62,8 +62,6 @@ DEFAULT_LEVEL_LIMIT_ARCMIN = 2.0 * LEVEL_SIGMA_ARCMIN
 MAX_ANGLE_ARCMIN = 600.0
 #: Largest page of a listing.
 MAX_LIMIT = 1000
-#: Largest record id (a 32-bit integer column on both databases).
-MAX_ID = 2**31 - 1
 #: Text with no control character (PostgreSQL refuses NUL) and at least one non-space.
 LINE_PATTERN = r"^[^\x00-\x1f\x7f]*[^\s\x00-\x1f\x7f][^\x00-\x1f\x7f]*$"
 #: Free text: anything but NUL, with at least one non-space.

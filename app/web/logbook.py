@@ -19,7 +19,7 @@ from fastapi.responses import RedirectResponse, Response
 from app.csvout import csv_stream
 from app.db.logbook import ResultFilters
 from app.db.models import Role, User
-from app.deps import PageUser, SessionDep, csrf_guard
+from app.deps import BenchIdPath, PageUser, ResultIdPath, SessionDep, csrf_guard
 from app.schemas.logbook import (
     MAX_ID,
     ExclusionCreate,
@@ -37,8 +37,8 @@ from app.web.templating import render, templates
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
 PAGE_SIZE = 50
-BenchId = Annotated[int, Path(ge=1, le=MAX_ID)]
-ResultId = Annotated[int, Path(ge=1, le=MAX_ID)]
+BenchId = BenchIdPath
+ResultId = ResultIdPath
 _NO_CONTROL = r"^[^\x00-\x1f\x7f]*$"
 
 

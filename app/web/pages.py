@@ -10,7 +10,7 @@ from fastapi.responses import RedirectResponse, Response
 
 from app.db.base import utcnow
 from app.db.models import ReadoutDevice, Role, User
-from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.deps import PageUser, SessionDep, TokenIdPath, csrf_guard, require_page_role
 from app.physics.defaults import MAX_LATITUDE_DEG
 from app.schemas.sites import SiteCreate
 from app.services import accounts, sites
@@ -222,7 +222,7 @@ def account_token_create(
 
 @router.post("/account/tokens/{token_id}/revoke")
 def account_token_revoke(
-    request: Request, token_id: int, user: PageUser, session: SessionDep
+    request: Request, token_id: TokenIdPath, user: PageUser, session: SessionDep
 ) -> Response:
     accounts.revoke_own_token(session, user, token_id)
     return _account_page(request, user, session)

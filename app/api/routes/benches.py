@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from app.csvout import csv_response
 from app.db.models import Role
 from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, require_api_role
+from app.deps import ApiUser, BenchIdPath, SessionDep, require_api_role
 from app.schemas.bench_actions import BenchActionRequest, to_call
 from app.schemas.benches import (
     ActionOut,
@@ -86,7 +86,7 @@ def get_bench_actions(_user: ApiUser) -> list[dict[str, Any]]:
     response_model=BenchPublic,
     summary="What a technician can see on a bench (never the hidden truth)",
 )
-async def get_bench(bench_id: int, user: ApiUser, session: SessionDep) -> Response:
+async def get_bench(bench_id: BenchIdPath, user: ApiUser, session: SessionDep) -> Response:
     # One indexed query for the bench's stored stamp (awaited on the loop, as the token
     # check); the view computed at that stamp (with the seed only for a supervisor or admin)
     # is answered as it is, else computed in a thread.
@@ -106,7 +106,7 @@ def _public_view(session: Session, bench_id: int, with_seed: bool) -> svc.Public
     "/benches/{bench_id}/truth",
     summary="The hidden true values now in effect (supervisor or admin)",
 )
-def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
+def get_truth(bench_id: BenchIdPath, _user: SupervisorUser, session: SessionDep) -> dict[str, Any]:
     truth = svc.truth(session, svc.get_bench(session, bench_id))
     # the supervisor's grade of the residual errors (the bench page's truth panel shows it)
     return {**truth, "grade": [asdict(row) for row in grading.grade(truth)]}
@@ -125,7 +125,7 @@ def get_truth(bench_id: int, _user: SupervisorUser, session: SessionDep) -> dict
     ),
 )
 def post_action(
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: ApiUser,
     session: SessionDep,
     body: Annotated[BenchActionRequest, Body(openapi_examples=ACTION_EXAMPLES)],
@@ -150,7 +150,7 @@ def post_action(
     responses={200: {"content": {"text/csv": {}}}},
 )
 def get_events(
-    bench_id: int,
+    bench_id: BenchIdPath,
     _user: ApiUser,
     session: SessionDep,
     format: Annotated[Literal["json", "csv"], Query()] = "json",

@@ -22,7 +22,7 @@ from app.csvout import csv_stream, json_stream
 from app.db.logbook import ResultFilters
 from app.db.models import Role
 from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, require_api_role
+from app.deps import ApiUser, BenchIdPath, ResultIdPath, SessionDep, require_api_role
 from app.schemas.logbook import (
     MAX_ID,
     MAX_LIMIT,
@@ -60,8 +60,8 @@ Format = Annotated[
 History = Annotated[
     bool, Query(description="include superseded records (the history of each correction)")
 ]
-BenchId = Annotated[int, Path(ge=1, le=MAX_ID, description="the bench's id")]
-ResultId = Annotated[int, Path(ge=1, le=MAX_ID, description="the result's id")]
+BenchId = BenchIdPath
+ResultId = ResultIdPath
 BenchFilter = Annotated[int | None, Query(ge=1, le=MAX_ID, description="only this bench")]
 Serial = Annotated[str, Path(max_length=64, pattern=r"^[^\x00-\x1f\x7f]+$")]
 SerialFilter = Annotated[

@@ -11,7 +11,7 @@ from pydantic import Field
 from app.api.schemas import ApiModel, RequestModel, UserPublic
 from app.db.models import Role
 from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, require_api_role
+from app.deps import ApiUser, SessionDep, TokenIdPath, require_api_role
 from app.services import accounts
 
 router = APIRouter(tags=["account"])
@@ -78,7 +78,7 @@ def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCre
 @router.delete(
     "/me/tokens/{token_id}", response_model=TokenPublic, summary="Revoke one of your tokens"
 )
-def delete_token(token_id: int, user: ApiUser, session: SessionDep) -> TokenPublic:
+def delete_token(token_id: TokenIdPath, user: ApiUser, session: SessionDep) -> TokenPublic:
     return TokenPublic.model_validate(accounts.revoke_own_token(session, user, token_id))
 
 

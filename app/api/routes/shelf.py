@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Query, status
 
 from app.csvout import csv_response
-from app.deps import ApiUser, SessionDep
+from app.deps import ApiUser, BenchIdPath, SessionDep
 from app.schemas.benches import (
     ActionOut,
     BenchDataSheet,
@@ -34,7 +34,7 @@ router = APIRouter(tags=["benches"])
     responses={200: {"content": {"text/csv": {}}}},
 )
 def get_shelf(
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: ApiUser,
     session: SessionDep,
     format: Annotated[Literal["json", "csv"], Query()] = "json",
@@ -58,7 +58,7 @@ def get_shelf(
     ),
 )
 def post_shelf(
-    bench_id: int, body: ShelfUnitCreate, user: ApiUser, session: SessionDep
+    bench_id: BenchIdPath, body: ShelfUnitCreate, user: ApiUser, session: SessionDep
 ) -> ActionOut:
     applied = svc.add_unit(session, bench_id, body, actor=user.username, role=user.role)
     return ActionOut.of(applied.event, applied.readings)
@@ -69,7 +69,9 @@ def post_shelf(
     response_model=BenchDataSheet,
     summary="The bench's data sheets: its tilt table's and every platform model's",
 )
-def get_bench_data_sheet(bench_id: int, _user: ApiUser, session: SessionDep) -> BenchDataSheet:
+def get_bench_data_sheet(
+    bench_id: BenchIdPath, _user: ApiUser, session: SessionDep
+) -> BenchDataSheet:
     return svc.bench_sheet(session, bench_id)
 
 

@@ -25,7 +25,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.csvout import csv_response
 from app.db.models import Role, User
-from app.deps import PageUser, SessionDep, csrf_guard, require_page_role
+from app.deps import BenchIdPath, PageUser, SessionDep, csrf_guard, require_page_role
 from app.errors import status_for
 from app.physics.defaults import MAX_LATITUDE_DEG
 from app.physics.earth import PRESETS
@@ -63,7 +63,7 @@ EARTH_LABELS = {"wgs84": "WGS-84", "bott1971": "Bott 1971 (thesis constants)"}
 def _bench_context(
     request: Request,
     session: Session,
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: User,
     *,
     chart_sequence: int | None = None,
@@ -118,7 +118,7 @@ def _bench_context(
 @router.get("/benches/{bench_id}")
 async def bench_page(
     request: Request,
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: PageUser,
     session: SessionDep,
     run: int | None = None,
@@ -155,7 +155,7 @@ def _render_bench_page(
 @router.get("/benches/{bench_id}/strip-chart")
 def bench_strip_chart(
     request: Request,
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: PageUser,
     session: SessionDep,
     sequence: int | None = None,
@@ -172,7 +172,7 @@ def bench_strip_chart(
 
 @router.get("/benches/{bench_id}/truth")
 def bench_truth(
-    request: Request, bench_id: int, user: SupervisorPage, session: SessionDep
+    request: Request, bench_id: BenchIdPath, user: SupervisorPage, session: SessionDep
 ) -> Response:
     """The hidden truth and the grade (supervisor or admin only)."""
     return render(
@@ -184,7 +184,7 @@ def bench_truth(
 
 
 @router.get("/benches/{bench_id}/events.csv")
-def bench_events_csv(bench_id: int, user: PageUser, session: SessionDep) -> Response:
+def bench_events_csv(bench_id: BenchIdPath, user: PageUser, session: SessionDep) -> Response:
     """The event log as CSV for the logged-in user (same columns as the REST API's)."""
     return csv_response(
         svc.events_public(session, bench_id),
@@ -204,7 +204,7 @@ FormFields = Annotated[dict[str, str], Depends(_form_fields)]
 @router.post("/benches/{bench_id}/actions")
 def bench_action(
     request: Request,
-    bench_id: int,
+    bench_id: BenchIdPath,
     user: PageUser,
     session: SessionDep,
     form: FormFields,
