@@ -2,9 +2,27 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict
+import re
+from typing import Annotated
 
-__all__ = ["MAX_ID", "ApiModel", "RequestModel"]
+from pydantic import AfterValidator, BaseModel, ConfigDict
+
+__all__ = ["CONTROL_CHARACTERS", "MAX_ID", "ApiModel", "Line", "RequestModel", "no_control"]
+
+#: NUL and the other control characters: never in a name, serial or label (PostgreSQL refuses
+#: NUL in text, and none of them has a place in one line of text).
+CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def no_control(value: str) -> str:
+    """``value`` unless it holds a control character (a ValueError saying so, for a 422)."""
+    if CONTROL_CHARACTERS.search(value):
+        raise ValueError("must not contain control characters (such as NUL, tab or newline)")
+    return value
+
+
+#: One line of text: a name, a serial, a label.
+Line = Annotated[str, AfterValidator(no_control)]
 
 #: Largest record id: every id column is a 32-bit integer on both databases, so a larger id in
 #: a path or a query cannot name a record (and would overflow PostgreSQL's ``integer``).

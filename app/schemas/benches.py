@@ -8,7 +8,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.physics.defaults import MAX_LATITUDE_DEG
-from app.schemas.base import ApiModel, RequestModel
+from app.schemas.base import ApiModel, Line, RequestModel
 from app.sim import PLATFORM_MODELS
 from app.sim.shelf import DEFAULT_SHELF_SIZE, MAX_SHELF_SIZE
 
@@ -39,7 +39,7 @@ MAX_SEED = 2**63 - 1
 
 
 class BenchCreate(RequestModel):
-    name: str = Field(min_length=1, max_length=200)
+    name: Line = Field(min_length=1, max_length=200)
     latitude_deg: float | None = Field(
         default=None,
         ge=-MAX_LATITUDE_DEG,
@@ -107,7 +107,7 @@ class ShelfUnitCreate(RequestModel):
     """A unit a supervisor puts on the shelf (stored as an ``add_shelf_unit`` bench event)."""
 
     model: Literal[tuple(PLATFORM_MODELS)]  # type: ignore[valid-type]
-    serial: str = Field(min_length=1, max_length=64, pattern=r"\S")
+    serial: Line = Field(min_length=1, max_length=64, pattern=r"\S")
 
 
 class DataSheetRow(ApiModel):

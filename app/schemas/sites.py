@@ -8,13 +8,13 @@ from pydantic import Field
 
 from app.db.models import ReadoutDevice
 from app.physics.defaults import MAX_LATITUDE_DEG
-from app.schemas.base import ApiModel, RequestModel
+from app.schemas.base import ApiModel, Line, RequestModel
 
 __all__ = ["SiteCreate", "SitePublic", "SitesPublic"]
 
 
 class SiteCreate(RequestModel):
-    name: str = Field(min_length=1, max_length=200)
+    name: Line = Field(min_length=1, max_length=200)
     latitude_deg: float = Field(
         ge=-MAX_LATITUDE_DEG,
         le=MAX_LATITUDE_DEG,
@@ -28,8 +28,8 @@ class SiteCreate(RequestModel):
         strict=False,  # JSON carries the value: "synchro_bridge" or "angle_indicator"
         description="synchro_bridge (10″) or angle_indicator (6′), thesis VI.C",
     )
-    table_model: str = Field(default="Société Genevoise PI-2", max_length=200)
-    platform_model: str = Field(default="", max_length=200)
+    table_model: Line = Field(default="Société Genevoise PI-2", max_length=200)
+    platform_model: Line = Field(default="", max_length=200)
 
 
 class SitePublic(ApiModel):

@@ -7,6 +7,7 @@ slow) happens before the write lock is taken.
 
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import dataclass
 from datetime import timedelta
@@ -19,6 +20,7 @@ from app.db.base import utcnow
 from app.db.models import ApiToken, Role, User
 from app.db.session import end_read, is_database_busy, writing
 from app.db.users import Identity, TokenBearer
+from app.schemas.base import CONTROL_CHARACTERS
 from app.security import hash_password, verify_password
 from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthenticated
 
@@ -141,25 +143,32 @@ def log_in(
         Too many failures for this user and address within the window.
     Unauthenticated
         Wrong username or password (the failure is recorded).
+
+    A username no account can have (control characters such as NUL, or too long for the
+    column) is never looked up: the attempt is a failure recorded under a stand-in,
+    ``invalid:<its SHA-256 prefix>``, so it is throttled like any other and cannot reach the
+    database as text it refuses.
     """
+    valid = re.fullmatch(USERNAME_PATTERN, username) is not None
+    key = username if valid else "invalid:" + hashlib.sha256(username.encode()).hexdigest()[:16]
     wait = store.login_wait_s(
-        session, username=username, address=address, max_failures=max_failures, window_s=window_s
+        session, username=key, address=address, max_failures=max_failures, window_s=window_s
     )
     if wait:
         end_read(session)
         minutes, seconds = divmod(wait, 60)
         wait_text = f"{minutes} min {seconds} s" if minutes else f"{seconds} s"
         raise Throttled(
-            f"Too many failed logins for {username!r} from this address. Try again in {wait_text}.",
+            f"Too many failed logins for {key!r} from this address. Try again in {wait_text}.",
             wait_s=wait,
         )
-    candidate = store.get_user_by_username(session, username)
+    candidate = store.get_user_by_username(session, username) if valid else None
     end_read(session)  # argon2 is slow: no transaction is open while it runs
     ok = verify_password(candidate.password_hash if candidate else None, password)
     user = candidate if ok and candidate is not None and candidate.is_active else None
     with writing(session):
         store.record_login_attempt(
-            session, username=username, address=address, succeeded=user is not None
+            session, username=key, address=address, succeeded=user is not None
         )
         if user is None:
             issued = None
@@ -205,6 +214,12 @@ def issue_token(
     if expires_in_days is not None and not 1 <= expires_in_days <= 3650:
         raise Invalid(
             "expires_in_days: a whole number of days from 1 to 3650", field="expires_in_days"
+        )
+    if len(label) > 200 or CONTROL_CHARACTERS.search(label):
+        raise Invalid(
+            "label: at most 200 characters, with no control characters (such as NUL, tab or "
+            "newline)",
+            field="label",
         )
     expires = utcnow() + timedelta(days=expires_in_days) if expires_in_days else None
     with writing(session):

@@ -214,9 +214,12 @@ def account_token_create(
                 error="Expiry must be a whole number of days from 1 to 3650.",
             )
         days = int(expires_in_days)
-    issued = accounts.issue_token(
-        session, user, label=label.strip(), expires_in_days=days, read_only=bool(read_only)
-    )
+    try:
+        issued = accounts.issue_token(
+            session, user, label=label.strip(), expires_in_days=days, read_only=bool(read_only)
+        )
+    except Invalid as exc:
+        return _account_page(request, user, session, status_code=422, error=exc.message)
     return _account_page(request, user, session, new_token=issued.token)
 
 

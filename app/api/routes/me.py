@@ -12,13 +12,14 @@ from app.api.schemas import ApiModel, RequestModel, UserPublic
 from app.db.models import Role
 from app.db.users import Principal
 from app.deps import ApiUser, SessionDep, TokenIdPath, require_api_role
+from app.schemas.base import Line
 from app.services import accounts
 
 router = APIRouter(tags=["account"])
 
 
 class TokenCreate(RequestModel):
-    label: str = Field(default="", max_length=200)
+    label: Line = Field(default="", max_length=200)
     expires_in_days: int | None = Field(default=None, ge=1, le=3650)
     #: A read-only token may only GET and HEAD: every other request is a 403.
     read_only: bool = False
