@@ -403,9 +403,24 @@ def ewma(
 
 
 def _signed(value: float) -> str:
-    """``+3.2′`` / ``−3.2′`` with a true minus sign."""
-    text = f"{value:+.1f}′"
-    return text.replace("-", "−")
+    """``+3.2′ east of north`` / ``−3.2′ west of north`` (a true minus sign): the results' sense,
+    the table's 0° line east of the platforms' north."""
+    text = f"{value:+.1f}′".replace("-", "−")
+    if text in ("+0.0′", "−0.0′"):
+        return "0.0′ (on north)"
+    return f"{text} {'east' if value > 0 else 'west'} of north"
+
+
+def _turn(mean: float) -> str:
+    """What to do to the barrel for a mean misalignment: the turn that takes it out."""
+    if abs(mean) < 0.05:
+        return "the table is on north: no turn"
+    way = (
+        "west (counterclockwise seen from above)"
+        if mean > 0
+        else "east (clockwise seen from above)"
+    )
+    return f"turn the table {abs(mean):.1f}′ {way}"
 
 
 def _mean_text(interval: MeanInterval) -> str:
@@ -480,7 +495,7 @@ def realignment_recommendation(
     >>> r.recommended, r.trigger
     (True, 'count')
     >>> r.reason
-    '16 results since the last realignment; mean −3.2′ ± 2.4′ (95 %). Readjust the table azimuth by the mean (−3.2′); this starts a new epoch.'
+    '16 results since the last realignment; mean −3.2′ west of north ± 2.4′ (95 %). Readjust: turn the table 3.2′ east (clockwise seen from above) to take out the mean; this starts a new epoch.'
     """
     x = _results_array(results_arcmin_since_epoch)
     sigma = check_positive("platform_sigma_arcmin", platform_sigma_arcmin)
@@ -555,8 +570,8 @@ def realignment_recommendation(
             f"Shift detected ({name}, {word}) at result {alarm + 1} of {n} since the last "
             f"realignment; it probably began at result {change + 1}. "
             f"{_plural(window.n)} since then: {_mean_text(window)}. "
-            f"Check the table and the platform mounting, then readjust the table azimuth by "
-            f"{_signed(window.mean)}."
+            f"Check the table and the platform mounting, then {_turn(window.mean)} "
+            "to take out the mean since then."
         )
         return build(True, reason, "shift", window, min(alarms))
     if n == 0:
@@ -568,8 +583,7 @@ def realignment_recommendation(
     if n >= due_after:
         reason = (
             f"{_plural(n)} since the last realignment; {_mean_text(interval)}. "
-            f"Readjust the table azimuth by the mean ({_signed(interval.mean)}); "
-            "this starts a new epoch."
+            f"Readjust: {_turn(interval.mean)} to take out the mean; this starts a new epoch."
         )
         return build(True, reason, "count", interval)
     no_shift = "" if detector == "none" else "; no shift detected"
@@ -949,8 +963,8 @@ def realignment_decision(
             f"Shift detected ({state.alarm_detector}, {word}) at result {state.alarm_index + 1} "
             f"of {n} since the last realignment; it probably began at result "
             f"{state.change_index + 1}. {_plural(window.n)} since then: {_mean_text(window)}. "
-            f"Check the table and the platform mounting, then readjust the table azimuth by "
-            f"{_signed(window.mean)}."
+            f"Check the table and the platform mounting, then {_turn(window.mean)} "
+            "to take out the mean since then."
         )
         return build(True, reason, "shift", window)
     if n == 0:
@@ -962,8 +976,7 @@ def realignment_decision(
     if n >= due_after:
         reason = (
             f"{_plural(n)} since the last realignment; {_mean_text(interval)}. "
-            f"Readjust the table azimuth by the mean ({_signed(interval.mean)}); "
-            "this starts a new epoch."
+            f"Readjust: {_turn(interval.mean)} to take out the mean; this starts a new epoch."
         )
         return build(True, reason, "count", interval)
     if tolerance is not None and interval.half_width is not None:
@@ -972,8 +985,8 @@ def realignment_decision(
             reason = (
                 f"{_plural(n)} since the last realignment; {_mean_text(interval)}: the "
                 f"interval excludes zero by {margin:.1f}′, more than the {tolerance:g}′ "
-                f"tolerance. Readjust the table azimuth by the mean ({_signed(interval.mean)}); "
-                "this starts a new epoch."
+                f"tolerance. Readjust: {_turn(interval.mean)} to take out the mean; this starts "
+                "a new epoch."
             )
             return build(True, reason, "offset", interval)
     no_shift = "" if state.detector == "none" else "; no shift detected"

@@ -380,3 +380,95 @@ def test_adjustments(client: TestClient, tech: dict[str, str], bench_id: int) ->
         ).status_code
         == 404
     )
+
+
+def test_a_realignment_with_no_results_since_the_last_needs_platforms_averaged(
+    client: TestClient, db: Session, supervisor: User
+) -> None:
+    """A second submit of the same realignment is refused with what to do, not stored as an
+    empty epoch with a made-up σy."""
+    auth = bearer(db, supervisor)
+    bench = client.post(
+        "/api/v1/benches", json={"name": "twice", "latitude_deg": 40.0}, headers=auth
+    )
+    bid = bench.json()["id"]
+    result = {
+        "platform_serial": "12-1",
+        "platform_model": "LN-12",
+        "azimuth_difference_arcmin": 2.0,
+        "level_north_south_arcmin": 0.0,
+        "level_east_west_arcmin": 0.0,
+    }
+    assert (
+        client.post(
+            f"/api/v1/benches/{bid}/gyrocompass-results", json=result, headers=auth
+        ).status_code
+        == 201
+    )
+    first = client.post(
+        f"/api/v1/benches/{bid}/realignments", json={"azimuth_correction_arcmin": 2.0}, headers=auth
+    )
+    assert first.status_code == 201 and first.json()["platforms_averaged"] == 1
+    again = client.post(
+        f"/api/v1/benches/{bid}/realignments", json={"azimuth_correction_arcmin": 2.0}, headers=auth
+    )
+    assert again.status_code == 422 and "platforms_averaged" in again.text
+    stated = client.post(
+        f"/api/v1/benches/{bid}/realignments",
+        json={"azimuth_correction_arcmin": 0.3, "platforms_averaged": 4},
+        headers=auth,
+    )
+    assert stated.status_code == 201
+    epochs = client.get(f"/api/v1/benches/{bid}/realignments", headers=auth).json()["data"]
+    assert [e["platforms_averaged"] for e in epochs] == [1, 4]
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/api/v1/exclusions",
+        "/api/v1/realignments",
+        "/api/v1/benches/{bid}/realignments",
+        "/api/v1/benches/{bid}/adjustments",
+    ],
+)
+def test_every_listing_exports_csv_and_json(
+    client: TestClient, db: Session, supervisor: User, path: str
+) -> None:
+    auth = bearer(db, supervisor)
+    bid = client.post(
+        "/api/v1/benches", json={"name": "=HYPERLINK(1)", "latitude_deg": 40.0}, headers=auth
+    ).json()["id"]
+    result = {
+        "platform_serial": "=cmd|' /C calc'!A0",
+        "platform_model": "LN-12",
+        "azimuth_difference_arcmin": 1.0,
+        "level_north_south_arcmin": 0.0,
+        "level_east_west_arcmin": 0.0,
+    }
+    rid = client.post(
+        f"/api/v1/benches/{bid}/gyrocompass-results", json=result, headers=auth
+    ).json()["id"]
+    client.post(
+        f"/api/v1/gyrocompass-results/{rid}/exclusion", json={"reason": "=1+1"}, headers=auth
+    )
+    client.post(
+        f"/api/v1/benches/{bid}/realignments",
+        json={"azimuth_correction_arcmin": 1.0, "platforms_averaged": 2, "note": "@SUM(A1)"},
+        headers=auth,
+    )
+    client.post(
+        f"/api/v1/benches/{bid}/adjustments",
+        json={"kind": "barrel", "degrees": -0.5, "note": "+danger"},
+        headers=auth,
+    )
+    url = path.format(bid=bid)
+    page = client.get(url, headers=auth).json()
+    assert page["count"] >= 1
+    csv = client.get(url + "?format=csv", headers=auth)
+    assert csv.status_code == 200 and csv.headers["content-type"].startswith("text/csv")
+    lines = csv.text.splitlines()
+    assert len(lines) == 1 + client.get(url + "?format=json", headers=auth).json()["count"]
+    for cell in csv.text.replace("\r", "").replace("\n", ",").split(","):
+        assert not cell.strip('"').startswith(("=", "+", "@")), cell  # no formula survives
+    assert client.get(url + "?format=bogus", headers=auth).status_code == 422

@@ -80,7 +80,7 @@ def test_parallel_writes_keep_epochs_and_sums(
                     svc.record_realignment(
                         session,
                         bench_id,
-                        RealignmentCreate(azimuth_correction_arcmin=0.5),
+                        RealignmentCreate(azimuth_correction_arcmin=0.5, platforms_averaged=4),
                         actor="sup",
                         role=Role.supervisor,
                     )

@@ -199,7 +199,9 @@ def test_recommendation_after_every_n() -> None:
     assert r.readjust_by_arcmin == pytest.approx(values.mean())
     assert r.results_until_due == 0
     assert r.reason.startswith("16 results since the last realignment; mean −")
-    assert "(95 %)" in r.reason and "Readjust the table azimuth by the mean" in r.reason
+    assert (
+        "(95 %)" in r.reason and "turn the table 3.0′ east (clockwise seen from above)" in r.reason
+    )
     early = realignment_recommendation(values[:9], SIGMA)
     assert not early.recommended and early.trigger == "none"
     assert early.results_until_due == 7 and "(7 more)" in early.reason
@@ -219,7 +221,8 @@ def test_recommendation_on_a_bumped_table() -> None:
         assert r.change_index is not None and r.alarm_index is not None
         assert r.shift_direction == "up"
         assert r.readjust_by_arcmin == pytest.approx(values[r.change_index :].mean())
-        assert "Shift detected" in r.reason and "readjust the table azimuth by +" in r.reason
+        turn = f"turn the table {abs(r.readjust_by_arcmin):.1f}′ west (counterclockwise seen from above)"
+        assert "Shift detected" in r.reason and turn in r.reason  # upward: the table went east
     quiet = realignment_recommendation(values, SIGMA, detector="none")
     assert not quiet.recommended and quiet.cusum is None and quiet.ewma is None
 

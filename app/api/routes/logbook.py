@@ -13,10 +13,12 @@ Listings are cursor-paginated (``limit`` ≤ 1000, ``cursor`` from the previous 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator, Sequence
 from datetime import UTC, datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Protocol
 
 from fastapi import APIRouter, Body, Depends, Path, Query, Request, status
+from pydantic import BaseModel
 
 from app.csvout import csv_stream, json_stream
 from app.db.logbook import ResultFilters
@@ -69,6 +71,44 @@ SerialFilter = Annotated[
 ]
 _CSV: dict[int | str, dict[str, Any]] = {200: {"content": {"text/csv": {}, "application/json": {}}}}
 _COLUMNS = list(GyrocompassResultPublic.model_fields)
+
+
+class _Page(Protocol):
+    @property
+    def data(self) -> Sequence[BaseModel]: ...
+
+    @property
+    def next_cursor(self) -> str | None: ...
+
+
+def _listing(
+    fetch: Callable[[str | None, int], _Page],
+    format: str | None,
+    cursor: str | None,
+    limit: int | None,
+    columns: list[str],
+    filename: str,
+) -> Any:
+    """A page (no ``format``), or the whole listing from ``cursor`` on exported as CSV or
+    JSON, fetched a page of :data:`MAX_LIMIT` at a time (each its own short read) and streamed;
+    with ``limit``, that many rows."""
+    if format is None:
+        return fetch(cursor, limit or 100)
+
+    def rows() -> Iterator[BaseModel]:
+        after, left = cursor, limit
+        while True:
+            page = fetch(after, MAX_LIMIT if left is None else min(left, MAX_LIMIT))
+            yield from page.data
+            if left is not None:
+                left -= len(page.data)
+            if page.next_cursor is None or (left is not None and left <= 0):
+                return
+            after = page.next_cursor
+
+    if format == "csv":
+        return csv_stream(rows(), columns, filename)
+    return json_stream(rows())
 
 
 def _utc(value: datetime | None) -> datetime | None:
@@ -214,6 +254,7 @@ def post_realignment(
     "/benches/{bench_id}/realignments",
     response_model=RealignmentsPublic,
     summary="This bench's realignment epochs, oldest first",
+    responses=_CSV,
 )
 def get_bench_realignments(
     bench_id: BenchId,
@@ -221,8 +262,18 @@ def get_bench_realignments(
     session: SessionDep,
     limit: Limit = None,
     cursor: Cursor = None,
-) -> RealignmentsPublic:
-    return svc.list_realignments(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
+    format: Format = None,
+) -> Any:
+    return _listing(
+        lambda after, size: svc.list_realignments(
+            session, bench_id=bench_id, cursor=after, limit=size
+        ),
+        format,
+        cursor,
+        limit,
+        list(RealignmentPublic.model_fields),
+        f"bench-{bench_id}-realignments.csv",
+    )
 
 
 @router.get(
@@ -368,6 +419,7 @@ def get_platform_history(
     "/realignments",
     response_model=RealignmentsPublic,
     summary="Realignment epochs across benches, oldest first",
+    responses=_CSV,
 )
 def get_realignments(
     _user: ApiUser,
@@ -375,8 +427,18 @@ def get_realignments(
     bench_id: BenchFilter = None,
     limit: Limit = None,
     cursor: Cursor = None,
-) -> RealignmentsPublic:
-    return svc.list_realignments(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
+    format: Format = None,
+) -> Any:
+    return _listing(
+        lambda after, size: svc.list_realignments(
+            session, bench_id=bench_id, cursor=after, limit=size
+        ),
+        format,
+        cursor,
+        limit,
+        list(RealignmentPublic.model_fields),
+        "realignments.csv",
+    )
 
 
 @router.post(
@@ -403,6 +465,7 @@ def post_adjustment(
     "/benches/{bench_id}/adjustments",
     response_model=AdjustmentsPublic,
     summary="This bench's adjustments, oldest first",
+    responses=_CSV,
 )
 def get_bench_adjustments(
     bench_id: BenchId,
@@ -410,14 +473,25 @@ def get_bench_adjustments(
     session: SessionDep,
     limit: Limit = None,
     cursor: Cursor = None,
-) -> AdjustmentsPublic:
-    return svc.list_adjustments(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
+    format: Format = None,
+) -> Any:
+    return _listing(
+        lambda after, size: svc.list_adjustments(
+            session, bench_id=bench_id, cursor=after, limit=size
+        ),
+        format,
+        cursor,
+        limit,
+        list(AdjustmentPublic.model_fields),
+        f"bench-{bench_id}-adjustments.csv",
+    )
 
 
 @router.get(
     "/exclusions",
     response_model=ExclusionsPublic,
     summary="Exclusions from the running average, oldest first",
+    responses=_CSV,
 )
 def get_exclusions(
     _user: ApiUser,
@@ -425,8 +499,18 @@ def get_exclusions(
     bench_id: BenchFilter = None,
     limit: Limit = None,
     cursor: Cursor = None,
-) -> ExclusionsPublic:
-    return svc.list_exclusions(session, bench_id=bench_id, cursor=cursor, limit=limit or 100)
+    format: Format = None,
+) -> Any:
+    return _listing(
+        lambda after, size: svc.list_exclusions(
+            session, bench_id=bench_id, cursor=after, limit=size
+        ),
+        format,
+        cursor,
+        limit,
+        list(ExclusionPublic.model_fields),
+        "exclusions.csv",
+    )
 
 
 __all__ = ["router"]
