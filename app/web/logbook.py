@@ -335,23 +335,41 @@ def bench_realign(
     user: PageUser,
     session: SessionDep,
     azimuth_correction_arcmin: Annotated[str, Form(max_length=50)] = "",
+    platforms_averaged: Annotated[str, Form(max_length=20)] = "",
     note: Annotated[str, Form(max_length=2000)] = "",
 ) -> Response:
     errors: dict[str, str] = {}
-    values = {"azimuth_correction_arcmin": azimuth_correction_arcmin, "note": note}
+    values = {
+        "azimuth_correction_arcmin": azimuth_correction_arcmin,
+        "platforms_averaged": platforms_averaged,
+        "note": note,
+    }
     correction = _float(azimuth_correction_arcmin, "azimuth_correction_arcmin", errors)
+    averaged: int | None = None
+    if platforms_averaged.strip():
+        if platforms_averaged.strip().isdigit() and 1 <= int(platforms_averaged) <= 100_000:
+            averaged = int(platforms_averaged)
+        else:
+            errors["platforms_averaged"] = "platforms_averaged: a whole number from 1 to 100000"
     if not errors:
         try:
             svc.record_realignment(
                 session,
                 bench_id,
-                RealignmentCreate(azimuth_correction_arcmin=correction, note=note.strip()),
+                RealignmentCreate(
+                    azimuth_correction_arcmin=correction,
+                    platforms_averaged=averaged,
+                    note=note.strip(),
+                ),
                 actor=user.username,
                 role=user.role,
             )
             return RedirectResponse(f"/logbook/benches/{bench_id}", status_code=303)
         except (Invalid, Conflict) as exc:  # Forbidden and NotFound: the error page
-            errors["azimuth_correction_arcmin"] = exc.message
+            field = getattr(exc, "field", None)
+            errors[field if field == "platforms_averaged" else "azimuth_correction_arcmin"] = (
+                exc.message
+            )
     return _bench_page(
         request, session, user, bench_id, errors=errors, values=values, status_code=422
     )

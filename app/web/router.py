@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import analysis, auth, logbook, pages
+from app.web import analysis, audit, auth, logbook, pages
 from app.web.benches.routes import router as benches_router
 
 __all__ = ["router"]
@@ -13,5 +13,6 @@ router = APIRouter()
 router.include_router(auth.router)
 router.include_router(pages.router)
 router.include_router(analysis.router)
+router.include_router(audit.router)
 router.include_router(logbook.router)
 router.include_router(benches_router)

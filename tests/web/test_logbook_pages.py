@@ -83,6 +83,18 @@ def test_supervisor_records_a_realignment(
     assert ok.status_code == 303
     after = client.get(f"/logbook/benches/{bench_id}").text
     assert "Running average, epoch 1" in after and "+0.82′ east of north" in after
+    # the same form again, with no result since: the page asks how many platforms it averages
+    again = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "0.82", "csrf_token": token},
+    )
+    assert again.status_code == 422 and 'id="avg-error"' in again.text
+    stated = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "0.1", "platforms_averaged": "3", "csrf_token": token},
+    )
+    assert stated.status_code == 303
+    assert "Running average, epoch 2" in client.get(f"/logbook/benches/{bench_id}").text
 
 
 def test_technician_cannot_realign_by_post(
