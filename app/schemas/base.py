@@ -7,7 +7,17 @@ from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, ConfigDict
 
-__all__ = ["CONTROL_CHARACTERS", "MAX_ID", "ApiModel", "Line", "RequestModel", "no_control"]
+__all__ = [
+    "CONTROL_CHARACTERS",
+    "MAX_ID",
+    "ApiModel",
+    "Line",
+    "NonBlankLine",
+    "NonBlankText",
+    "RequestModel",
+    "Text",
+    "no_control",
+]
 
 #: NUL and the other control characters: never in a name, serial or label (PostgreSQL refuses
 #: NUL in text, and none of them has a place in one line of text).
@@ -21,8 +31,26 @@ def no_control(value: str) -> str:
     return value
 
 
+def _no_nul(value: str) -> str:
+    if "\x00" in value:
+        raise ValueError("must not contain NUL characters")
+    return value
+
+
+def _not_blank(value: str) -> str:
+    if not value.strip():
+        raise ValueError("must not be blank")
+    return value
+
+
 #: One line of text: a name, a serial, a label.
 Line = Annotated[str, AfterValidator(no_control)]
+#: One line that says something: not only spaces.
+NonBlankLine = Annotated[str, AfterValidator(no_control), AfterValidator(_not_blank)]
+#: Free text (notes, reasons): several lines allowed, never NUL (PostgreSQL refuses it).
+Text = Annotated[str, AfterValidator(_no_nul)]
+#: Free text that says something.
+NonBlankText = Annotated[str, AfterValidator(_no_nul), AfterValidator(_not_blank)]
 
 #: Largest record id: every id column is a 32-bit integer on both databases, so a larger id in
 #: a path or a query cannot name a record (and would overflow PostgreSQL's ``integer``).

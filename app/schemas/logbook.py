@@ -21,7 +21,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN, LEVEL_SIGMA_ARCMIN, PLATFORM_SIGMA_ARCMIN
-from app.schemas.base import MAX_ID, ApiModel, RequestModel
+from app.schemas.base import MAX_ID, ApiModel, NonBlankLine, NonBlankText, RequestModel, Text
 
 __all__ = [
     "DEFAULT_AZIMUTH_LIMIT_ARCMIN",
@@ -62,12 +62,6 @@ DEFAULT_LEVEL_LIMIT_ARCMIN = 2.0 * LEVEL_SIGMA_ARCMIN
 MAX_ANGLE_ARCMIN = 600.0
 #: Largest page of a listing.
 MAX_LIMIT = 1000
-#: Text with no control character (PostgreSQL refuses NUL) and at least one non-space.
-LINE_PATTERN = r"^[^\x00-\x1f\x7f]*[^\s\x00-\x1f\x7f][^\x00-\x1f\x7f]*$"
-#: Free text: anything but NUL, with at least one non-space.
-TEXT_PATTERN = r"^[^\x00]*[^\s\x00][^\x00]*$"
-#: Free text that may be empty.
-NOTE_PATTERN = r"^[^\x00]*$"
 
 
 class _Measured(RequestModel):
@@ -99,18 +93,17 @@ class _Measured(RequestModel):
         le=60.0,
         description="accept when both |level differences| ≤ this (default 12′ = 2 × 6′, eq 6.3)",
     )
-    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+    note: Text = Field(default="", max_length=2000)
 
 
 class GyrocompassResultCreate(_Measured):
     """A gyrocompass test result on a bench's tilt table (API.md)."""
 
-    platform_serial: str = Field(min_length=1, max_length=64, pattern=LINE_PATTERN)
-    platform_model: str | None = Field(
+    platform_serial: NonBlankLine = Field(min_length=1, max_length=64)
+    platform_model: NonBlankLine | None = Field(
         default=None,
         min_length=1,
         max_length=64,
-        pattern=LINE_PATTERN,
         description="the platform model; default the model mounted with that serial on the "
         "bench, else the site's platform model",
     )
@@ -123,11 +116,11 @@ class GyrocompassResultCreate(_Measured):
 class GyrocompassCorrectionCreate(_Measured):
     """A correction: a new record that takes the corrected one's place, with the reason."""
 
-    reason: str = Field(min_length=1, max_length=2000, pattern=TEXT_PATTERN)
+    reason: NonBlankText = Field(min_length=1, max_length=2000)
 
 
 class ExclusionCreate(RequestModel):
-    reason: str = Field(min_length=1, max_length=2000, pattern=TEXT_PATTERN)
+    reason: NonBlankText = Field(min_length=1, max_length=2000)
 
 
 class RealignmentCreate(RequestModel):
@@ -144,7 +137,7 @@ class RealignmentCreate(RequestModel):
         description="how many platforms' results the correction is the mean of (σy = σx/√n "
         "afterwards); default the results in the running average now",
     )
-    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+    note: Text = Field(default="", max_length=2000)
 
 
 class LevelingAdjustment(RequestModel):
@@ -153,7 +146,7 @@ class LevelingAdjustment(RequestModel):
     kind: Literal["leveling"]
     screw: Literal[1, 2, 3] = Field(description="1 at north, 2 at 120°, 3 at 240°")
     turns: float = Field(ge=-5.0, le=5.0, description="turns, + raises the screw")
-    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+    note: Text = Field(default="", max_length=2000)
 
 
 class BarrelAdjustment(RequestModel):
@@ -163,7 +156,7 @@ class BarrelAdjustment(RequestModel):
     degrees: float = Field(
         ge=-360.0, le=360.0, description="rotation, degrees, + clockwise seen from above"
     )
-    note: str = Field(default="", max_length=2000, pattern=NOTE_PATTERN)
+    note: Text = Field(default="", max_length=2000)
 
 
 class AdjustmentPublic(ApiModel):

@@ -306,8 +306,8 @@ def record_realignment(
     NotFound, Forbidden
         No such bench; not a supervisor or admin.
     Invalid
-        No result since the last realignment and no ``platforms_averaged``: the correction
-        is the mean of nothing recorded (a second submit of the same realignment, most often),
+        No result counts since the last realignment and no ``platforms_averaged``: the
+        correction is the mean of none (a second submit of the same realignment, most often),
         so how well the table is now aligned (σy = σx/√n) would be a guess.
     """
     if not role.at_least(Role.supervisor):
@@ -322,9 +322,10 @@ def record_realignment(
             averaged = store.epoch_sums(session, bench_id, epoch).n
             if averaged == 0:
                 raise Invalid(
-                    "platforms_averaged: no result has been recorded since the last "
-                    "realignment, so the correction is the mean of none; give how many "
-                    "platforms' results it averages (1 to 100000), or record the results first",
+                    "platforms_averaged: no result counts in the running average since the last "
+                    "realignment (none recorded, or all excluded or superseded), so the "
+                    "correction is the mean of none; give how many platforms' results it "
+                    "averages (1 to 100000), or record the results first",
                     field="platforms_averaged",
                 )
         row = store.insert_realignment(

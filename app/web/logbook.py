@@ -31,7 +31,7 @@ from app.schemas.logbook import (
 )
 from app.services import benches as bench_service
 from app.services import logbook as svc
-from app.services.errors import Conflict, DomainError, Forbidden, Invalid
+from app.services.errors import Conflict, DomainError, Invalid
 from app.web.templating import render, templates
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
@@ -476,7 +476,7 @@ def result_exclude(
                 role=user.role,
             )
             return RedirectResponse(f"/logbook/results/{result_id}", status_code=303)
-        except (Conflict, Forbidden) as exc:
+        except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["reason"] = exc.message
     return _result_page(request, session, user, result_id, errors=errors, status_code=422)
 
@@ -513,7 +513,7 @@ def result_correct(
                 role=user.role,
             )
             return RedirectResponse(f"/logbook/results/{new.id}", status_code=303)
-        except (Conflict, Forbidden) as exc:
+        except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["correct_reason"] = exc.message
     return _result_page(request, session, user, result_id, errors=errors, status_code=422)
 

@@ -90,7 +90,7 @@ def test_records_are_audited_with_their_canonical_content(db: Session, bench_id:
     a = svc.record_realignment(
         db,
         bench_id,
-        RealignmentCreate(azimuth_correction_arcmin=-1.0),
+        RealignmentCreate(azimuth_correction_arcmin=-1.0, platforms_averaged=1),
         actor="sup",
         role=Role.supervisor,
     )

@@ -236,3 +236,37 @@ def test_adjustments_listed_with_their_sense(
     text = client.get(f"/logbook/benches/{bench_id}").text
     assert "leveling screw 3 turned −0.500 turn (lowered)" in text
     assert "barrel rotated +0.250° (clockwise seen from above)" in text
+
+
+def test_a_technician_posting_a_supervisors_form_gets_403_naming_the_role(
+    client: TestClient, db: Session, technician: User, supervisor: User, bench_id: int
+) -> None:
+    other = svc.record_result(
+        db,
+        bench_id,
+        GyrocompassResultCreate(
+            platform_serial="12-009",
+            platform_model="LN-12",
+            azimuth_difference_arcmin=1.0,
+            level_north_south_arcmin=0.0,
+            level_east_west_arcmin=0.0,
+        ),
+        actor="super",
+    )
+    login(client, "tech")
+    token = csrf_from(client.get(f"/logbook/results/{other.id}").text)
+    excluded = client.post(
+        f"/logbook/results/{other.id}/exclusion", data={"reason": "loose", "csrf_token": token}
+    )
+    assert excluded.status_code == 403 and "supervisor" in excluded.text
+    corrected = client.post(
+        f"/logbook/results/{other.id}/corrections",
+        data={
+            "azimuth_difference_arcmin": "0.5",
+            "level_north_south_arcmin": "0",
+            "level_east_west_arcmin": "0",
+            "reason": "misread",
+            "csrf_token": token,
+        },
+    )
+    assert corrected.status_code == 403 and "supervisor" in corrected.text
