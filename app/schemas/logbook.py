@@ -211,6 +211,10 @@ class ResultHistoryPublic(ApiModel):
 
     current: GyrocompassResultPublic
     history: list[GyrocompassResultPublic]
+    bench_epoch: int = Field(
+        description="the bench's epoch now: a record of an earlier one is no longer in the "
+        "running average (a realignment closed its epoch)"
+    )
 
 
 class RealignmentPublic(ApiModel):

@@ -407,12 +407,13 @@ def result_history(session: Session, result_id: int) -> ResultHistoryPublic:
     row = _result(session, result_id)
     chain = store.result_chain(session, row)
     exclusions = {r.id: store.exclusion_of(session, r.id) for r in chain}
+    bench_epoch = store.current_epoch(session, row.bench_id)
     end_read(session)
     items = []
     for i, r in enumerate(chain):
         nxt = chain[i + 1].id if i + 1 < len(chain) else None
         items.append(public_result(r, exclusions[r.id], nxt))
-    return ResultHistoryPublic(current=items[-1], history=items)
+    return ResultHistoryPublic(current=items[-1], history=items, bench_epoch=bench_epoch)
 
 
 @dataclass(frozen=True)

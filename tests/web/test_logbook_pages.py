@@ -95,6 +95,9 @@ def test_supervisor_records_a_realignment(
     )
     assert stated.status_code == 303
     assert "Running average, epoch 2" in client.get(f"/logbook/benches/{bench_id}").text
+    # a result of the closed epoch 0 says it is no longer in the running average
+    closed = client.get(f"/logbook/results/{_first_result_id(client, bench_id)}").text
+    assert "epoch 0 was closed by a realignment" in closed
 
 
 def test_technician_cannot_realign_by_post(
@@ -270,3 +273,9 @@ def test_a_technician_posting_a_supervisors_form_gets_403_naming_the_role(
         },
     )
     assert corrected.status_code == 403 and "supervisor" in corrected.text
+
+
+def _first_result_id(client: TestClient, bench_id: int) -> int:
+    page = client.get(f"/logbook/benches/{bench_id}").text
+    ids = [int(m) for m in re.findall(r'href="/logbook/results/(\d+)"', page)]
+    return min(ids)
