@@ -145,10 +145,15 @@ class AuditFailed(Exception):
 
 def cmd_audit_checkpoint(_args: argparse.Namespace) -> None:
     from app.services import audit
+    from app.services.errors import DomainError
 
     _migrate()
     with _session() as session:
-        print(json.dumps(audit.checkpoint(session).as_dict(), indent=2))
+        try:
+            issued = audit.checkpoint(session)
+        except DomainError as exc:
+            raise AuditFailed(exc.message) from exc
+        print(json.dumps(issued.as_dict(), indent=2))
 
 
 def _read_checkpoint(path: str) -> object:
@@ -290,7 +295,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CliError as exc:
         print(f"surveyless: error: {exc}", file=sys.stderr)
         return 2
-    except AuditFailed:
+    except AuditFailed as exc:
+        if str(exc):
+            print(f"surveyless: {exc}", file=sys.stderr)
         return 1
     return 0
 

@@ -182,6 +182,22 @@ def test_audit_checkpoint_and_verify(
     assert "cannot read" in capsys.readouterr().err
 
 
+def test_no_checkpoint_of_a_tampered_chain(
+    cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sqlalchemy import update
+
+    monkeypatch.setenv("SURVEYLESS_PASSWORD", "a-long-password")
+    assert main(["user", "add", "fred", "--role", "technician"]) == 0
+    capsys.readouterr()
+    with _session(cli_db) as session:  # the owner raises fred's role behind the app
+        session.execute(update(User).where(User.username == "fred").values(role="admin"))
+        session.commit()
+    assert main(["audit", "checkpoint"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and "does not verify" in captured.err
+
+
 def test_audit_rekey_of_a_keyed_chain_does_nothing(
     cli_db: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -9,6 +9,7 @@ from sqlalchemy.orm import Session
 from app.db import audit as store
 from app.db.audit import AuditVerification, Checkpoint, RekeyResult
 from app.db.session import end_read, writing
+from app.services.errors import Conflict
 
 __all__ = ["checkpoint", "rekey", "rekey_if_unkeyed", "verify", "verify_against"]
 
@@ -38,10 +39,27 @@ def verify(session: Session) -> AuditVerification:
 
 
 def checkpoint(session: Session) -> Checkpoint:
-    """A signed statement of the chain's head, to keep outside the database."""
-    result = store.checkpoint(session)
+    """A signed statement of the chain's head, to keep outside the database — only of a chain
+    that verifies, in the same snapshot: a checkpoint vouches for everything before it, so one
+    of a tampered chain would bless the tampering.
+
+    Raises
+    ------
+    Conflict
+        The chain does not verify (the message says where and why).
+    """
+    _snapshot(session)
+    result = store.verify_audit(session)
+    if not result.ok:
+        end_read(session)
+        where = f"entry {result.first_bad_entry}" if result.first_bad_entry is not None else "it"
+        raise Conflict(
+            f"no checkpoint: the chain does not verify ({where}: {result.reason}); a checkpoint "
+            "would vouch for it. Keep the database as it is and tell the administrator."
+        )
+    issued = store.checkpoint(session)
     end_read(session)
-    return result
+    return issued
 
 
 def verify_against(session: Session, cp: Checkpoint) -> AuditVerification:

@@ -18,6 +18,7 @@ from app.db.audit import AuditVerification, Checkpoint
 from app.db.models import Role, User
 from app.deps import SessionDep, csrf_guard, require_page_role
 from app.services import audit as svc
+from app.services.errors import Conflict
 from app.web.templating import render
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
@@ -34,6 +35,7 @@ def _page(
     against: Checkpoint | None = None,
     error: str | None = None,
     pasted: str = "",
+    error_checkpoint: str | None = None,
     status_code: int = 200,
 ) -> Response:
     return render(
@@ -45,6 +47,7 @@ def _page(
             "against": against,
             "error": error,
             "pasted": pasted,
+            "error_checkpoint": error_checkpoint,
         },
         status_code=status_code,
     )
@@ -97,8 +100,13 @@ def audit_verify_page(
 
 
 @router.get("/logbook/audit/checkpoint.json")
-def audit_checkpoint_download(user: SupervisorPage, session: SessionDep) -> Response:
-    cp = svc.checkpoint(session)
+def audit_checkpoint_download(
+    request: Request, user: SupervisorPage, session: SessionDep
+) -> Response:
+    try:
+        cp = svc.checkpoint(session)
+    except Conflict as exc:  # the chain does not verify: say so on the page, no file
+        return _page(request, error_checkpoint=exc.message, status_code=409)
     return Response(
         json.dumps(cp.as_dict(), indent=2) + "\n",
         media_type="application/json",

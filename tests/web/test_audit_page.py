@@ -64,3 +64,22 @@ def test_a_technician_may_not(client: TestClient, technician: User) -> None:
     assert client.get("/logbook/audit/checkpoint.json").status_code == 403
     page = client.get("/logbook")
     assert "/logbook/audit" not in page.text
+
+
+def test_no_checkpoint_for_a_chain_that_does_not_verify(
+    client: TestClient, supervisor: User, db: Session
+) -> None:
+    from tests.conftest import bearer
+
+    record = bench_svc.create_bench(
+        db, BenchCreate(name="blessed?", latitude_deg=40.0, seed=3), actor="t"
+    )
+    auth = bearer(db, supervisor)
+    assert client.get("/api/v1/audit/checkpoint", headers=auth).status_code == 200
+    db.execute(text("UPDATE benches SET seed = 7 WHERE id = :id"), {"id": record.id})
+    refused = client.get("/api/v1/audit/checkpoint", headers=auth)
+    assert refused.status_code == 409 and "does not verify" in refused.text
+    login(client, supervisor.username)
+    page = client.get("/logbook/audit/checkpoint.json")
+    assert page.status_code == 409 and "text/html" in page.headers["content-type"]
+    assert "does not verify" in page.text and "tell the administrator" in page.text
