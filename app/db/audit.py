@@ -416,6 +416,23 @@ def verify_audit(
             f"the chain is keyed by key id {head.key_id}, this server's secret key gives "
             f"{key.key_id}: use the secret key the chain was written with",
         )
+    # Entries removed from the end are named first: a record whose newest entry went with them
+    # would otherwise be reported as "differs", further up the chain, for what is a truncation.
+    present = int(session.execute(select(func.max(_ENTRIES.c.id))).scalar() or 0)
+    if head is not None and head.last_id > present:
+        return _bad(
+            0,
+            present + 1,
+            f"entries {present + 1} to {head.last_id} are missing: removed from the end of the "
+            "chain",
+        )
+    if against is not None and against.entries > present:
+        return _bad(
+            0,
+            present + 1,
+            f"the chain ends at entry {present}; the checkpoint names {against.entries} entries: "
+            "entries were removed from its end",
+        )
     newest = _newest_entries(session, [e for e, a in audited.items() if a.mutable])
     follow_state: dict[str, dict[Any, Any]] = {entity: {} for entity in audited}
     prev = GENESIS_HASH

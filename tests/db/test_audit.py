@@ -508,3 +508,22 @@ def test_logbook_tables_refuse_update_and_delete(db: Session, table: str) -> Non
             db.execute(text(statement))
         assert append_only.is_violation(caught.value)
     assert verify_audit(db).ok
+
+
+def test_entries_cut_from_the_end_are_named_even_when_a_record_outlives_them(db: Session) -> None:
+    """The head left in place, the last entry deleted — a token's revocation, whose row still
+    says revoked: the answer is the missing tail, not the token's older entry 'differing'."""
+    user = make_user(db, "cut", Role.technician)
+    accounts.issue_token(db, user, label="t")
+    record = db.execute(select(ApiToken).where(ApiToken.user_id == user.id)).scalar_one()
+    with writing(db):
+        from app.db.users import revoke_token
+
+        revoke_token(db, record, actor="admin")
+    last = _head(db).last_id
+    with tampering(db, "audit_log") as conn:  # the revocation's entry goes; the row stays revoked
+        conn.execute(delete(ENTRIES).where(ENTRIES.c.id == last))
+    result = verify_audit(db)
+    assert not result.ok
+    assert result.first_bad_entry == last
+    assert f"entries {last} to {last} are missing" in (result.reason or "")
