@@ -27,6 +27,7 @@ from sqlalchemy.orm import Session, aliased
 
 from app.db.audit import append_record, register_audited
 from app.db.base import utcnow
+from app.db.bench_models import PlatformRecord
 from app.db.logbook_models import Adjustment, Exclusion, GyrocompassResult, Realignment
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "list_exclusions",
     "list_realignments",
     "list_results",
+    "models_mounted",
     "result_chain",
 ]
 
@@ -155,6 +157,17 @@ for _entity, (_model, _canonical) in AUDITED.items():
 
 
 # --- writes -----------------------------------------------------------------------------------
+
+
+def models_mounted(session: Session, bench_id: int, serial: str) -> list[str]:
+    """The platform models a unit of this serial was mounted on the bench as."""
+    return list(
+        session.execute(
+            select(PlatformRecord.model).where(
+                PlatformRecord.bench_id == bench_id, PlatformRecord.serial == serial
+            )
+        ).scalars()
+    )
 
 
 def current_epoch(session: Session, bench_id: int) -> int:

@@ -49,31 +49,28 @@ def _num(value: float, digits: int = 2) -> str:
     return f"{value:+.{digits}f}".replace("-", "−")
 
 
-def format_azimuth(value: float | None, digits: int = 2) -> str:
-    """``+0.53′ east of north`` / ``−0.53′ west of north`` (the table against the platform)."""
+def _sensed(value: float | None, digits: int, zero: str, positive: str, negative: str) -> str:
+    """A signed angle with its sense in words, the zero named (``—`` for no value)."""
     if value is None or not math.isfinite(value):
         return "—"
     if round(value, digits) == 0:
-        return f"{abs(value):.{digits}f}′ (on north)"
-    return f"{_num(value, digits)}′ {'east' if value > 0 else 'west'} of north"
+        return f"{abs(value):.{digits}f}′ ({zero})"
+    return f"{_num(value, digits)}′ {positive if value > 0 else negative}"
+
+
+def format_azimuth(value: float | None, digits: int = 2) -> str:
+    """``+0.53′ east of north`` / ``−0.53′ west of north`` (the table against the platform)."""
+    return _sensed(value, digits, "on north", "east of north", "west of north")
 
 
 def format_level_ns(value: float | None) -> str:
     """North–south level: ``+1.20′ east side down``."""
-    if value is None or not math.isfinite(value):
-        return "—"
-    if round(value, 2) == 0:
-        return "0.00′ (level)"
-    return f"{_num(value)}′ east side {'down' if value > 0 else 'up'}"
+    return _sensed(value, 2, "level", "east side down", "east side up")
 
 
 def format_level_ew(value: float | None) -> str:
     """East–west level: ``+1.20′ north side up``."""
-    if value is None or not math.isfinite(value):
-        return "—"
-    if round(value, 2) == 0:
-        return "0.00′ (level)"
-    return f"{_num(value)}′ north side {'up' if value > 0 else 'down'}"
+    return _sensed(value, 2, "level", "north side up", "north side down")
 
 
 def format_half_width(value: float | None) -> str:

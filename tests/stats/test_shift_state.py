@@ -1,5 +1,5 @@
 """The incremental shift detector and the decision from sums agree with the whole-series
-functions (app/stats/control.py), whatever the chunking."""
+functions (app/stats/control/), whatever the chunking."""
 
 from __future__ import annotations
 

@@ -10,6 +10,7 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy.orm import Session
 
+from app.db.logbook import ResultFilters
 from app.db.models import Role, User
 from app.schemas.benches import BenchCreate
 from app.schemas.logbook import GyrocompassResultCreate, RunningAverageParams
@@ -170,9 +171,7 @@ def test_result_page_history_and_forms(
 ) -> None:
     login(client, "super")
     rid = (
-        svc.list_results(
-            db, svc.ResultQuery(filters=svc.store.ResultFilters(bench_id=bench_id), limit=1)
-        )
+        svc.list_results(db, svc.ResultQuery(filters=ResultFilters(bench_id=bench_id), limit=1))
         .data[0]
         .id
     )
