@@ -142,7 +142,7 @@ _TABLE_LEVELING = Procedure(
     title="Table leveling by spirit level",
     summary=(
         "Level the tilt table with the spirit level by reversal at 0/180° and 90/270°, turning "
-        f"the leveling screws until it is level to {_LEVEL.value:g}″ ({_LEVEL.source})."
+        f"the leveling screws until it is level to {_LEVEL.value:.1f}″ ({_LEVEL.source})."
     ),
     thesis="II, VIII",
     steps=(

@@ -26,6 +26,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import NamedTuple
@@ -91,15 +92,25 @@ TABLE_II: Mapping[str, SpecLimit] = MappingProxyType(
 )
 """Kearfott C70 2516 010 gyro (thesis Table II)."""
 
+#: The level knowledge VII.A.2's scale factor test needs: the tilt at which the north
+#: accelerometer's 0.5 g reading at 30° moves by Table I's 0.0003 g (1.19′; printed 1.2′).
+_LEVEL_KNOWLEDGE_ARCSEC = (
+    math.degrees(math.asin(0.5 + TABLE_I["scale_factor_variation_per_year"].value) - math.asin(0.5))
+    * 3600.0
+)
+
 FACILITY_SPEC: Mapping[str, SpecLimit] = MappingProxyType(
     {
         "table_azimuth_arcsec": SpecLimit(30.0, "″", "±30″ facility spec (thesis II)"),
         "table_level_arcsec": SpecLimit(30.0, "″", "±30″ facility spec (thesis II)"),
         "table_azimuth_floor_arcmin": SpecLimit(1.0, "′", "±1′: the latitude-error floor (VI.E)"),
         # VIII: the spirit level levels the table "ten times better than 1.2 arc minutes", the
-        # level knowledge the accelerometer scale factor test needs (VII.A.2: 0.0003 g at 30°).
+        # level knowledge the accelerometer scale factor test needs (VII.A.2: "arcsin(0.500 +
+        # 0.0003) is 30° 1.2′"), computed from Table I's 0.0003 g rather than typed in.
         "table_leveling_target_arcsec": SpecLimit(
-            7.2, "″", "ten times better than the 1.2′ of the scale factor test (VII.A.2, VIII)"
+            _LEVEL_KNOWLEDGE_ARCSEC / 10.0,
+            "″",
+            "ten times better than the 1.2′ of the scale factor test (VII.A.2, VIII)",
         ),
     }
 )

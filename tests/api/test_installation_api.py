@@ -13,8 +13,11 @@ from sqlalchemy.orm import Session
 from app.db.models import User
 from app.sim import BenchConfig
 from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
+from app.sim.limits import FACILITY_SPEC as _FACILITY
 from tests.conftest import bearer
 from tests.sim.helpers import Driver, in_spec_serial
+
+TARGET = _FACILITY["table_leveling_target_arcsec"].value  # VIII: a tenth of 1.19′
 
 
 @pytest.fixture
@@ -88,7 +91,7 @@ def test_table_leveling_levels_the_simulated_table(
                 last[screw["screw"] - 1] = 1 if screw["turns"] > 0 else -1
     assert verdicts[0] == "fail" and verdicts[-1] == "pass"
     level = d.bench.truth()["table_level_error_arcsec"]
-    assert math.hypot(level["north_south"], level["east_west"]) < 7.2 + 1.0  # reading scatter
+    assert math.hypot(level["north_south"], level["east_west"]) < TARGET + 1.0  # reading scatter
 
 
 @pytest.mark.parametrize(

@@ -16,8 +16,11 @@ from app.schemas.installation import BiasReversalIn, TableLevelingIn
 from app.services.installation import compute_bias_reversal, compute_table_leveling
 from app.sim import BenchConfig
 from app.sim.actions import ACTIONS, validate_params
+from app.sim.limits import FACILITY_SPEC as _FACILITY
 from app.sim.limits import SPEC_LIMITS
 from tests.sim.helpers import Driver, in_spec_serial
+
+TARGET = _FACILITY["table_leveling_target_arcsec"].value  # VIII: a tenth of 1.19′
 
 
 @pytest.mark.parametrize("name", sorted(PROCEDURES))
@@ -119,4 +122,4 @@ def test_table_leveling_on_the_simulated_bench() -> None:
     assert state.status == "completed" and state.verdict == "pass"
     assert len(state.steps[1].attempts) > 1
     level = d.bench.truth()["table_level_error_arcsec"]
-    assert math.hypot(level["north_south"], level["east_west"]) < 7.2 + 1.0  # reading scatter
+    assert math.hypot(level["north_south"], level["east_west"]) < TARGET + 1.0  # reading scatter

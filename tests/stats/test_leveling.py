@@ -15,12 +15,14 @@ import numpy as np
 import pytest
 
 from app.sim import BenchConfig
+from app.sim.limits import FACILITY_SPEC as _FACILITY
 from app.sim.table import PI2_GEOMETRY, TABLE_MODELS, screw_tilt_rad
 from app.stats.leveling import leveling_screw_turns, tilt_from_reversal
 from tests.sim.helpers import Driver
 
 ARCSEC = math.pi / (180.0 * 3600.0)
 DIVISION_ARCSEC = 5.0
+TARGET = _FACILITY["table_leveling_target_arcsec"].value  # VIII: a tenth of 1.19′
 
 
 def _reading(t0: float, t90: float, zero: float, az_deg: float) -> float:
@@ -147,7 +149,7 @@ def test_bad_inputs_name_what_is_wrong(kwargs: dict[str, object], message: str) 
 @pytest.mark.parametrize("seed", [3, 11, 29])
 def test_the_simulated_table_levels_to_a_tenth_of_1_2_arcmin(seed: int) -> None:
     """End to end: read at 0/90/180/270, turn the screws, repeat; the hidden tilt falls
-    below 7.2″ (VIII: ten times better than 1.2′) within three passes."""
+    below the 7.1″ target (VIII: ten times better than 1.2′) within three passes."""
     d = Driver(BenchConfig(latitude_deg=40.0, seed=seed))
     heading = d("read_compass")["heading_deg"]
     d("rotate_barrel", degrees=-((heading + 180.0) % 360.0 - 180.0))  # rough placement
@@ -173,4 +175,4 @@ def test_the_simulated_table_levels_to_a_tenth_of_1_2_arcmin(seed: int) -> None:
                 d("turn_leveling_screw", screw=i + 1, turns=round(t, 3))
                 last[i] = 1 if t > 0 else -1
     level = d.bench.truth()["table_level_error_arcsec"]
-    assert math.hypot(level["north_south"], level["east_west"]) < 7.2
+    assert math.hypot(level["north_south"], level["east_west"]) < TARGET
