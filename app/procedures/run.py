@@ -77,6 +77,9 @@ class MeasurementTaken:
         The simulated bench's reading, or typed from a real instrument.
     bench_sequence : int or None
         For a simulated reading, the bench event it came from.
+    data : mapping or None
+        What goes with the value: a series' samples, or the context of the reading (e.g. the
+        serial of the platform it was taken with).
     """
 
     step: str
@@ -85,6 +88,7 @@ class MeasurementTaken:
     value: float
     source: Source
     bench_sequence: int | None = None
+    data: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)

@@ -219,6 +219,11 @@ class Measurement:
         Where the simulated bench gives it (None: typed in only).
     help : str
         How to read it on a real instrument.
+    kind : {"value", "series"}
+        One number, or a record of samples (a strip chart: ``{"time_s": [...], <key>: [...]}``;
+        each sample within the entry range). A series' recorded value is its number of
+        samples and the samples travel with it (:attr:`app.procedures.run.MeasurementTaken.data`);
+        the step's analysis fits them (instruments give readings, not conclusions).
     """
 
     name: str
@@ -229,6 +234,7 @@ class Measurement:
     limits: Limits | None = None
     reading: BenchReading | None = None
     help: str = ""
+    kind: Literal["value", "series"] = "value"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.entry_low) and math.isfinite(self.entry_high)):

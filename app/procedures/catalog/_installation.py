@@ -1,32 +1,14 @@
-"""The procedures, as data (``../shared/API.md``'s names; thesis chapters VI–VIII).
-
-Each is a :class:`~app.procedures.spec.Procedure`: adding one is adding an entry here, no page
-code. A step's ``analysis`` names the computation the run service makes from its measurements
-(the same services the API's ``/analysis/…`` endpoints answer with); its measurements say
-where the simulated bench gives each value and what range a technician may type from a real
-instrument.
-
-So far: ``accelerometer_bias_nulling`` (VI.A.1) and ``table_leveling`` (II, VIII). The others of
-API.md follow as their analyses and pages are built (issue 10).
-
-Examples
---------
->>> [s.key for s in PROCEDURES["table_leveling"].steps]
-['clear_platen', 'level']
->>> PROCEDURES["accelerometer_bias_nulling"].needs_platform
-True
-"""
+"""Accelerometer bias nulling (VI.A.1) and table leveling by spirit level (II, VIII)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from types import MappingProxyType
 
 from app.procedures.spec import BenchReading, Measurement, Procedure, Step
 from app.sim.instruments import SPIRIT_LEVEL
 from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
 
-__all__ = ["PROCEDURES"]
+__all__ = ["BIAS_NULLING", "TABLE_LEVELING"]
 
 _BIAS = SPEC_LIMITS["accel_bias_g"]
 _LEVEL = FACILITY_SPEC["table_leveling_target_arcsec"]
@@ -90,7 +72,7 @@ def _null_step(axis: str) -> Step:
     )
 
 
-_BIAS_NULLING = Procedure(
+BIAS_NULLING = Procedure(
     name="accelerometer_bias_nulling",
     title="Accelerometer bias nulling",
     summary=(
@@ -137,7 +119,7 @@ def _level_reading(azimuth: int) -> Measurement:
     )
 
 
-_TABLE_LEVELING = Procedure(
+TABLE_LEVELING = Procedure(
     name="table_leveling",
     title="Table leveling by spirit level",
     summary=(
@@ -184,8 +166,3 @@ _TABLE_LEVELING = Procedure(
         ),
     ),
 )
-
-PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
-    {p.name: p for p in (_BIAS_NULLING, _TABLE_LEVELING)}
-)
-"""Every procedure by name."""
