@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from app.schemas.installation import BiasReversalIn, TableLevelingIn
+from app.schemas.installation import BiasReversalIn, TableLevelingIn, TurnSign
 from app.services.installation import compute_bias_reversal, compute_table_leveling
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._text import signed, turns_text
@@ -20,7 +20,7 @@ __all__ = ["bias_reversal", "table_leveling"]
 _UG = 1e6
 
 
-def _last_sign(turns: float | None) -> int:
+def _last_sign(turns: float | None) -> TurnSign:
     if turns is None or turns == 0:
         return 0
     return 1 if turns > 0 else -1
@@ -34,7 +34,7 @@ def bias_reversal(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     The last turn's sign (for the pot's backlash) is the previous attempt's suggestion.
     """
     axis = ctx.step.removeprefix("null_")
-    last = 0
+    last: TurnSign = 0
     if ctx.previous:
         pot = ctx.previous[-1].get("pot") or {}
         last = _last_sign(pot.get("turns"))
@@ -109,7 +109,7 @@ def bias_reversal(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
 @register("table_leveling")
 def table_leveling(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     """The platen's tilt by reversal and the three screws' turns (II, VIII)."""
-    last = [1, 1, 1]
+    last: list[TurnSign] = [1, 1, 1]
     if ctx.previous:
         for screw in ctx.previous[-1].get("screws", []):
             if not screw.get("below_resolution") and screw.get("turns"):
