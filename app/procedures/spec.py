@@ -299,6 +299,11 @@ class Step:
         A failed verdict repeats the step ("iterate until within spec") rather than stopping.
     max_attempts : int
         Attempts before a repeated failure stops the run.
+    role : {"technician", "supervisor"}
+        Who may decide the step (a realignment of the table is a supervisor's, DESIGN §9).
+    records : {"gyrocompass_result", "realignment", "adjustment"} or None
+        What the step's decision writes to the logbook, in the same transaction (the analysis
+        gives the record's fields: :attr:`app.services.run_analyses.StepAnalysis.logbook`).
     """
 
     key: str
@@ -311,6 +316,8 @@ class Step:
     analysis: str | None = None
     repeat_until_pass: bool = False
     max_attempts: int = 10
+    role: Literal["technician", "supervisor"] = "technician"
+    records: Literal["gyrocompass_result", "realignment", "adjustment"] | None = None
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.measurements]

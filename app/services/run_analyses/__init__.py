@@ -16,7 +16,10 @@ An analysis returns
 - ``advice``: the next thing to do, in one or two sentences;
 - ``suggestions``: bench actions with their parameters (e.g. the pot turn), which the step page
   offers as one-click buttons on the simulated bench and as instructions at a real one;
-- ``results``: the full computation (the service's response model, dumped), kept for the report.
+- ``results``: the full computation (the service's response model, dumped), kept for the report;
+- ``logbook``: for a step that ``records`` to the logbook, the record's fields as the logbook's
+  request bodies name them (``GyrocompassResultCreate``, ``RealignmentCreate``, a
+  ``LevelingAdjustment``/``BarrelAdjustment``); the run service writes them with the decision.
 
 Adding an analysis: write ``def name(values, ctx) -> StepAnalysis`` in a module of this package
 and register it with ``@register("name")``; import the module below.
@@ -114,6 +117,7 @@ class StepAnalysis:
     advice: str = ""
     suggestions: tuple[Suggestion, ...] = ()
     results: Mapping[str, Any] = field(default_factory=dict)
+    logbook: tuple[Mapping[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
