@@ -304,6 +304,11 @@ class Step:
     records : {"gyrocompass_result", "realignment", "adjustment"} or None
         What the step's decision writes to the logbook, in the same transaction (the analysis
         gives the record's fields: :attr:`app.services.run_analyses.StepAnalysis.logbook`).
+    per_platform : bool
+        Each attempt is one platform's (e.g. averaging several platforms' difference angles):
+        the run service stores the platform's serial in each measurement's ``data`` — the one
+        mounted on the bench for a simulated reading, the one the technician names for an
+        entered value.
     """
 
     key: str
@@ -318,6 +323,7 @@ class Step:
     max_attempts: int = 10
     role: Literal["technician", "supervisor"] = "technician"
     records: Literal["gyrocompass_result", "realignment", "adjustment"] | None = None
+    per_platform: bool = False
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.measurements]
@@ -403,6 +409,10 @@ class Procedure:
         In order.
     needs_platform : bool
         Whether a run names the platform (by serial) it works on.
+    needs_validated_platform : bool
+        The run's platform must have passed ``platform_validation`` on the bench first (VI.B:
+        only a validated platform may align the table); the run service refuses to start
+        otherwise.
 
     Raises
     ------
@@ -416,6 +426,7 @@ class Procedure:
     thesis: str
     steps: tuple[Step, ...]
     needs_platform: bool = False
+    needs_validated_platform: bool = False
 
     def __post_init__(self) -> None:
         if not self.steps:
