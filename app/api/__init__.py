@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.api.routes import analysis, audit, benches, logbook, me, shelf, sites
+from app.api.routes import analysis, audit, benches, logbook, me, procedures, shelf, sites
 from app.api.schemas import ERROR_RESPONSES
 
 __all__ = ["router"]
@@ -17,3 +17,4 @@ router.include_router(shelf.router)
 router.include_router(logbook.router)
 router.include_router(audit.router)
 router.include_router(analysis.router)
+router.include_router(procedures.router)

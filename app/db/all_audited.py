@@ -2,4 +2,4 @@
 so verification knows every entity. A new record type registers in its own module and is
 imported here."""
 
-from app.db import benches, logbook, sites, users  # noqa: F401
+from app.db import benches, logbook, runs, sites, users  # noqa: F401

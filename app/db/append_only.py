@@ -37,7 +37,8 @@ __all__ = [
     "suspended",
 ]
 
-#: The tables made append-only by the migrations (the logbook's in 0006, the chain's in 0007).
+#: The tables made append-only by the migrations (the logbook's in 0006, the chain's in 0007,
+#: the procedure runs' in 0008).
 TABLES = (
     "audit_log",
     "bench_events",
@@ -45,6 +46,10 @@ TABLES = (
     "realignments",
     "logbook_exclusions",
     "logbook_adjustments",
+    "procedure_runs",
+    "run_records",
+    "run_signoffs",
+    "run_logbook_links",
 )
 
 MESSAGE_PREFIX = "append-only:"

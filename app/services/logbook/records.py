@@ -29,9 +29,11 @@ from app.services.errors import Conflict, Forbidden, Invalid, NotFound
 from app.services.logbook._common import _result, public_result
 
 __all__ = [
+    "LogbookBody",
     "correct_result",
     "exclude_result",
     "get_result",
+    "insert_logbook_record",
     "record_adjustment",
     "record_realignment",
     "record_result",
@@ -66,6 +68,37 @@ def _platform_model(session: Session, bench: BenchRecord, serial: str) -> str:
 # --- writes -----------------------------------------------------------------------------------
 
 
+def _insert_result(
+    session: Session, bench: BenchRecord, body: GyrocompassResultCreate, *, actor: str
+) -> GyrocompassResultPublic:
+    """The result's row, inside the caller's write transaction with the bench locked."""
+    accepted = _verdict(
+        body.azimuth_difference_arcmin,
+        body.level_north_south_arcmin,
+        body.level_east_west_arcmin,
+        body.azimuth_limit_arcmin,
+        body.level_limit_arcmin,
+    )
+    model = body.platform_model or _platform_model(session, bench, body.platform_serial)
+    row = store.insert_result(
+        session,
+        bench_id=bench.id,
+        epoch=store.current_epoch(session, bench.id),
+        platform_model=model,
+        platform_serial=body.platform_serial,
+        azimuth_difference_arcmin=body.azimuth_difference_arcmin,
+        level_north_south_arcmin=body.level_north_south_arcmin,
+        level_east_west_arcmin=body.level_east_west_arcmin,
+        azimuth_limit_arcmin=body.azimuth_limit_arcmin,
+        level_limit_arcmin=body.level_limit_arcmin,
+        accepted=accepted,
+        source=body.source,
+        note=body.note,
+        recorded_by=actor,
+    )
+    return public_result(row)
+
+
 def record_result(
     session: Session, bench_id: int, body: GyrocompassResultCreate, *, actor: str
 ) -> GyrocompassResultPublic:
@@ -76,35 +109,11 @@ def record_result(
     NotFound
         No such bench.
     """
-    accepted = _verdict(
-        body.azimuth_difference_arcmin,
-        body.level_north_south_arcmin,
-        body.level_east_west_arcmin,
-        body.azimuth_limit_arcmin,
-        body.level_limit_arcmin,
-    )
     with writing(session):
         bench = bench_store.lock_bench(session, bench_id)
         if bench is None:
             raise NotFound(f"no bench with id {bench_id}")
-        model = body.platform_model or _platform_model(session, bench, body.platform_serial)
-        row = store.insert_result(
-            session,
-            bench_id=bench_id,
-            epoch=store.current_epoch(session, bench_id),
-            platform_model=model,
-            platform_serial=body.platform_serial,
-            azimuth_difference_arcmin=body.azimuth_difference_arcmin,
-            level_north_south_arcmin=body.level_north_south_arcmin,
-            level_east_west_arcmin=body.level_east_west_arcmin,
-            azimuth_limit_arcmin=body.azimuth_limit_arcmin,
-            level_limit_arcmin=body.level_limit_arcmin,
-            accepted=accepted,
-            source=body.source,
-            note=body.note,
-            recorded_by=actor,
-        )
-    return public_result(row)
+        return _insert_result(session, bench, body, actor=actor)
 
 
 def correct_result(
@@ -217,27 +226,34 @@ def record_realignment(
         bench = bench_store.lock_bench(session, bench_id)
         if bench is None:
             raise NotFound(f"no bench with id {bench_id}")
-        epoch = store.current_epoch(session, bench_id)
-        averaged = body.platforms_averaged
-        if averaged is None:
-            averaged = store.epoch_sums(session, bench_id, epoch).n
-            if averaged == 0:
-                raise Invalid(
-                    "platforms_averaged: no result counts in the running average since the last "
-                    "realignment (none recorded, or all excluded or superseded), so the "
-                    "correction is the mean of none; give how many platforms' results it "
-                    "averages (1 to 100000), or record the results first",
-                    field="platforms_averaged",
-                )
-        row = store.insert_realignment(
-            session,
-            bench_id=bench_id,
-            epoch=epoch + 1,
-            azimuth_correction_arcmin=body.azimuth_correction_arcmin,
-            platforms_averaged=averaged,
-            note=body.note,
-            recorded_by=actor,
-        )
+        return _insert_realignment(session, bench_id, body, actor=actor)
+
+
+def _insert_realignment(
+    session: Session, bench_id: int, body: RealignmentCreate, *, actor: str
+) -> RealignmentPublic:
+    """The realignment's row, inside the caller's write transaction with the bench locked."""
+    epoch = store.current_epoch(session, bench_id)
+    averaged = body.platforms_averaged
+    if averaged is None:
+        averaged = store.epoch_sums(session, bench_id, epoch).n
+        if averaged == 0:
+            raise Invalid(
+                "platforms_averaged: no result counts in the running average since the last "
+                "realignment (none recorded, or all excluded or superseded), so the "
+                "correction is the mean of none; give how many platforms' results it "
+                "averages (1 to 100000), or record the results first",
+                field="platforms_averaged",
+            )
+    row = store.insert_realignment(
+        session,
+        bench_id=bench_id,
+        epoch=epoch + 1,
+        azimuth_correction_arcmin=body.azimuth_correction_arcmin,
+        platforms_averaged=averaged,
+        note=body.note,
+        recorded_by=actor,
+    )
     return RealignmentPublic.model_validate(row)
 
 
@@ -255,24 +271,59 @@ def record_adjustment(
     NotFound
         No such bench.
     """
+    with writing(session):
+        if bench_store.lock_bench(session, bench_id) is None:
+            raise NotFound(f"no bench with id {bench_id}")
+        return _insert_adjustment(session, bench_id, body, actor=actor)
+
+
+def _insert_adjustment(
+    session: Session, bench_id: int, body: LevelingAdjustment | BarrelAdjustment, *, actor: str
+) -> AdjustmentPublic:
+    """The adjustment's row, inside the caller's write transaction with the bench locked."""
     if isinstance(body, LevelingAdjustment):
         kind, screw, amount, unit = "leveling", int(body.screw), body.turns, "turn"
     else:
         kind, screw, amount, unit = "barrel", None, body.degrees, "deg"
-    with writing(session):
-        if bench_store.lock_bench(session, bench_id) is None:
-            raise NotFound(f"no bench with id {bench_id}")
-        row = store.insert_adjustment(
-            session,
-            bench_id=bench_id,
-            kind=kind,
-            screw=screw,
-            amount=amount,
-            unit=unit,
-            note=body.note,
-            recorded_by=actor,
-        )
+    row = store.insert_adjustment(
+        session,
+        bench_id=bench_id,
+        kind=kind,
+        screw=screw,
+        amount=amount,
+        unit=unit,
+        note=body.note,
+        recorded_by=actor,
+    )
     return AdjustmentPublic.model_validate(row)
+
+
+LogbookBody = GyrocompassResultCreate | RealignmentCreate | LevelingAdjustment | BarrelAdjustment
+
+
+def insert_logbook_record(
+    session: Session, bench_id: int, body: LogbookBody, *, actor: str
+) -> tuple[str, int]:
+    """Write one logbook record inside the caller's write transaction (a procedure step's
+    decision writes its records with it): the bench locked, the same rows and checks as the
+    use cases above (a realignment's role is the caller's to check). Returns its kind
+    (``gyrocompass_result``, ``realignment``, ``adjustment``) and id.
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    Invalid
+        A realignment with nothing to average (as :func:`record_realignment`).
+    """
+    bench = bench_store.lock_bench(session, bench_id)
+    if bench is None:
+        raise NotFound(f"no bench with id {bench_id}")
+    if isinstance(body, GyrocompassResultCreate):
+        return "gyrocompass_result", _insert_result(session, bench, body, actor=actor).id
+    if isinstance(body, RealignmentCreate):
+        return "realignment", _insert_realignment(session, bench_id, body, actor=actor).id
+    return "adjustment", _insert_adjustment(session, bench_id, body, actor=actor).id
 
 
 # --- reads: records ---------------------------------------------------------------------------
