@@ -19,12 +19,16 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
+from app.procedures.catalog._azimuth import MULTI_PLATFORM_AVERAGING, TABLE_AZIMUTH_ALIGNMENT
 from app.procedures.catalog._installation import BIAS_NULLING, TABLE_LEVELING
 from app.procedures.spec import Procedure
 
 __all__ = ["PROCEDURES"]
 
 PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
-    {p.name: p for p in (BIAS_NULLING, TABLE_LEVELING)}
+    {
+        p.name: p
+        for p in (BIAS_NULLING, TABLE_LEVELING, TABLE_AZIMUTH_ALIGNMENT, MULTI_PLATFORM_AVERAGING)
+    }
 )
 """Every procedure by name, in the order a new site works through them."""

@@ -231,4 +231,5 @@ def analyse(name: str, values: Mapping[str, float], ctx: Context) -> StepAnalysi
         raise Invalid(str(exc)) from None
 
 
+from app.services.run_analyses import azimuth as _azimuth  # noqa: E402,F401
 from app.services.run_analyses import installation as _installation  # noqa: E402,F401
