@@ -301,7 +301,7 @@ def _context(session: Session, loaded: _Loaded, step: Step) -> Context:
     for p in loaded.state.steps:
         done = [a for a in p.attempts if a.decision is not None]
         if done and p.step.key != step.key:
-            earlier[p.step.key] = dict(done[-1].decision.results)  # type: ignore[union-attr]
+            earlier[p.step.key] = _results_of(done[-1].decision.results)  # type: ignore[union-attr]
     bench_id = loaded.run.bench_id
 
     def running() -> dict[str, Any]:
@@ -317,7 +317,7 @@ def _context(session: Session, loaded: _Loaded, step: Step) -> Context:
         latitude_deg=float(bench.latitude_deg),
         latitude_uncertainty_arcmin=float(site.latitude_uncertainty_arcmin) if site else 1.0,
         readout_device=str(bench.readout_device),
-        previous=[dict(a.decision.results) for a in decided],  # type: ignore[union-attr]
+        previous=[_results_of(a.decision.results) for a in decided],  # type: ignore[union-attr]
         previous_values=[{k: v.value for k, v in a.values.items()} for a in decided],
         earlier=earlier,
         data={k: v.data for k, v in (open_attempt.values.items() if open_attempt else ())},
@@ -325,9 +325,18 @@ def _context(session: Session, loaded: _Loaded, step: Step) -> Context:
             {
                 "running_average": running,
                 "validated_serials": lambda: validated_serials(session, bench_id),
+                "platform_model": lambda: (site.platform_model if site is not None else "")
+                or loaded.run.platform_model,
             }
         ),
     )
+
+
+def _results_of(stored: Mapping[str, Any]) -> dict[str, Any]:
+    """An analysis's own ``results`` from a stored decision (which keeps figures and advice
+    beside them)."""
+    inner = stored.get("results")
+    return dict(inner) if isinstance(inner, Mapping) else {}
 
 
 def _finite(value: Any) -> Any:

@@ -1,0 +1,414 @@
+"""The procedure pages (DESIGN §8): the list of procedures and runs, a run's step page, its
+printable report.
+
+One template serves every procedure: a run's page is drawn from the procedure's data and the
+run as ``GET /api/v1/runs/{id}`` returns it (:func:`app.services.runs.get_run`), so a page shows
+nothing the API cannot return. Forms post and redirect back (post/redirect/get: a reload never
+repeats a reading); a refusal re-renders the page with the service's message beside what it
+refuses (422, 409 for a run that moved on, 403).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Form, Query, Request
+from fastapi.responses import RedirectResponse, Response
+from starlette.datastructures import FormData
+
+from app.db.models import Role, User
+from app.db.users import Principal
+from app.deps import PageUser, SessionDep, csrf_guard
+from app.procedures.catalog import PROCEDURES
+from app.schemas.base import MAX_ID
+from app.schemas.runs import (
+    ActionCreate,
+    DecisionCreate,
+    MeasurementCreate,
+    RunAbort,
+    RunCorrectionCreate,
+    RunCreate,
+    RunPublic,
+    SignoffCreate,
+)
+from app.services import benches as bench_service
+from app.services import run_grading
+from app.services import runs as svc
+from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound
+from app.sim import ACTIONS
+from app.web.benches.controls import ActionFormError, controls_for, page_message, parse_action_form
+from app.web.templating import render
+
+router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
+
+RunIdPath = Annotated[int, Query(ge=1, le=MAX_ID)]
+
+
+def _principal(user: User) -> Principal:
+    return Principal.of(user)
+
+
+# --- the list -------------------------------------------------------------------------------
+
+
+def _procedures_page(
+    request: Request,
+    session: SessionDep,
+    user: User,
+    *,
+    error: str | None = None,
+    values: dict[str, str] | None = None,
+    status_code: int = 200,
+) -> Response:
+    benches = bench_service.list_summaries(session)
+    shelves: dict[int, list[dict[str, Any]]] = {}
+    for b in benches:
+        record = bench_service.get_bench(session, b.id)
+        shelves[b.id] = bench_service.bench_public(session, record).model_dump()["shelf"] or []
+    runs = svc.list_runs(session, limit=30)
+    return render(
+        request,
+        "procedures/index.html",
+        {
+            "title": "Procedures",
+            "procedures": list(PROCEDURES.values()),
+            "benches": benches,
+            "shelves": shelves,
+            "runs": runs.data,
+            "error": error,
+            "values": values or {},
+        },
+        status_code=status_code,
+    )
+
+
+@router.get("/procedures")
+def procedures_page(request: Request, user: PageUser, session: SessionDep) -> Response:
+    return _procedures_page(request, session, user)
+
+
+@router.post("/procedures/runs")
+def start_run(
+    request: Request,
+    user: PageUser,
+    session: SessionDep,
+    procedure: Annotated[str, Form(max_length=64)] = "",
+    bench_id: Annotated[str, Form(max_length=12)] = "",
+    platform_serial: Annotated[str, Form(max_length=64)] = "",
+) -> Response:
+    values = {"procedure": procedure, "bench_id": bench_id, "platform_serial": platform_serial}
+    proc = PROCEDURES.get(procedure)
+    try:
+        if not bench_id.strip().isdigit() or not 1 <= int(bench_id) <= MAX_ID:
+            raise Invalid("Choose the bench the run is on.", field="bench_id")
+        serial = platform_serial.strip() or None
+        if proc is not None and not proc.needs_platform:
+            serial = None
+        run = svc.start_run(
+            session,
+            RunCreate(procedure=procedure, bench_id=int(bench_id), platform_serial=serial),
+            actor=_principal(user),
+        )
+    except (Invalid, Conflict, NotFound) as exc:
+        return _procedures_page(
+            request, session, user, error=exc.message, values=values, status_code=422
+        )
+    except ValueError as exc:  # the request model's own checks (blank or control characters)
+        return _procedures_page(request, session, user, error=str(exc), values=values,
+                                status_code=422)
+    return RedirectResponse(f"/runs/{run.id}", status_code=303)
+
+
+# --- a run ----------------------------------------------------------------------------------
+
+
+def _plots(run: RunPublic) -> dict[str, dict[str, Any]]:
+    """The curves an analysis gave (``results["plots"]``, each a ready plot spec)."""
+    out: dict[str, dict[str, Any]] = {}
+    analyses = [run.live] if run.live is not None else []
+    for step in run.steps:
+        if step.key == run.current_step and step.attempts:
+            last = step.attempts[-1].analysis
+            if last is not None and run.live is None:
+                analyses.append(last)
+    for a in analyses:
+        for plot in a.results.get("plots", []) or []:
+            if isinstance(plot, dict) and "id" in plot:
+                out[str(plot["id"])] = plot
+    return out
+
+
+def _run_page(
+    request: Request,
+    session: SessionDep,
+    user: User,
+    run_id: int,
+    *,
+    error: str | None = None,
+    error_field: str | None = None,
+    values: dict[str, str] | None = None,
+    status_code: int = 200,
+    readings: dict[str, Any] | None = None,
+) -> Response:
+    run = svc.get_run(session, run_id)
+    proc = PROCEDURES[run.procedure]
+    record = bench_service.get_bench(session, run.bench_id)
+    bench = bench_service.bench_public(session, record)
+    public = bench.model_dump()
+    current = proc.step(run.current_step) if run.current_step else None
+    step_view = next((s for s in run.steps if s.key == run.current_step), None)
+    supervisor = user.role.at_least(Role.supervisor)
+    controls = []
+    suggestions = []
+    if current is not None:
+        controls = controls_for(
+            current.actions,
+            public.get("table") or {},
+            public.get("shelf") or [],
+            state=public,
+            supervisor=supervisor,
+        )
+        if step_view is not None and step_view.attempts:
+            last = step_view.attempts[-1]
+            if last.analysis is not None and last.outcome == "repeat":
+                suggestions = last.analysis.suggestions
+    grade = run_grading.grade_run(session, run_id) if supervisor else None
+    truth = bench_service.truth(session, record) if supervisor else None
+    return render(
+        request,
+        "procedures/run.html",
+        {
+            "title": f"{run.title} — run {run.id}",
+            "run": run,
+            "proc": proc,
+            "current": current,
+            "step_view": step_view,
+            "bench": bench,
+            "controls": controls,
+            "suggestions": suggestions,
+            "live_suggestions": run.live.suggestions if run.live is not None else [],
+            "supervisor": supervisor,
+            "grade": grade,
+            "truth": truth,
+            "error": page_message(error) if error else None,
+            "error_field": error_field,
+            "values": values or {},
+            "readings": readings,
+            "plots": _plots(run),
+            "actions": ACTIONS,
+        },
+        status_code=status_code,
+    )
+
+
+def _refused(
+    request: Request,
+    session: SessionDep,
+    user: User,
+    run_id: int,
+    exc: DomainError,
+    values: dict[str, str] | None = None,
+) -> Response:
+    code = 403 if isinstance(exc, Forbidden) else 409 if isinstance(exc, Conflict) else 422
+    if isinstance(exc, NotFound):
+        raise exc
+    field = getattr(exc, "field", None)
+    message = exc.message
+    if code == 409 and "moved on" in message or "stale" in message:
+        message = (
+            "Someone else recorded on this run meanwhile: nothing of yours was stored. The "
+            "page now shows the run as it is; go on from there."
+        )
+    return _run_page(
+        request, session, user, run_id, error=message, error_field=field, values=values,
+        status_code=code,
+    )
+
+
+def _back(run_id: int, anchor: str = "step") -> Response:
+    return RedirectResponse(f"/runs/{run_id}#{anchor}", status_code=303)
+
+
+def _expected(raw: str) -> int | None:
+    raw = raw.strip()
+    return int(raw) if raw.isdigit() and len(raw) <= 10 else None
+
+
+@router.get("/runs/{run_id}")
+def run_page(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+    if not 1 <= run_id <= MAX_ID:
+        raise NotFound(f"no run with id {run_id}")
+    return _run_page(request, session, user, run_id)
+
+
+@router.post("/runs/{run_id}/measure")
+def measure(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    step: Annotated[str, Form(max_length=64)] = "",
+    name: Annotated[str, Form(max_length=64)] = "",
+    source: Annotated[str, Form(max_length=16)] = "",
+    value: Annotated[str, Form(max_length=60)] = "",
+    series: Annotated[str, Form(max_length=200_000)] = "",
+    platform_serial: Annotated[str, Form(max_length=64)] = "",
+    expected_sequence: Annotated[str, Form(max_length=12)] = "",
+) -> Response:
+    values = {"name": name, "value": value, "series": series, "platform_serial": platform_serial}
+    try:
+        number: float | None = None
+        if source == "entered" and value.strip():
+            try:
+                number = float(value.replace("−", "-").replace(",", "."))
+            except ValueError:
+                raise Invalid(f"value: {value!r} is not a number", field="value") from None
+            if not math.isfinite(number):
+                raise Invalid("value: must be a finite number", field="value")
+        body = MeasurementCreate(
+            step=step or "-",
+            name=name or "-",
+            source="entered" if source == "entered" else "simulated",
+            value=number if number is None or abs(number) <= 1e9 else None,
+            series=series if series.strip() else None,
+            platform_serial=platform_serial.strip() or None,
+            expected_sequence=_expected(expected_sequence),
+        )
+        svc.take_measurement(session, run_id, body, actor=_principal(user))
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc, values)
+    except ValueError as exc:
+        return _refused(request, session, user, run_id, Invalid(str(exc).splitlines()[0]), values)
+    return _back(run_id)
+
+
+@router.post("/runs/{run_id}/decide")
+def decide(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    step: Annotated[str, Form(max_length=64)] = "",
+    expected_sequence: Annotated[str, Form(max_length=12)] = "",
+) -> Response:
+    try:
+        svc.decide_step(
+            session,
+            run_id,
+            DecisionCreate(step=step or "-", expected_sequence=_expected(expected_sequence)),
+            actor=_principal(user),
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc)
+    return _back(run_id)
+
+
+@router.post("/runs/{run_id}/act")
+async def act(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+    form: FormData = await request.form()
+    fields = {k: str(v) for k, v in form.items() if isinstance(v, str)}
+    try:
+        action, params, expected = parse_action_form(fields)
+    except ActionFormError as exc:
+        return _refused(request, session, user, run_id, Invalid(exc.message))
+    try:
+        readings, _run = svc.bench_action(
+            session,
+            run_id,
+            ActionCreate(action=action, params=params, expected_sequence=expected),
+            actor=_principal(user),
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc)
+    shown = {k: v for k, v in readings.items() if not isinstance(v, dict | list)}
+    return _run_page(request, session, user, run_id, readings={"action": action, **shown})
+
+
+@router.post("/runs/{run_id}/abort")
+def abort(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    reason: Annotated[str, Form(max_length=2000)] = "",
+    expected_sequence: Annotated[str, Form(max_length=12)] = "",
+) -> Response:
+    try:
+        if not reason.strip():
+            raise Invalid("reason: say why the run is abandoned", field="reason")
+        svc.abort_run(
+            session,
+            run_id,
+            RunAbort(reason=reason.strip(), expected_sequence=_expected(expected_sequence)),
+            actor=_principal(user),
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc, {"reason": reason})
+    except ValueError as exc:
+        return _refused(request, session, user, run_id, Invalid(str(exc).splitlines()[0]))
+    return _back(run_id, "top")
+
+
+@router.post("/runs/{run_id}/sign")
+def sign(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    meaning: Annotated[str, Form(max_length=16)] = "",
+    password: Annotated[str, Form(max_length=1024)] = "",
+) -> Response:
+    try:
+        if meaning not in ("performed", "reviewed"):
+            raise Invalid("meaning: performed or reviewed", field="meaning")
+        if not password:
+            raise Invalid("password: enter your password to sign", field="password")
+        svc.sign_run(
+            session,
+            run_id,
+            SignoffCreate(meaning=meaning, password=password),  # type: ignore[arg-type]
+            actor=_principal(user),
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc)
+    return _back(run_id, "signoffs")
+
+
+@router.post("/runs/{run_id}/correct")
+def correct(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    reason: Annotated[str, Form(max_length=2000)] = "",
+) -> Response:
+    try:
+        if not reason.strip():
+            raise Invalid("reason: say what the correction corrects", field="reason")
+        new = svc.correct_run(
+            session, run_id, RunCorrectionCreate(reason=reason.strip()), actor=_principal(user)
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc)
+    except ValueError as exc:
+        return _refused(request, session, user, run_id, Invalid(str(exc).splitlines()[0]))
+    return RedirectResponse(f"/runs/{new.id}", status_code=303)
+
+
+@router.get("/runs/{run_id}/report")
+def report(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+    if not 1 <= run_id <= MAX_ID:
+        raise NotFound(f"no run with id {run_id}")
+    run = svc.get_run(session, run_id)
+    proc = PROCEDURES[run.procedure]
+    return render(
+        request,
+        "procedures/report.html",
+        {
+            "title": f"Run report {run.id} — {run.title}",
+            "run": run,
+            "proc": proc,
+            "specs": {s.key: svc.step_spec(s) for s in proc.steps},
+        },
+    )
