@@ -20,11 +20,22 @@ from collections.abc import Mapping
 from types import MappingProxyType
 
 from app.procedures.catalog._installation import BIAS_NULLING, TABLE_LEVELING
+from app.procedures.catalog._platform import GYRO_DRIFT_TRIMMING, PLATFORM_VALIDATION
+from app.procedures.catalog._site import SITE_SETUP
 from app.procedures.spec import Procedure
 
 __all__ = ["PROCEDURES"]
 
 PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
-    {p.name: p for p in (BIAS_NULLING, TABLE_LEVELING)}
+    {
+        p.name: p
+        for p in (
+            SITE_SETUP,
+            BIAS_NULLING,
+            GYRO_DRIFT_TRIMMING,
+            PLATFORM_VALIDATION,
+            TABLE_LEVELING,
+        )
+    }
 )
 """Every procedure by name, in the order a new site works through them."""

@@ -232,3 +232,5 @@ def analyse(name: str, values: Mapping[str, float], ctx: Context) -> StepAnalysi
 
 
 from app.services.run_analyses import installation as _installation  # noqa: E402,F401
+from app.services.run_analyses import platform as _platform  # noqa: E402,F401
+from app.services.run_analyses import site as _site  # noqa: E402,F401
