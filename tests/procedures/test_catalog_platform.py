@@ -221,9 +221,17 @@ def test_entered_values_run_of_validation() -> None:
                 value = typed[m.name]
             if m.kind == "value":
                 m.check_entry(value)
-            state.apply(MeasurementTaken(step.key, n, m.name, value, "entered", None, data.get(m.name)))
+            state.apply(
+                MeasurementTaken(step.key, n, m.name, value, "entered", None, data.get(m.name))
+            )
             values[m.name] = value
-        a = analyse(step.analysis, values, Context(step=step.key, platform_model="LN-12", data=data)) if step.analysis else None
+        a = (
+            analyse(
+                step.analysis, values, Context(step=step.key, platform_model="LN-12", data=data)
+            )
+            if step.analysis
+            else None
+        )
         v = state.attempt_verdict(a.verdict if a else None)
         state.apply(StepDecided(step.key, n, v, step.outcome(v, n), a.results if a else {}))
     assert state.status == "completed" and state.verdict == "pass"

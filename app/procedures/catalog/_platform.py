@@ -156,8 +156,7 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
                 -DVM.range_v,
                 DVM.range_v,
                 reading=BenchReading("read_control_transformer", "volts"),
-                help="The DVM across the control transformer's output before S1 goes to "
-                "gyro bias.",
+                help="The DVM across the control transformer's output before S1 goes to gyro bias.",
             ),
             *measurements,
         )
@@ -188,7 +187,8 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
                 else ""
             )
         ),
-        thesis="VI.A.2" + {"north": ".a, Figs 16–17", "east": ".b", "azimuth": ".c, Fig 18"}[gyro]
+        thesis="VI.A.2"
+        + {"north": ".a, Figs 16–17", "east": ".b", "azimuth": ".c, Fig 18"}[gyro]
         + ", Table II",
         actions=actions,
         measurements=measurements,

@@ -26,8 +26,8 @@ and register it with ``@register("name")``; import the module below.
 
 Examples
 --------
->>> sorted(ANALYSES)[:2]
-['bias_reversal', 'table_leveling']
+>>> {'bias_reversal', 'table_leveling'} <= set(ANALYSES)
+True
 >>> a = analyse("bias_reversal", {"north_up_g": 1.00004, "north_down_g": -0.99996},
 ...             Context(step="null_north", platform_model="LN-12"))
 >>> a.verdict, a.figures[0].label

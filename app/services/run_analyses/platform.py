@@ -16,11 +16,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal
 
 from app.physics.defaults import PLATFORM_SIGMA_ARCMIN
 from app.physics.earth import earth_model
 from app.physics.units import ARCMIN_RAD, DEG_PER_H_RAD_S, DEG_RAD
+from app.procedures.spec import Verdict
 from app.schemas.installation import BiasReversalIn, DriftTrimIn, TurnSign
 from app.services.installation import compute_bias_reversal, compute_drift_trim
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
@@ -124,9 +125,7 @@ def chart_samples(data: Any, name: str) -> tuple[list[float], list[float]]:
     return t, v
 
 
-def fit_chart(
-    gyro: str, data: Any, ctx: Context, name: str
-) -> tuple[DriftFit, float, float]:
+def fit_chart(gyro: str, data: Any, ctx: Context, name: str) -> tuple[DriftFit, float, float]:
     """Fit one drift run's chart: (the fit, the wander's standard error °/h, the run length s).
 
     Parameters
@@ -175,7 +174,7 @@ def _last_sign(ctx: Context) -> TurnSign:
     return 1 if float(turns) > 0 else -1
 
 
-def _slewed(ctx: Context, gyro: str) -> int:
+def _slewed(ctx: Context, gyro: str) -> Literal[0, 90]:
     if gyro != "east":
         return 0
     earlier = ctx.earlier.get("slew_east") or {}
@@ -200,7 +199,7 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             last_turn_sign=_last_sign(ctx),
         )
     )
-    verdict = "fail" if out.verdict == "inconclusive" else out.verdict
+    verdict: Verdict = "fail" if out.verdict == "inconclusive" else out.verdict
     if not trim and verdict == "fail" and out.verdict != "inconclusive":
         # Validation turns nothing: one run's slope carries the short-term wander (about the
         # level limit itself for 30 min), so a drift is failed only when it is beyond the limit
@@ -490,8 +489,10 @@ def bias_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         )
         verdicts.append(out.verdict)
         axes[axis] = out.model_dump()
-    failed = [a for a, v in zip(("north", "east", "vertical"), verdicts, strict=True) if v != "pass"]
-    verdict = "fail" if failed else "pass"
+    failed = [
+        a for a, v in zip(("north", "east", "vertical"), verdicts, strict=True) if v != "pass"
+    ]
+    verdict: Verdict = "fail" if failed else "pass"
     advice = (
         "Every bias within the limit: go on to the drift runs."
         if not failed

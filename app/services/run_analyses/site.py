@@ -14,9 +14,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
+from typing import Literal, cast
 
 from app.physics.readout import READOUT_DEVICE_ERROR_ARCMIN
 from app.procedures.catalog._site import ROUGH_PLACEMENT_DEG
+from app.procedures.spec import Verdict
 from app.schemas.analysis import ReadoutCombinationIn
 from app.schemas.installation import BarrelCorrectionIn
 from app.services.analysis import compute_readout_combination
@@ -163,7 +165,9 @@ def site_budget(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     if lat_ok and unc <= 600.0:
         out = compute_readout_combination(
             ReadoutCombinationIn(
-                latitude_deg=lat, latitude_error_arcmin=unc, readout_devices=[device]
+                latitude_deg=lat,
+                latitude_error_arcmin=unc,
+                readout_devices=[cast(Literal["synchro_bridge", "angle_indicator"], device)],
             )
         )
         d = out.devices[0]
@@ -228,7 +232,9 @@ def site_budget(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         )
     )
     verdicts.append("pass" if table_ok and platform_ok else "fail")
-    verdict = "fail" if "fail" in verdicts else "marginal" if "marginal" in verdicts else "pass"
+    verdict: Verdict = (
+        "fail" if "fail" in verdicts else "marginal" if "marginal" in verdicts else "pass"
+    )
     if not lat_ok:
         advice = "A latitude beyond ±85° cannot be gyrocompassed: check the value."
     elif not agrees:
@@ -250,7 +256,10 @@ def site_budget(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         advice = "The site is set up: go on to the rough placement by compass."
     results["verdict"] = verdict
     return StepAnalysis(
-        verdict=verdict, figures=tuple(figures), advice=advice, results=results  # type: ignore[arg-type]
+        verdict=verdict,
+        figures=tuple(figures),
+        advice=advice,
+        results=results,
     )
 
 
@@ -272,7 +281,7 @@ def rough_placement(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         )
     )
     ok = abs(heading) <= ROUGH_PLACEMENT_DEG
-    verdict = "pass" if ok else "fail"
+    verdict: Verdict = "pass" if ok else "fail"
     sense = "east" if heading >= 0 else "west"
     turn = -heading
     figures = (
