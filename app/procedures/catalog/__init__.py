@@ -21,6 +21,8 @@ from types import MappingProxyType
 
 from app.procedures.catalog._azimuth import MULTI_PLATFORM_AVERAGING, TABLE_AZIMUTH_ALIGNMENT
 from app.procedures.catalog._installation import BIAS_NULLING, TABLE_LEVELING
+from app.procedures.catalog._platform import GYRO_DRIFT_TRIMMING, PLATFORM_VALIDATION
+from app.procedures.catalog._site import SITE_SETUP
 from app.procedures.spec import Procedure
 
 __all__ = ["PROCEDURES"]
@@ -28,7 +30,15 @@ __all__ = ["PROCEDURES"]
 PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
     {
         p.name: p
-        for p in (BIAS_NULLING, TABLE_LEVELING, TABLE_AZIMUTH_ALIGNMENT, MULTI_PLATFORM_AVERAGING)
+        for p in (
+            SITE_SETUP,
+            BIAS_NULLING,
+            GYRO_DRIFT_TRIMMING,
+            PLATFORM_VALIDATION,
+            TABLE_LEVELING,
+            TABLE_AZIMUTH_ALIGNMENT,
+            MULTI_PLATFORM_AVERAGING,
+        )
     }
 )
 """Every procedure by name, in the order a new site works through them."""
