@@ -134,37 +134,6 @@ def sites_create(
     return _sites_page(request, session, errors=errors, values=values, status_code=422)
 
 
-AREAS = {
-    "procedures": {
-        "title": "Procedures",
-        "lead": "Step-by-step procedures of the thesis, one page per step, resumable at any time.",
-        "will_hold": [
-            "accelerometer bias nulling by ±1 g reversal (thesis VI.A.1)",
-            "gyro drift trimming from strip-chart drift runs (VI.A.2)",
-            "tilt table level alignment with the TB-19 spirit level by reversal (VII.A)",
-            "tilt table azimuth alignment with a validated platform (VI.B)",
-            "multi-platform averaging of difference angles (VI.D)",
-            "acceptance tests in normal maintenance (III.B, VII.A)",
-        ],
-        "first": "Not built yet: until the procedures are, work a bench's actions directly from "
-        "its page (Benches), with the thesis references beside each control. The analyses the "
-        "steps will show are served already by the API (API docs): the bias from a ±1 g "
-        "reversal and its pot turn (/api/v1/analysis/bias-reversal), a drift run judged for "
-        "trimming (…/drift-trim), the table's tilt by spirit-level reversal and the screw turns "
-        "(…/table-leveling), and the barrel turn onto north (…/barrel-correction).",
-    },
-}
-
-
-def _area(request: Request, key: str) -> Response:
-    return render(request, "area.html", {"area": AREAS[key], "title": AREAS[key]["title"]})
-
-
-@router.get("/procedures")
-def procedures_page(request: Request, user: PageUser) -> Response:
-    return _area(request, "procedures")
-
-
 def _account_page(
     request: Request,
     user: User,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import analysis, audit, auth, logbook, pages
+from app.web import analysis, audit, auth, logbook, pages, procedures
 from app.web.benches.routes import router as benches_router
 
 __all__ = ["router"]
@@ -16,3 +16,4 @@ router.include_router(analysis.router)
 router.include_router(audit.router)
 router.include_router(logbook.router)
 router.include_router(benches_router)
+router.include_router(procedures.router)

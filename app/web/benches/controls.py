@@ -19,6 +19,7 @@ __all__ = [
     "ActionFormError",
     "ParamControl",
     "action_groups",
+    "controls_for",
     "action_title",
     "page_message",
     "parse_action_form",
@@ -255,6 +256,26 @@ def action_groups(
     if rest:
         groups.append(("Other", rest))
     return groups
+
+
+def controls_for(
+    names: Sequence[str],
+    table: Mapping[str, Any],
+    shelf: Sequence[Mapping[str, Any]] = (),
+    *,
+    state: Mapping[str, Any] | None = None,
+    supervisor: bool = False,
+) -> list[ActionControl]:
+    """The controls of the actions ``names`` (a procedure step's), in that order, prefilled
+    as :func:`action_groups` prefills them."""
+    return [
+        ActionControl(
+            ACTIONS[n],
+            tuple(_param_control(n, p, table, shelf, state or {}) for p in ACTIONS[n].params),
+        )
+        for n in names
+        if n in ACTIONS and (supervisor or ACTIONS[n].role != "supervisor")
+    ]
 
 
 class ActionFormError(Exception):
