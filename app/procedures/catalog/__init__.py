@@ -20,11 +20,12 @@ from collections.abc import Mapping
 from types import MappingProxyType
 
 from app.procedures.catalog._installation import BIAS_NULLING, TABLE_LEVELING
+from app.procedures.catalog._maintenance import ACCEPTANCE_TESTS, REALIGNMENT
 from app.procedures.spec import Procedure
 
 __all__ = ["PROCEDURES"]
 
 PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
-    {p.name: p for p in (BIAS_NULLING, TABLE_LEVELING)}
+    {p.name: p for p in (BIAS_NULLING, TABLE_LEVELING, ACCEPTANCE_TESTS, REALIGNMENT)}
 )
 """Every procedure by name, in the order a new site works through them."""

@@ -232,3 +232,4 @@ def analyse(name: str, values: Mapping[str, float], ctx: Context) -> StepAnalysi
 
 
 from app.services.run_analyses import installation as _installation  # noqa: E402,F401
+from app.services.run_analyses import maintenance as _maintenance  # noqa: E402,F401
