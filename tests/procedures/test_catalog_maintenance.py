@@ -12,6 +12,7 @@ drifts trimmed at repair: the validation of VI.A, without moving the table).
 
 from __future__ import annotations
 
+import doctest
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -27,6 +28,7 @@ from app.procedures.catalog._maintenance import ALIGN_S, LINEARITY_POINTS, SCALE
 from app.procedures.run import MeasurementTaken, RunState, StepDecided, replay
 from app.procedures.spec import Step
 from app.services import logbook as svc
+from app.services.errors import Invalid
 from app.services.run_analyses import Context, StepAnalysis, analyse
 from app.services.run_analyses.maintenance import drift_wander_std_error_deg_per_h
 from app.sim import BenchConfig
@@ -717,3 +719,33 @@ def test_a_large_mean_is_turned_by_hand_against_its_sign() -> None:
         -12.6 / 60.0, abs=1e-4
     )
     assert "counter-clockwise" in s.label
+
+
+def test_a_shift_corrects_by_the_mean_since_the_shift() -> None:
+    """After a shift alarm the correction is the mean since the change, and it averages only
+    those results (``shift_detector.change_index`` on)."""
+    record = {
+        **RECORD,
+        "trigger": "shift",
+        "readjust_by_arcmin": 9.5,
+        "shift_detector": {"change_index": 10},
+    }
+    a = analyse("realignment_review", {}, Context(step="review", extra={"running_average": record}))
+    assert a.verdict == "pass"
+    assert a.results["correction_arcmin"] == 9.5 and a.results["platforms_averaged"] == 6
+
+
+def test_the_gyrocompass_test_refuses_another_platforms_readings() -> None:
+    values = {"azimuth_arcmin": 1.0, "level_north_south_arcmin": 0.0, "level_east_west_arcmin": 0.0}
+    data = {name: {"platform_serial": "12-9999"} for name in values}
+    ctx = Context(step="gyrocompass_test", platform_serial="12-0042", data=data)
+    with pytest.raises(Invalid, match="mount the run's platform"):
+        analyse("gyrocompass_test", values, ctx)
+
+
+def test_the_analyses_module_is_documented_and_its_examples_run() -> None:
+    import app.services.run_analyses.maintenance as module
+
+    assert module.__doc__ and "running_average" in module.__doc__
+    result = doctest.testmod(module)
+    assert result.failed == 0 and result.attempted > 0
