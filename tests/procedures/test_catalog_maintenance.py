@@ -279,9 +279,8 @@ def test_declared_in_installation_order_with_logbook_records() -> None:
 
 
 def test_the_drift_wander_is_the_data_sheets_process() -> None:
-    """sqrt of the slope average's variance (gauss_markov) in °/h, against the closed form of
-    a Gauss–Markov process averaged with the parabolic weight for a long run, σ√(2.4T/L)…
-    and the bench's own figure for the same run length."""
+    """√(slope-average variance) of Table II's process for the run length, in °/h (1 °/h =
+    π/180/3600 rad/s), and the bench's own figure for the same run."""
     spec = PLATFORM_MODELS["LN-12"]
     sigma, tau = spec.gyro_short_term_sigma_rad_s[0], spec.short_term_drift_correlation_time_s
     got = drift_wander_std_error_deg_per_h("LN-12", "north", 3600.0)
