@@ -103,6 +103,7 @@ __all__ = [
     "run_content_sha256",
     "sign_run",
     "start_run",
+    "take_bench_readings",
     "take_measurement",
 ]
 
@@ -325,8 +326,9 @@ def _context(session: Session, loaded: _Loaded, step: Step) -> Context:
             {
                 "running_average": running,
                 "validated_serials": lambda: validated_serials(session, bench_id),
-                "platform_model": lambda: (site.platform_model if site is not None else "")
-                or loaded.run.platform_model,
+                "platform_model": lambda: (
+                    (site.platform_model if site is not None else "") or loaded.run.platform_model
+                ),
             }
         ),
     )
@@ -920,18 +922,7 @@ def take_measurement(
         )
         end_read(session)
         bench_sequence = applied.event.sequence
-        reading = applied.readings.get(m.reading.key)
-        if m.kind == "series":
-            data["series"] = _series_from_reading(reading)
-            samples = data["series"].get("values") or []
-            value = float(len(samples))
-        else:
-            if not isinstance(reading, int | float) or isinstance(reading, bool):
-                raise Invalid(f"the bench gave no number for {m.label}")
-            value = float(reading)
-        serial = _mounted_serial(applied.bench)
-        if serial is not None:
-            data["platform_serial"] = serial
+        value, data = _bench_value(m, applied)
     else:
         if m.kind == "series":
             if body.series is None:
@@ -977,6 +968,108 @@ def take_measurement(
         payload={"data": payload_data} if payload_data else {},
     )
     return get_run(session, run_id)
+
+
+def take_bench_readings(
+    session: Session, run_id: int, step_key: str, *, expected_sequence: int | None, actor: Principal
+) -> RunPublic:
+    """Take every bench measurement of the current step still missing in its attempt, each
+    distinct bench action done once (a scale factor position gives all its accelerometers from
+    one performance), in the declared order (a table setting before the readings it affects).
+
+    Raises
+    ------
+    As :func:`take_measurement`; ``Invalid`` when the step has nothing left to read on the
+    bench.
+    """
+    loaded = _load(session, run_id)
+    end_read(session)
+    _check_fresh(loaded, expected_sequence)
+    progress = loaded.state.current
+    if progress is None:
+        raise NotAllowedNow(f"run {run_id} is {loaded.state.status.replace('_', ' ')}")
+    step = progress.step
+    if step_key != step.key:
+        raise Invalid(f"step: the run is on step {step.key!r}, not {step_key!r}", field="step")
+    have = _values(loaded)
+    todo = [m for m in step.measurements if m.reading is not None and m.name not in have]
+    if not todo:
+        raise Invalid(
+            "step: every bench reading of this step is in; read one again with its own button",
+            field="step",
+        )
+    attempt = loaded.state.current_attempt or 1
+    taken: list[tuple[MeasurementTaken, dict[str, Any]]] = []
+    done: dict[tuple[str, str], Any] = {}
+    for m in todo:
+        assert m.reading is not None
+        key = (m.reading.action, store.dumps(dict(m.reading.params)))
+        applied = done.get(key)
+        if applied is None:
+            applied = done[key] = bench_svc.act(
+                session,
+                loaded.run.bench_id,
+                action=m.reading.action,
+                params=dict(m.reading.params),
+                actor=actor.username,
+                role=actor.role,
+            )
+            end_read(session)
+            # a later action may change what an earlier one read: read it again after it
+            done = {k: v for k, v in done.items() if k == key}
+        value, data = _bench_value(m, applied)
+        record = MeasurementTaken(
+            step.key, attempt, m.name, value, "simulated", applied.event.sequence, data or None
+        )
+        loaded.state.check(record)
+        taken.append((record, data))
+    sequence = loaded.sequence
+    try:
+        with writing(session):
+            for record, data in taken:
+                sequence += 1
+                loaded.state.apply(record)
+                store.insert_record(
+                    session,
+                    run_id=loaded.run.id,
+                    sequence=sequence,
+                    status_after=loaded.state.status,
+                    verdict_after=loaded.state.verdict,
+                    recorded_by=actor.username,
+                    kind="measurement",
+                    step=step.key,
+                    attempt=attempt,
+                    name=record.name,
+                    value=record.value,
+                    source="simulated",
+                    bench_sequence=record.bench_sequence,
+                    payload={"data": data} if data else {},
+                )
+    except IntegrityError:
+        raise Stale(
+            f"run {run_id} moved on while this was being recorded (another technician on the "
+            "same run): nothing of yours was stored; reload the run and go on from where it is",
+            current=sequence,
+        ) from None
+    return get_run(session, run_id)
+
+
+def _bench_value(m: Measurement, applied: Any) -> tuple[float, dict[str, Any]]:
+    """A measurement's value (and data) from a bench action's readings."""
+    assert m.reading is not None
+    data: dict[str, Any] = {}
+    reading = applied.readings.get(m.reading.key)
+    if m.kind == "series":
+        data["series"] = _series_from_reading(reading)
+        value = float(len(data["series"].get("values") or []))
+    else:
+        if not isinstance(reading, int | float) or isinstance(reading, bool):
+            raise Invalid(f"the bench gave no number for {m.label}")
+        value = float(reading)
+    serial = _mounted_serial(applied.bench)
+    if serial is not None:
+        data["platform_serial"] = serial
+    return value, cast(dict[str, Any], _finite(data))
 
 
 def _logbook_writes(

@@ -35,7 +35,7 @@ from app.schemas.runs import (
 from app.services import benches as bench_service
 from app.services import run_grading
 from app.services import runs as svc
-from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound
+from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS
 from app.web.benches.controls import ActionFormError, controls_for, page_message, parse_action_form
 from app.web.templating import render
@@ -115,8 +115,9 @@ def start_run(
             request, session, user, error=exc.message, values=values, status_code=422
         )
     except ValueError as exc:  # the request model's own checks (blank or control characters)
-        return _procedures_page(request, session, user, error=str(exc), values=values,
-                                status_code=422)
+        return _procedures_page(
+            request, session, user, error=str(exc), values=values, status_code=422
+        )
     return RedirectResponse(f"/runs/{run.id}", status_code=303)
 
 
@@ -215,13 +216,19 @@ def _refused(
         raise exc
     field = getattr(exc, "field", None)
     message = exc.message
-    if code == 409 and "moved on" in message or "stale" in message:
+    if isinstance(exc, Stale):
         message = (
             "Someone else recorded on this run meanwhile: nothing of yours was stored. The "
             "page now shows the run as it is; go on from there."
         )
     return _run_page(
-        request, session, user, run_id, error=message, error_field=field, values=values,
+        request,
+        session,
+        user,
+        run_id,
+        error=message,
+        error_field=field,
+        values=values,
         status_code=code,
     )
 
@@ -280,6 +287,28 @@ def measure(
         return _refused(request, session, user, run_id, exc, values)
     except ValueError as exc:
         return _refused(request, session, user, run_id, Invalid(str(exc).splitlines()[0]), values)
+    return _back(run_id)
+
+
+@router.post("/runs/{run_id}/read-all")
+def read_all(
+    request: Request,
+    run_id: int,
+    user: PageUser,
+    session: SessionDep,
+    step: Annotated[str, Form(max_length=64)] = "",
+    expected_sequence: Annotated[str, Form(max_length=12)] = "",
+) -> Response:
+    try:
+        svc.take_bench_readings(
+            session,
+            run_id,
+            step,
+            expected_sequence=_expected(expected_sequence),
+            actor=_principal(user),
+        )
+    except DomainError as exc:
+        return _refused(request, session, user, run_id, exc)
     return _back(run_id)
 
 

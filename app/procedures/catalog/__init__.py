@@ -21,6 +21,7 @@ from types import MappingProxyType
 
 from app.procedures.catalog._azimuth import MULTI_PLATFORM_AVERAGING, TABLE_AZIMUTH_ALIGNMENT
 from app.procedures.catalog._installation import BIAS_NULLING, TABLE_LEVELING
+from app.procedures.catalog._maintenance import ACCEPTANCE_TESTS, REALIGNMENT
 from app.procedures.catalog._platform import GYRO_DRIFT_TRIMMING, PLATFORM_VALIDATION
 from app.procedures.catalog._site import SITE_SETUP
 from app.procedures.spec import Procedure
@@ -38,6 +39,8 @@ PROCEDURES: Mapping[str, Procedure] = MappingProxyType(
             TABLE_LEVELING,
             TABLE_AZIMUTH_ALIGNMENT,
             MULTI_PLATFORM_AVERAGING,
+            ACCEPTANCE_TESTS,
+            REALIGNMENT,
         )
     }
 )

@@ -19,8 +19,8 @@ __all__ = [
     "ActionFormError",
     "ParamControl",
     "action_groups",
-    "controls_for",
     "action_title",
+    "controls_for",
     "page_message",
     "parse_action_form",
 ]
