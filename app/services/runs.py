@@ -101,6 +101,7 @@ __all__ = [
     "list_runs",
     "procedure_detail",
     "run_content_sha256",
+    "runs_writing",
     "sign_run",
     "start_run",
     "take_bench_readings",
@@ -580,6 +581,13 @@ def get_run(session: Session, run_id: int) -> RunPublic:
     view = _view(session, _load(session, run_id))
     end_read(session)
     return view
+
+
+def runs_writing(session: Session, kind: str, record_id: int) -> list[int]:
+    """The runs whose decisions wrote logbook record ``(kind, record_id)`` (its report's link)."""
+    ids = store.runs_linking(session, kind, record_id)
+    end_read(session)
+    return ids
 
 
 def list_runs(

@@ -31,6 +31,7 @@ from app.schemas.logbook import (
 )
 from app.services import benches as bench_service
 from app.services import logbook as svc
+from app.services import runs as runs_service
 from app.services.errors import Conflict, DomainError, Invalid
 from app.web.templating import render, templates
 
@@ -434,6 +435,7 @@ def _result_page(
         {
             "title": f"Gyrocompass result {result_id}",
             "shown": shown,
+            "runs": runs_service.runs_writing(session, "gyrocompass_result", shown.id),
             "history": history,
             "can_exclude": is_supervisor and not current.excluded,
             "can_correct": (is_supervisor or current.recorded_by == user.username)

@@ -84,8 +84,13 @@ def _procedures_page(
 
 
 @router.get("/procedures")
-def procedures_page(request: Request, user: PageUser, session: SessionDep) -> Response:
-    return _procedures_page(request, session, user)
+def procedures_page(
+    request: Request,
+    user: PageUser,
+    session: SessionDep,
+    bench_id: Annotated[str, Query(max_length=12)] = "",
+) -> Response:
+    return _procedures_page(request, session, user, values={"bench_id": bench_id})
 
 
 @router.post("/procedures/runs")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import analysis, audit, auth, logbook, pages, procedures
+from app.web import analysis, audit, auth, logbook, pages, procedures, run_links
 from app.web.benches.routes import router as benches_router
 
 __all__ = ["router"]
@@ -17,3 +17,4 @@ router.include_router(audit.router)
 router.include_router(logbook.router)
 router.include_router(benches_router)
 router.include_router(procedures.router)
+router.include_router(run_links.router)
