@@ -67,6 +67,9 @@
     box.textContent = "The server cannot be reached. The result shown may be out of date.";
     target.prepend(box);
   });
+  document.addEventListener("click", function (ev) {  // the report's Print button (no inline handler: CSP)
+    if (ev.target.closest && ev.target.closest("[data-print]")) { window.print(); }
+  });
   document.addEventListener("DOMContentLoaded", function () { drawPlots(document); });
   document.addEventListener("htmx:afterSettle", function (ev) { drawPlots(ev.detail.target); });
   var resizeTimer = null;

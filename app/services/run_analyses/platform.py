@@ -109,6 +109,8 @@ def chart_samples(data: Any, name: str) -> tuple[list[float], list[float]]:
     ValueError
         No samples, or times and values of different lengths.
     """
+    if isinstance(data, Mapping) and isinstance(data.get("series"), Mapping):
+        data = data["series"]  # as the run service stores it: {"series": {...}, "platform_serial"}
     if not isinstance(data, Mapping) or "time_s" not in data:
         raise ValueError(f"{name}: the drift run's chart samples are missing (time_s, volts)")
     values = data.get("volts")
