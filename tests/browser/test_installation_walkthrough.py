@@ -42,15 +42,13 @@ def _num(text: str) -> float:
     return float(text.replace("−", "-").replace("′", "").replace("+", ""))
 
 
-def test_installation_walkthrough(browser, tmp_path: Path, artifacts: Path) -> None:  # type: ignore[no-untyped-def]
+def test_installation_walkthrough(page, tmp_path: Path, artifacts: Path) -> None:  # type: ignore[no-untyped-def]
     t0 = time.monotonic()
     folder = artifacts / "walkthrough"
     folder.mkdir(exist_ok=True)
     server = LiveServer(tmp_path / "walk.db", tmp_path / "var")
     url = server.start()
     server.add_users("tech", "super")
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    page = context.new_page()
     shots = {"n": 0, "on": True, "prefix": ""}
 
     def shot(name: str) -> None:
@@ -190,5 +188,4 @@ def test_installation_walkthrough(browser, tmp_path: Path, artifacts: Path) -> N
             f"grade {grade.group(1)}"
         )
     finally:
-        context.close()
         server.stop()
