@@ -207,6 +207,9 @@ class AnalysisPublic(ApiModel):
 class MeasurementPublic(ApiModel):
     name: str
     label: str
+    kind: Literal["value", "series"] = Field(
+        description='"series": a strip chart, whose value is its number of samples'
+    )
     value: float
     unit: str
     low: float | None

@@ -469,6 +469,7 @@ def _measurement_public(
     return MeasurementPublic(
         name=m.name,
         label=m.label,
+        kind=m.kind,
         value=taken.value,
         unit=m.unit,
         low=None if lim is None else lim.low,
