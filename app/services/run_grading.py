@@ -13,6 +13,13 @@ API returns the same (``GET /api/v1/runs/{id}/grade``). The truth is the bench's
 - **incomplete**: the run has not completed.
 
 ``score`` is the fraction of the graded rows the truth passes.
+
+The procedures that conclude on the table's azimuth (alignment, averaging, realignment) promise
+an interval, not the facility's ±30″: the table's true error within the run's own 95 % half
+interval about its estimate (what four platforms can promise is ±4 to 8′, VI.D). They are
+graded on that promise, from the ``table_azimuth_estimate_arcmin`` and
+``table_azimuth_half_interval_arcmin`` their last concluding step gives; without them, on the
+floor an alignment by the platforms reaches (1′, VI.E).
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ from __future__ import annotations
 from sqlalchemy.orm import Session
 
 from app.db.session import end_read
-from app.schemas.runs import GradeItemPublic, RunGradePublic
+from app.schemas.runs import GradeItemPublic, RunGradePublic, RunPublic
 from app.services import benches as bench_svc
 from app.services import runs as runs_svc
 from app.services.grading import GradeRow, grade
@@ -72,6 +79,42 @@ def _limit_text(row: GradeRow) -> str:
     return f"±{row.limit:g}{sep}{row.unit} ({row.spec})"
 
 
+AZIMUTH_PROCEDURES = frozenset(
+    {"table_azimuth_alignment", "multi_platform_averaging", "running_average_realignment"}
+)
+
+
+def _stated_interval(run: RunPublic) -> tuple[float, float] | None:
+    """The run's last stated estimate of the table's azimuth error and its 95 % half interval."""
+    found: tuple[float, float] | None = None
+    for step in run.steps:
+        for attempt in step.attempts:
+            r = attempt.analysis.results if attempt.analysis is not None else {}
+            e = r.get("table_azimuth_estimate_arcmin")
+            h = r.get("table_azimuth_half_interval_arcmin")
+            if isinstance(e, int | float) and isinstance(h, int | float):
+                found = (float(e), float(h))
+    return found
+
+
+def _interval_item(
+    run: RunPublic, truth_arcmin: float, stated: tuple[float, float]
+) -> GradeItemPublic:
+    e, h = stated
+    inside = abs(truth_arcmin - e) <= h
+    sign = lambda x: f"{x:+.2f}".replace("-", "−")  # noqa: E731
+    return GradeItemPublic(
+        item="Table azimuth within the run's stated interval",
+        measured=f"run said {sign(e)}′ ± {h:.2f}′ (95 %) east of north",
+        truth=f"{sign(truth_arcmin)}′ east of north",
+        error=f"{sign(truth_arcmin - e)}′ from the run's estimate"
+        + ("" if inside else ": outside the interval the run promised"),
+        verdict_shown=run.verdict,
+        verdict_true="pass" if inside else "fail",
+        agrees=None if run.verdict is None else (run.verdict == "pass") == inside,
+    )
+
+
 def grade_run(session: Session, run_id: int) -> RunGradePublic:
     """Grade run ``run_id`` against its bench's hidden truth (supervisor and admin only: the
     route checks the role).
@@ -91,8 +134,16 @@ def grade_run(session: Session, run_id: int) -> RunGradePublic:
         for r in grade(truth)
         if prefixes and r.quantity.startswith(prefixes) and r.verdict != "not_measurable"
     ]
+    extra: list[GradeItemPublic] = []
+    if run.procedure in AZIMUTH_PROCEDURES:
+        stated = _stated_interval(run)
+        azimuth = truth.get("table_azimuth_misalignment_arcmin")
+        if stated is not None and isinstance(azimuth, int | float):
+            rows = []
+            extra = [_interval_item(run, float(azimuth), stated)]
+        else:
+            rows = [r for r in rows if "floor" in r.spec]
     shown = run.verdict
-    truth_pass = all(r.verdict == "pass" for r in rows)
     items = [
         GradeItemPublic(
             item=r.quantity,
@@ -104,8 +155,9 @@ def grade_run(session: Session, run_id: int) -> RunGradePublic:
             agrees=None if shown is None else (shown == "pass") == (r.verdict == "pass"),
         )
         for r in rows
-    ]
-    score = sum(r.verdict == "pass" for r in rows) / len(rows) if rows else None
+    ] + extra
+    truth_pass = all(i.verdict_true == "pass" for i in items)
+    score = sum(i.verdict_true == "pass" for i in items) / len(items) if items else None
     if run.status not in ("completed", "signed") or shown is None:
         letter, summary = "incomplete", "The run has not completed: nothing to grade yet."
     elif shown == "pass" and truth_pass:
@@ -115,6 +167,6 @@ def grade_run(session: Session, run_id: int) -> RunGradePublic:
     elif shown == "fail":
         letter, summary = "C", "Failed although the truth is within spec: a false reject."
     else:
-        bad = ", ".join(r.quantity for r in rows if r.verdict != "pass")
+        bad = ", ".join(i.item for i in items if i.verdict_true != "pass")
         letter, summary = "F", f"Passed although the truth is out of spec ({bad}): a false accept."
     return RunGradePublic(run_id=run_id, grade=letter, score=score, summary=summary, items=items)

@@ -445,6 +445,16 @@ def _next_text(loaded: _Loaded, live: StepAnalysis | None, live_error: str | Non
     step = progress.step
     values = _values(loaded)
     missing = [m for m in step.measurements if m.name not in values]
+    decided = [a for a in progress.attempts if a.decision is not None]
+    if decided and not values and decided[-1].decision.outcome == "repeat":  # type: ignore[union-attr]
+        last = decided[-1].decision.results  # type: ignore[union-attr]
+        labels = [str(s.get("label", "")) for s in last.get("suggestions", []) if s.get("label")]
+        again = f"then take attempt {decided[-1].number + 1}'s readings"
+        if labels:
+            return f"Step “{step.title}”: first {'; '.join(_lower(x) for x in labels)}; {again}."
+        advice = str(last.get("advice", "")).strip()
+        if advice:
+            return f"Step “{step.title}”: {advice} Then take attempt {decided[-1].number + 1}'s readings."
     if missing:
         m = missing[0]
         how = "take it on the bench" if m.reading is not None else "type it from the instrument"
@@ -458,6 +468,10 @@ def _next_text(loaded: _Loaded, live: StepAnalysis | None, live_error: str | Non
     if live is not None and live.advice:
         return f"Step “{step.title}”: {live.advice} Then record the decision."
     return f"Step “{step.title}”: every reading is in; record the decision."
+
+
+def _lower(text: str) -> str:
+    return text[:1].lower() + text[1:]
 
 
 def _measurement_public(

@@ -224,6 +224,9 @@ def test_leveling_from_typed_values_and_two_writers(
     assert run["live"]["suggestions"] and "screw" in run["next"]
     run = _post(client, f"/runs/{run['id']}/decisions", tech, step="level").json()
     assert run["current_step"] == "level" and run["current_attempt"] == 2
+    # the next thing to do is the turn the failed attempt asked for, then the readings again
+    assert run["next"].startswith("Step “Read, turn the screws, repeat”: first turn leveling screw")
+    assert "then take attempt 2's readings" in run["next"]
     # second attempt, after the turns: 4.0″ and 0.5″, within the limit
     for az, value in ((0, 1.0), (90, 0.5), (180, -0.6), (270, 0.3)):
         r = _post(
