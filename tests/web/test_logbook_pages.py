@@ -278,3 +278,39 @@ def _first_result_id(client: TestClient, bench_id: int) -> int:
     page = client.get(f"/logbook/benches/{bench_id}").text
     ids = [int(m) for m in re.findall(r'href="/logbook/results/(\d+)"', page)]
     return min(ids)
+
+
+def test_a_recommended_realignment_leads_into_its_procedure(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    for i in range(16):  # the thesis's count: the recommendation falls due
+        svc.record_result(
+            db,
+            bench_id,
+            GyrocompassResultCreate(
+                platform_serial=f"12-1{i:02d}",
+                platform_model="LN-12",
+                azimuth_difference_arcmin=3.0 + (i % 3) - 1.0,
+                level_north_south_arcmin=0.2,
+                level_east_west_arcmin=0.1,
+            ),
+            actor="tech",
+        )
+    assert svc.running_average(db, bench_id, RunningAveragePublicDefaults()).realignment_recommended
+    login(client, "tech")
+    page = client.get(f"/logbook/benches/{bench_id}")
+    assert 'id="start-realignment"' in page.text
+    started = client.post(
+        "/procedures/runs",
+        data={
+            "csrf_token": csrf_from(page.text),
+            "procedure": "running_average_realignment",
+            "bench_id": str(bench_id),
+        },
+    )
+    assert started.status_code == 303, started.text
+    run = client.get(started.headers["location"].split("#")[0])
+    assert (
+        "Realignment by the running average" in run.text
+        and "Review the running average" in run.text
+    )
