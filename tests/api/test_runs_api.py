@@ -98,7 +98,13 @@ def test_bias_nulling_run_on_the_simulated_bench(
             break
         step = run["current_step"]
         axis = step.removeprefix("null_")
-        for orientation in ("up", "down"):
+        if axis == "east":  # both of a pair at once: one reading each, in order
+            r = _post(client, f"/runs/{run['id']}/bench-readings", tech, step=step)
+            assert r.status_code == 201, r.text
+            run = r.json()
+            again = _post(client, f"/runs/{run['id']}/bench-readings", tech, step=step)
+            assert again.status_code == 422  # nothing left to take
+        for orientation in ("up", "down") if axis != "east" else ():
             r = _post(
                 client,
                 f"/runs/{run['id']}/measurements",

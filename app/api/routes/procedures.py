@@ -130,6 +130,25 @@ def post_measurement(
 
 
 @router.post(
+    "/runs/{run_id}/bench-readings",
+    response_model=RunPublic,
+    status_code=status.HTTP_201_CREATED,
+    summary="Take every bench reading of the current step still missing, each action done once",
+    description=(
+        "The readings the simulated bench gives for the step, in their declared order; "
+        "measurements from one action with the same parameters come from one performance (a "
+        "scale factor position gives all its accelerometers). 422 when none is missing."
+    ),
+)
+def post_bench_readings(
+    run_id: RunId, body: DecisionCreate, user: ApiUser, session: SessionDep
+) -> RunPublic:
+    return svc.take_bench_readings(
+        session, run_id, body.step, expected_sequence=body.expected_sequence, actor=user
+    )
+
+
+@router.post(
     "/runs/{run_id}/decisions",
     response_model=RunPublic,
     status_code=status.HTTP_201_CREATED,
