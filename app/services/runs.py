@@ -465,9 +465,17 @@ def _next_text(loaded: _Loaded, live: StepAnalysis | None, live_error: str | Non
         )
     if not step.measurements and step.analysis is None:
         return f"Step “{step.title}”: do it, then mark it done."
+    if live is not None and live.verdict == "fail":
+        attempt = state.current_attempt or 1
+        if step.outcome("fail", attempt) == "repeat":
+            return (
+                f"Step “{step.title}”: not within the limit yet. Record this attempt; the page "
+                "then gives what to adjust before the next one."
+            )
+        return f"Step “{step.title}”: outside the limit. Record this attempt: the run stops failed."
     if live is not None and live.advice:
-        return f"Step “{step.title}”: {live.advice} Then record the decision."
-    return f"Step “{step.title}”: every reading is in; record the decision."
+        return f"Step “{step.title}”: {live.advice} Record this attempt to go on."
+    return f"Step “{step.title}”: every reading is in; record this attempt."
 
 
 def _lower(text: str) -> str:

@@ -103,7 +103,7 @@ def test_resume_after_server_restart_mid_step(page, server: LiveServer, shots) -
     assert "Take the 2 missing readings" in page.locator("#read-all").inner_text()
     shot("after-restart")
     take_readings(page)
-    assert "record the decision" in next_text(page) or "Then record" in next_text(page)
+    assert "Record this attempt" in next_text(page)
 
 
 def _acceptance(page, server: LiveServer, bench_id: int, serial: str, shot) -> list[str]:  # type: ignore[no-untyped-def]
