@@ -41,16 +41,27 @@ def _time_in_align() -> Measurement:
 
 
 def _platen(azimuth: int, name: str = "platen_azimuth_deg") -> Measurement:
+    """The platen's rotation, as the table reports it when set (``set_table``'s reading).
+
+    The bench has no reading that reports the platen's rotation and leaves it where it is
+    (``read_synchros`` gives the pickoffs only), so this measurement *sets* the platen and
+    records what it reports: its label and help say so plainly.
+    """
     return Measurement(
         name,
-        f"Platen rotation set to {azimuth}°",
+        f"Set the platen to {azimuth}° and record the rotation it reports",
         "°",
         -360.0,
         360.0,
         reading=BenchReading(
             "set_table", "azimuth_deg", MappingProxyType({"azimuth_deg": float(azimuth)})
         ),
-        help="The platen's rotation scale (vernier, 5″), clockwise from above.",
+        help=(
+            f"This sets the platen to {azimuth}° (it moves the table) and records the rotation "
+            "the table reports: no bench reading gives the rotation without setting it. At a "
+            "real table, set the rotation scale (vernier, 5″, clockwise from above) to "
+            f"{azimuth}° and type what it shows."
+        ),
     )
 
 
@@ -157,14 +168,22 @@ TABLE_AZIMUTH_ALIGNMENT = Procedure(
             key="realign",
             title="Shut down and re-align",
             what=(
-                "With the validated platform mounted and the platen at 0° rotation and 0° tilt "
-                "(the table roughly on north by compass), cage the platform (shut down), then "
+                "Mount the validated platform (take off any other unit on the platen first) and "
+                "set the platen to 0° rotation and 0° tilt (the table roughly on north by "
+                "compass); cage the platform (shut down), then "
                 f"align for at least {READY_AFTER_S:.0f} s until the ready indication, and "
                 "switch to navigate."
             ),
             why=_REALIGN_WHY,
             thesis="VI.B, IV, V.D (5.65–5.70)",
-            actions=("set_table", "set_mode", "align", "navigate"),
+            actions=(
+                "unmount_platform",
+                "mount_platform",
+                "set_table",
+                "set_mode",
+                "align",
+                "navigate",
+            ),
             measurements=(_time_in_align(),),
             analysis="gyrocompass_settling",
             repeat_until_pass=True,

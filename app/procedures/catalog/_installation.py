@@ -86,9 +86,10 @@ BIAS_NULLING = Procedure(
             key="manual_gimbals",
             title="Manual gimbals",
             what=(
-                "Mount the platform on the platen and put it in manual mode: the gyros are "
-                "disabled and the leveling and gyrocompass loops opened at each accelerometer's "
-                "output, with the DVM at its test point."
+                "Take off any unit still on the platen (unmount it), mount the platform on the "
+                "platen and put it in manual mode: the gyros are disabled and the leveling and "
+                "gyrocompass loops opened at each accelerometer's output, with the DVM at its "
+                "test point."
             ),
             why=(
                 "The bias is measured by comparing the output at +1 g with the output at −1 g, "
@@ -96,7 +97,7 @@ BIAS_NULLING = Procedure(
                 "hold the platform level instead."
             ),
             thesis="VI.A.1, Fig 14",
-            actions=("mount_platform", "set_mode"),
+            actions=("unmount_platform", "mount_platform", "set_mode"),
         ),
         _null_step("north"),
         _null_step("east"),

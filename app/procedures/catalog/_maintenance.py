@@ -203,8 +203,8 @@ ACCEPTANCE_TESTS = Procedure(
             key="mount",
             title="Mount the repaired platform",
             what=(
-                "Set the platen to 0° rotation and 0° tilt on the levelled, aligned table. Mount "
-                "the repaired platform (its biases nulled and drifts trimmed at repair) and "
+                "Set the platen to 0° rotation and 0° tilt on the levelled, aligned table. Take "
+                "off any unit still on the platen (unmount it) and mount the repaired platform (its biases nulled and drifts trimmed at repair) and "
                 "power it, caged."
             ),
             why=(
@@ -213,7 +213,7 @@ ACCEPTANCE_TESTS = Procedure(
                 "platform starts from the table's zero."
             ),
             thesis="VII.A, VI.E",
-            actions=("set_table", "mount_platform"),
+            actions=("set_table", "unmount_platform", "mount_platform"),
         ),
         Step(
             key="gyrocompass_test",
@@ -344,7 +344,8 @@ REALIGNMENT = Procedure(
             key="mount",
             title="Align an installed platform",
             what=(
-                "Mount an accepted platform at platen 0° rotation and tilt and align it "
+                "Take off any unit still on the platen (unmount it), mount an accepted platform "
+                "at platen 0° rotation and tilt and align it "
                 f"({ALIGN_S / 3600.0:g} h). Its azimuth synchro will show the barrel's turn."
             ),
             why=(
@@ -353,7 +354,7 @@ REALIGNMENT = Procedure(
                 'to indicate the difference angle" (VIII).'
             ),
             thesis="VIII, VI.B",
-            actions=("set_table", "mount_platform", "set_mode", "align"),
+            actions=("set_table", "unmount_platform", "mount_platform", "set_mode", "align"),
         ),
         Step(
             key="turn",

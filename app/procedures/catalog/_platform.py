@@ -33,19 +33,29 @@ ALIGN_S: float = 2.0 * 3600.0
 """The alignment the step's bench control runs (at least :data:`READY_AFTER_S`)."""
 
 DRIFT_RUN_S: float = 1800.0
-"""The drift run the step's bench control records (30 min; the analysis says how much more
-the spec needs)."""
+"""The drift run the step's bench control records (30 min). Its slope carries the gyro's
+short-term wander (Table II's 1σ process averaged over the run, about the level limit itself
+for 30 min), so it finds the drift to turn the pot against but cannot show a level gyro within
+Table II beyond doubt; the analysis says what the run resolves and which run would decide."""
 
 _LEVEL = SPEC_LIMITS["gyro_drift_level_deg_per_h"]
 _AZIMUTH = SPEC_LIMITS["gyro_drift_azimuth_deg_per_h"]
 
 
-def _align_step(key: str, then: str) -> Step:
+def _align_step(key: str, then: str, *, mount: bool = False) -> Step:
+    """The align-then-navigate step; ``mount``: the procedure's first step, which offers
+    taking off the unit on the platen and mounting this one."""
     return Step(
         key=key,
-        title="Align, then navigate",
+        title="Mount, align, then navigate" if mount else "Align, then navigate",
         what=(
-            "Put the platform in align and let it level and gyrocompass until it shows ready "
+            (
+                "Unless this platform is on the platen already, take off the unit there "
+                "(unmount it) and mount this one. "
+                if mount
+                else ""
+            )
+            + "Put the platform in align and let it level and gyrocompass until it shows ready "
             f"(at least {READY_AFTER_S / 60:.0f} min in align), then switch it to navigate. "
             f"{then}"
         ),
@@ -56,7 +66,8 @@ def _align_step(key: str, then: str) -> Step:
             "S1 at gyro bias."
         ),
         thesis="VI.A.2 steps 1–2, IV, 5.65–5.70",
-        actions=("set_mode", "align", "wait", "navigate"),
+        actions=(("unmount_platform", "mount_platform") if mount else ())
+        + ("set_mode", "align", "wait", "navigate"),
         measurements=(
             Measurement(
                 "time_in_align_s",
@@ -162,9 +173,10 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
         )
         actions = ("read_control_transformer", "align", "navigate", *actions)
     verb = (
-        "turn its drift-trim pot as the app says and record again, until the drift is within "
+        "turn its drift-trim pot as the app says and record again, until the fitted drift is "
+        "within "
         if trim
-        else "nothing is turned: the app judges the drift against "
+        else "nothing is turned: the app judges the fitted drift against "
     )
     return Step(
         key=f"{gyro}_drift",
@@ -173,7 +185,10 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
             f"Record a {DRIFT_RUN_S / 60:.0f}-minute drift run of the {gyro} gyro (S1 to gyro "
             f"bias, strip chart of the {test_point}). The app fits the slope with its standard "
             f"error and converts it with the system scale factor; {verb}"
-            f"±{limit.value:g} °/h ({limit.source})."
+            f"±{limit.value:g} °/h ({limit.source}, a 1σ figure). The app also shows what "
+            "the run resolves: its slope carries the gyro's short-term wander, which no trim "
+            "removes, so a short run judges by the estimate and a longer run (its length "
+            "shown) would decide beyond doubt."
         ),
         why=(
             "The drifting gyro tilts the opened loop (θ̇ = ε), so the test point ramps; the "
@@ -213,6 +228,7 @@ GYRO_DRIFT_TRIMMING = Procedure(
         _align_step(
             "align",
             "The accelerometer biases should be nulled first (accelerometer bias nulling).",
+            mount=True,
         ),
         _drift_step("north", trim=True),
         _slew_step("slew_east", 90),
@@ -272,15 +288,16 @@ PLATFORM_VALIDATION = Procedure(
             key="manual_gimbals",
             title="Manual gimbals",
             what=(
-                "Mount the platform (after its bias nulling and drift trimming) and put it in "
-                "manual mode, the DVM at the accelerometer test points."
+                "Take off any unit still on the platen (unmount it), mount the platform (after "
+                "its bias nulling and drift trimming) and put it in manual mode, the DVM at the "
+                "accelerometer test points."
             ),
             why=(
                 "The biases are read by ±1 g reversal with the gimbals turned by hand (VI.A.1); "
                 "the gyros are off meanwhile."
             ),
             thesis="VI.A.1, Fig 14",
-            actions=("mount_platform", "set_mode"),
+            actions=("unmount_platform", "mount_platform", "set_mode"),
         ),
         Step(
             key="accelerometer_biases",

@@ -63,6 +63,7 @@ from app.services.installation import compute_barrel_correction
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._text import degrees_minutes, east_of_north, signed
 from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
+from app.stats.averaging import confidence_half_interval
 from app.stats.barrel import difference_angle_arcmin
 from app.stats.gauss_markov import slope_average_variance
 
@@ -749,6 +750,26 @@ def realignment_turn(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     )
 
 
+def _table_estimate(review: Mapping[str, Any], residual: float) -> dict[str, float]:
+    """The table's azimuth error after the turn and its 95 % half interval, arc minutes.
+
+    The running mean m estimated the table's error; the barrel turned the platform's reading
+    by ``before − now``, so the error left is m − (before − now) = the residual from the target.
+    It is known to the running mean's 95 % interval: with the site's fixed floor when the
+    logbook gives it (VI.E), else Student t, else cσx/√n (6.5).
+    """
+    half = review.get("ci95_half_width_with_floor_arcmin")
+    if half is None:
+        half = review.get("ci95_half_width_arcmin")
+    if half is None:
+        count = max(int(review.get("platforms_averaged") or 1), 1)
+        half = float(confidence_half_interval(PLATFORM_SIGMA_ARCMIN, count, 0.95))
+    return {
+        "table_azimuth_estimate_arcmin": float(residual),
+        "table_azimuth_half_interval_arcmin": float(half),
+    }
+
+
 @register("realignment_check")
 def realignment_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     """Where the barrel went: the azimuth reading against the target, the taps still to make
@@ -842,6 +863,7 @@ def realignment_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis
             "residual_arcmin": residual,
             "turned_arcmin": before - now,
             "barrel": c.model_dump(),
+            **_table_estimate(_review(ctx), residual),
         },
     )
 
@@ -887,6 +909,9 @@ def realignment_record(values: Mapping[str, float], ctx: Context) -> StepAnalysi
         verdict="pass",
         figures=figures,
         advice="Record the realignment (supervisor): the logbook starts a new epoch.",
-        results=record.model_dump(),
+        results={
+            **record.model_dump(),
+            **_table_estimate(review, float(check["residual_arcmin"])),
+        },
         logbook=(record.model_dump(),),
     )

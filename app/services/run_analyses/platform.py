@@ -25,6 +25,7 @@ from app.procedures.spec import Verdict
 from app.schemas.installation import BiasReversalIn, DriftTrimIn, TurnSign
 from app.services.installation import compute_bias_reversal, compute_drift_trim
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
+from app.services.run_analyses._plots import BLUE, RED, downsample_indices, plot, series
 from app.services.run_analyses._text import signed, turns_text
 from app.sim.limits import SPEC_LIMITS
 from app.sim.platform import GYRO_AXES, PLATFORM_MODELS, PlatformSpec
@@ -187,6 +188,7 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
     gyro = ctx.step.removesuffix("_drift")
     name = f"{gyro}_chart"
     fit, wander, run_s = fit_chart(gyro, ctx.data.get(name), ctx, name)
+    t_samples, v_samples = chart_samples(ctx.data.get(name), name)
     model, spec = _spec(ctx)
     slewed = _slewed(ctx, gyro)
     out = compute_drift_trim(
@@ -210,22 +212,40 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         if abs(out.drift_deg_per_h) - spread <= out.limit_deg_per_h:
             verdict = "marginal"
     limit = out.limit_deg_per_h
-    more_min = (
-        None
-        if out.run_length_for_spec_s is None
-        else max(0.0, out.run_length_for_spec_s - run_s) / 60.0
+    k = out.coverage_factor
+    u = out.drift_std_error_deg_per_h
+    drift = out.drift_deg_per_h
+    run_min = run_s / 60.0
+    decisive_s = out.run_length_for_spec_s
+    more_min = None if decisive_s is None else max(0.0, decisive_s - run_s) / 60.0
+    # Can a run of this length show |drift| within the limit beyond doubt at all? Only when
+    # its interval k u is narrower than the limit (VI.A.2; Table II's 0.02 °/h is 1σ, V.D).
+    resolvable = k * u < limit
+    decisive_text = (
+        "no run length gets there: the chart's own error is too large"
+        if decisive_s is None
+        else (
+            "this run is long enough"
+            if more_min == 0.0
+            else f"{decisive_s / 60:.0f} min ({decisive_s / 3600:.1f} h), {more_min:.0f} min "
+            "more than this run"
+        )
     )
     figures: list[Figure] = [
         Figure(
             f"{gyro.capitalize()} gyro drift (fitted slope)",
-            out.drift_deg_per_h,
+            drift,
             "°/h",
-            signed(out.drift_deg_per_h, " °/h", 4),
+            signed(drift, " °/h", 4),
             -limit,
             limit,
             verdict,
-            f"limit ±{limit:g} °/h (Table II); pass only when |drift| + {out.coverage_factor:g}u "
-            "is within it",
+            f"limit ±{limit:g} °/h (Table II's short-term drift, a 1σ figure, V.D); judged by "
+            + (
+                f"the estimate and beyond doubt (|drift| + {k:g}u within it)"
+                if resolvable
+                else f"the estimate: a {run_min:.0f}-min run cannot show it beyond doubt"
+            ),
         ),
         Figure(
             "Slope of the chart",
@@ -233,34 +253,47 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             "µV/s",
             signed(fit.slope_v_per_s * 1e6, " µV/s", 4)
             + f" ± {fit.slope_std_error_v_per_s * 1e6:.4f} µV/s",
-            note=f"{fit.samples} samples over {run_s / 60:.1f} min",
+            note=f"{fit.samples} samples over {run_min:.1f} min",
         ),
         Figure(
-            "Standard error of the drift u",
-            out.drift_std_error_deg_per_h,
+            f"What a {run_min:.0f}-min run resolves: standard error u (1σ)",
+            u,
             "°/h",
-            f"{out.drift_std_error_deg_per_h:.4f} °/h",
+            f"±{u:.4f} °/h",
             note=(
-                f"chart {fit.drift_std_error_deg_per_h:.4f}, short-term wander {wander:.4f}, "
-                f"Earth rate {out.earth_rate_uncertainty_deg_per_h:.5f} °/h (root-sum-square)"
+                f"short-term wander {wander:.4f} (Table II's process averaged over the run: it "
+                f"cannot be trimmed), chart {fit.drift_std_error_deg_per_h:.4f}, Earth rate "
+                f"{out.earth_rate_uncertainty_deg_per_h:.5f} °/h, root-sum-square"
             ),
         ),
         Figure(
-            "Interval of the drift (±k u)",
-            out.coverage_factor * out.drift_std_error_deg_per_h,
+            f"Interval of the drift (±{k:g}u, about 95 %)",
+            k * u,
             "°/h",
-            f"{signed(out.drift_deg_per_h - out.coverage_factor * out.drift_std_error_deg_per_h, '', 4)}"
-            f" to {signed(out.drift_deg_per_h + out.coverage_factor * out.drift_std_error_deg_per_h, ' °/h', 4)}",
+            f"{signed(drift - k * u, '', 4)} to {signed(drift + k * u, ' °/h', 4)}"
+            + ("" if resolvable else f": ±{k * u:.4f} °/h is wider than the ±{limit:g} °/h limit"),
+            note=(
+                "within the limit beyond doubt when the whole interval is"
+                if resolvable
+                else f"no {run_min:.0f}-min run can put the whole interval inside the limit, "
+                "whatever the trim"
+            ),
         ),
         Figure(
-            "Run length the spec needs",
-            None if out.run_length_for_spec_s is None else out.run_length_for_spec_s / 60.0,
+            "Run that would decide beyond doubt",
+            None if decisive_s is None else decisive_s / 60.0,
             "min",
-            "—"
-            if out.run_length_for_spec_s is None or more_min is None
-            else f"{out.run_length_for_spec_s / 60:.0f} min ({more_min:.0f} min more than this "
-            "run)",
-            note="the length after which a gyro trimmed to zero passes beyond doubt 9 times in 10",
+            decisive_text,
+            note=(
+                "the length at which a gyro trimmed to zero passes beyond doubt 9 times in 10. "
+                + (
+                    "Trimming does not need it: the pot is turned against the slope's size "
+                    f"and sign, which this run gives to ±{k * u:.3f} °/h"
+                    if trim
+                    else "Validation turns nothing: a marginal drift is one only this run "
+                    "would settle"
+                )
+            ),
         ),
     ]
     suggestions: tuple[Suggestion, ...] = ()
@@ -275,6 +308,11 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
                 label,
             ),
         )
+    longer = (
+        ""
+        if decisive_s is None or more_min == 0.0
+        else f" A {decisive_s / 60:.0f}-min run would decide it beyond doubt."
+    )
     if out.verdict == "inconclusive":
         advice = (
             "The east gyro was run at north: the heading's Earth rate swamps its drift (6.2). "
@@ -282,26 +320,47 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         )
     elif verdict == "fail" and trim:
         advice = (
-            f"Beyond ±{limit:g} °/h: {suggestions[0].label[0].lower()}{suggestions[0].label[1:]} "
+            f"The drift's estimate {signed(drift, ' °/h', 4)} is beyond ±{limit:g} °/h: "
+            f"{suggestions[0].label[0].lower()}{suggestions[0].label[1:]} "
             f"({out.pot.per_turn:g} °/h a turn, backlash included), then record again."
         )
     elif verdict == "fail":
         advice = (
-            f"The {gyro} gyro drifts beyond ±{limit:g} °/h: the platform is not validated. "
-            "Trim it (gyro drift trimming) or send it back to repair."
+            f"The {gyro} gyro drifts beyond ±{limit:g} °/h beyond doubt: the platform is not "
+            "validated. Trim it (gyro drift trimming) or send it back to repair."
+        )
+    elif verdict == "marginal" and abs(drift) <= limit:
+        advice = (
+            f"Within ±{limit:g} °/h by the estimate, not beyond doubt: a {run_min:.0f}-min run "
+            f"resolves the drift only to ±{k * u:.3f} °/h (its short-term wander alone "
+            f"{wander:.4f} °/h 1σ). "
+            + ("Trimmed as far as this run can tell" if trim else "Accepted as this run can tell")
+            + f": go on.{longer}"
         )
     elif verdict == "marginal":
         advice = (
-            f"Within ±{limit:g} °/h by the estimate, not beyond doubt"
-            + (
-                f" (record about {more_min:.0f} min more to know it)"
-                if more_min is not None
-                else ""
-            )
-            + ": accepted as trimmed as this run can tell; go on."
+            f"Beyond ±{limit:g} °/h by the estimate ({signed(drift, ' °/h', 4)}) but not beyond "
+            f"doubt (±{k * u:.3f} °/h at about 95 %): not failed on this run; trim it again "
+            f"(gyro drift trimming) if in doubt.{longer}"
         )
     else:
         advice = f"Within ±{limit:g} °/h beyond doubt: go on."
+    idx = downsample_indices(len(t_samples))
+    t_min = [t_samples[i] / 60.0 for i in idx]
+    chart_mv = [v_samples[i] * 1e3 for i in idx]
+    line_mv = [(fit.intercept_v + fit.slope_v_per_s * t_samples[i]) * 1e3 for i in idx]
+    chart_plot = plot(
+        f"{gyro}_drift_run",
+        f"{gyro.capitalize()} gyro drift run: the chart and its fitted slope "
+        f"({signed(drift, ' °/h', 4)} ± {u:.4f} °/h 1σ)",
+        "time, min",
+        "test point, mV",
+        t_min,
+        [
+            series("chart samples", chart_mv, BLUE),
+            series("fitted line", line_mv, RED, dash=True),
+        ],
+    )
     results: dict[str, Any] = out.model_dump()
     results.update(
         verdict_judged=verdict,
@@ -314,6 +373,9 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         wander_std_error_deg_per_h=wander,
         platform_model=model,
         per_turn_deg_per_h=spec.drift_pot_rad_s_per_turn / DEG_PER_H_RAD_S,
+        resolvable_by_this_run=resolvable,
+        decisive_run_s=decisive_s,
+        plots=[chart_plot],
     )
     return StepAnalysis(
         verdict=verdict,
