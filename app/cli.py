@@ -299,7 +299,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         if str(exc):
             print(f"surveyless: {exc}", file=sys.stderr)
         return 1
+    except Exception as exc:
+        from app.db.session import is_database_unreachable
+
+        if not is_database_unreachable(exc):
+            raise
+        print(f"surveyless: error: {_unreachable_text(exc)}", file=sys.stderr)
+        return 2
     return 0
+
+
+def _unreachable_text(exc: BaseException) -> str:
+    """One line for a database that cannot be reached: where, and the driver's reason."""
+    from sqlalchemy.engine import make_url
+
+    from app.config import get_settings
+
+    url = make_url(get_settings().database_url).render_as_string(hide_password=True)
+    cause = getattr(exc, "orig", None) or exc
+    reason = " ".join(str(cause).split())[:200]
+    return f"cannot reach the database at {url} ({reason}); is it running and the URL right?"
 
 
 if __name__ == "__main__":

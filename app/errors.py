@@ -7,6 +7,9 @@ status (a 500 means a server fault, logged).
   (:func:`status_for`): pages use the same function for their inline messages.
 - A database that cannot be had in time (SQLite's write lock, an exhausted pool) is a 503 with
   ``Retry-After``: the same request will succeed shortly.
+- A database that cannot be reached at all (an outage: refused or dropped connections) is a
+  503 saying so, as an HTML page on pages, with one log line per outage (not one traceback per
+  request); the server keeps running and answers again as soon as the database is back.
 - A write refused by an append-only table's trigger (``app/db/append_only.py``) is a 409 that
   says so, never a 500 showing SQL (no route updates such a table; this is the guard).
 
@@ -16,6 +19,7 @@ API paths answer JSON; pages answer the error page (or its fragment for htmx).
 from __future__ import annotations
 
 import logging
+import time
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -26,7 +30,7 @@ from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.db import append_only
-from app.db.session import is_database_busy
+from app.db.session import is_database_busy, is_database_unreachable
 from app.deps import CsrfError, LoginRequired, PageForbidden
 from app.schemas.messages import body_models_of, jsonable_errors, validation_message
 from app.services.errors import (
@@ -46,6 +50,47 @@ log = logging.getLogger("surveyless")
 
 #: Seconds a client is asked to wait after a 503 for a busy database.
 BUSY_RETRY_AFTER_S = 1
+#: Seconds a client is asked to wait after a 503 for an unreachable database.
+OUTAGE_RETRY_AFTER_S = 5
+#: An outage is one when failures come closer together than this: one log line for it.
+OUTAGE_QUIET_S = 60.0
+OUTAGE_MESSAGE = (
+    "the database cannot be reached just now; nothing you entered before was lost. Try again "
+    "in a moment: the server reconnects by itself when the database is back."
+)
+
+
+class _Outage:
+    """When the current outage's last failure was (monotonic), to log each outage once."""
+
+    last: float | None = None
+
+    @classmethod
+    def note(cls, request: Request, exc: BaseException) -> None:
+        now = time.monotonic()
+        if cls.last is None or now - cls.last > OUTAGE_QUIET_S:
+            first = (
+                str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+            )
+            log.error(
+                "database unreachable (first seen on %s %s): %s — answering 503 until it is back",
+                request.method,
+                request.url.path,
+                first,
+            )
+        cls.last = now
+
+
+def database_unreachable_response(request: Request, exc: BaseException) -> Response:
+    """The 503 of an outage (and its one log line)."""
+    _Outage.note(request, exc)
+    return _respond(
+        request,
+        503,
+        OUTAGE_MESSAGE,
+        title="Database unavailable",
+        headers={"Retry-After": str(OUTAGE_RETRY_AFTER_S)},
+    )
 
 
 class ErrorBody(BaseModel):
@@ -143,6 +188,8 @@ def install_error_handlers(app: FastAPI) -> None:
         return _respond(request, 422, message, title="The input could not be computed")
 
     async def _busy(request: Request, exc: Exception) -> Response:
+        if is_database_unreachable(exc):
+            return database_unreachable_response(request, exc)
         if not is_database_busy(exc):
             return await _unexpected(request, exc)
         log.warning("database busy on %s %s: %s", request.method, request.url.path, exc)
@@ -158,6 +205,8 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(DBAPIError)
     async def _database(request: Request, exc: DBAPIError) -> Response:
+        if is_database_unreachable(exc):
+            return database_unreachable_response(request, exc)
         if not append_only.is_violation(exc):
             return await _unexpected(request, exc)
         log.warning("append-only table refused a change on %s %s", request.method, request.url.path)
@@ -200,5 +249,14 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> Response:  # pragma: no cover
+        if is_database_unreachable(exc):  # psycopg's own errors (the event-loop lookups)
+            return database_unreachable_response(request, exc)
         log.exception("unhandled error on %s %s", request.method, request.url.path)
-        return JSONResponse(status_code=500, content={"detail": "internal error", "message": None})
+        return _respond(
+            request,
+            500,
+            "internal error: the server logged it; try again, and tell the administrator if it "
+            "persists",
+            detail="internal error",
+            title="Server error",
+        )

@@ -11,15 +11,21 @@ from typing import Any
 import anyio.to_thread
 from fastapi import Depends, FastAPI, Request
 from fastapi.openapi.docs import get_swagger_ui_html
-from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy import Engine
+from sqlalchemy import Engine, text
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings, resolve_secret_key
 from app.db import audit
 from app.db.lookups import close_async_lookups, open_async_lookups
-from app.db.session import WORKER_THREADS, make_engine, make_session_factory
+from app.db.session import (
+    WORKER_THREADS,
+    is_database_busy,
+    is_database_unreachable,
+    make_engine,
+    make_session_factory,
+)
 from app.deps import SessionDep, page_auth
 from app.errors import install_error_handlers
 
@@ -177,6 +183,26 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     @app.get("/health", tags=["health"], summary="Liveness check (no auth)")
     def health() -> dict[str, str]:
         return {"status": "ok"}
+
+    @app.get(
+        "/health/ready",
+        tags=["health"],
+        summary="Readiness check: the database answers (no auth)",
+        responses={503: {"description": "the database cannot be reached"}},
+    )
+    def ready() -> Response:
+        try:
+            with engine.connect() as connection:
+                connection.execute(text("SELECT 1"))
+        except Exception as exc:
+            if not (is_database_unreachable(exc) or is_database_busy(exc)):
+                raise
+            return JSONResponse(
+                status_code=503,
+                content={"status": "unavailable", "database": "unreachable"},
+                headers={"Retry-After": "5"},
+            )
+        return JSONResponse({"status": "ready", "database": "ok"})
 
     @app.get("/openapi.json", include_in_schema=False)
     async def openapi(request: Request, session: SessionDep) -> dict[str, Any]:

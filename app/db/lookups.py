@@ -25,6 +25,7 @@ way, on both databases and by both paths.
 from __future__ import annotations
 
 import asyncio
+import logging
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -257,7 +258,12 @@ async def open_async_lookups(engine: Engine) -> None:
         kwargs={"autocommit": True},  # one statement, one round trip, no transaction
         open=False,
         name="surveyless-lookups",
+        # Keep trying through an outage of any length (with the pool's back-off): the server
+        # answers again by itself when the database is back. Its retries are not logged one
+        # by one: the outage is one line of the app's (app.errors).
+        reconnect_timeout=10.0**9,
     )
+    logging.getLogger("psycopg.pool").setLevel(logging.ERROR)
     await pool.open(wait=False)
     _ASYNC_POOLS[id(engine)] = _AsyncPool(asyncio.get_running_loop(), pool)
 

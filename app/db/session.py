@@ -27,7 +27,7 @@ from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -39,6 +39,7 @@ __all__ = [
     "WORKER_THREADS",
     "end_read",
     "is_database_busy",
+    "is_database_unreachable",
     "make_engine",
     "make_session_factory",
     "writing",
@@ -165,4 +166,53 @@ def is_database_busy(exc: BaseException) -> bool:
     if isinstance(exc, OperationalError):
         text = str(exc.orig).lower() if exc.orig is not None else str(exc).lower()
         return "database is locked" in text or "database table is locked" in text
+    return False
+
+
+#: Words of the drivers' messages when the server cannot be reached at all (not a busy lock).
+_UNREACHABLE = (
+    "connection refused",
+    "could not connect",
+    "connection failed",
+    "server closed the connection",
+    "terminating connection",
+    "connection is closed",
+    "connection timeout expired",
+    "timeout expired",
+    "no route to host",
+    "name or service not known",
+    "could not translate host name",
+    "the database system is starting up",
+    "the database system is shutting down",
+    "unable to open database file",
+    "couldn't get a connection",
+    "consuming input failed",
+    "server conn crashed",
+    "ssl syscall error",
+    "eof detected",
+)
+
+
+def is_database_unreachable(exc: BaseException) -> bool:
+    """True for the errors that mean "the database cannot be reached" (an outage): a refused or
+    dropped connection, an unknown host, a server starting or shutting down, a file that cannot
+    be opened; from SQLAlchemy, psycopg, or psycopg's pool (the event-loop lookups)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        name = type(current).__name__
+        module = type(current).__module__
+        if name == "PoolTimeout" and module.startswith("psycopg_pool"):
+            return True
+        text = str(current).lower()
+        if isinstance(current, DBAPIError) and current.connection_invalidated:
+            return True
+        if any(word in text for word in _UNREACHABLE) and (
+            isinstance(current, OperationalError | DBAPIError)
+            or module.startswith(("psycopg", "sqlite3"))
+        ):
+            return True
+        orig = getattr(current, "orig", None)
+        current = orig if isinstance(orig, BaseException) else current.__cause__
     return False

@@ -11,7 +11,7 @@ from starlette.routing import Mount
 
 from app.db.models import User
 
-PUBLIC = {"/health", "/login", "/setup", "/favicon.ico"}
+PUBLIC = {"/health", "/health/ready", "/login", "/setup", "/favicon.ico"}
 
 
 def _concrete(path: str) -> str:
