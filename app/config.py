@@ -7,6 +7,7 @@ well-known placeholder key is refused at start-up.
 
 from __future__ import annotations
 
+import os
 import secrets
 from functools import lru_cache
 from pathlib import Path
@@ -71,8 +72,14 @@ def resolve_secret_key(settings: Settings) -> str:
         return path.read_text().strip()
     settings.var_dir.mkdir(parents=True, exist_ok=True)
     key = secrets.token_urlsafe(48)
-    path.write_text(key)
-    path.chmod(0o600)
+    # created owner-only (never readable by others, not even for a moment), and never
+    # overwritten: of two processes starting at once, the second reads the first's key
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        return path.read_text().strip()
+    with os.fdopen(fd, "w") as handle:
+        handle.write(key)
     return key
 
 

@@ -5,7 +5,7 @@ offline API docs (Swagger UI served from ``static/vendor``, never a CDN).
 from __future__ import annotations
 
 from collections.abc import AsyncIterator
-from contextlib import asynccontextmanager
+from contextlib import asynccontextmanager, suppress
 from typing import Any
 
 import anyio.to_thread
@@ -68,9 +68,15 @@ class BodyLimitMiddleware:
                     raise _BodyTooLarge()
             return message
 
-        try:
-            await self.app(scope, limited_receive, send)
-        except _BodyTooLarge:
+        async def guarded_send(message: Message) -> None:
+            # The app may have caught the refusal while reading the body (FastAPI turns any
+            # body error into a 400): once the body is too large, only the 413 goes out.
+            if not too_large:
+                await send(message)
+
+        with suppress(_BodyTooLarge):
+            await self.app(scope, limited_receive, guarded_send)
+        if too_large:
             await self._too_large(send)
 
     async def _too_large(self, send: Send) -> None:
@@ -105,6 +111,9 @@ class SecurityHeadersMiddleware:
             return
         policy = CSP_DOCS if scope.get("path") == "/docs" else CSP
 
+        path = str(scope.get("path", ""))
+        https = scope.get("scheme") == "https"
+
         async def send_with_headers(message: Message) -> None:
             if message["type"] == "http.response.start":
                 headers = list(message.get("headers", []))
@@ -114,6 +123,14 @@ class SecurityHeadersMiddleware:
                     (b"referrer-policy", b"same-origin"),
                     (b"x-frame-options", b"DENY"),
                 ]
+                # Pages and answers show the logbook, new tokens, the hidden truth: never kept
+                # by a browser's or a proxy's cache (the static files are, they are public).
+                if not path.startswith("/static/") and not any(
+                    k.lower() == b"cache-control" for k, _ in headers
+                ):
+                    headers.append((b"cache-control", b"no-store"))
+                if https:
+                    headers.append((b"strict-transport-security", b"max-age=31536000"))
                 message["headers"] = headers
             await send(message)
 

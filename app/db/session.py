@@ -19,6 +19,7 @@ database gets a 503 with ``Retry-After`` (see :func:`is_database_busy` and ``app
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -78,6 +79,7 @@ def make_engine(url: str, *, echo: bool = False) -> Engine:
         if not in_memory:
             assert database is not None
             Path(database).parent.mkdir(parents=True, exist_ok=True)
+            _owner_only(Path(database))
         engine = create_engine(
             url,
             echo=echo,
@@ -91,6 +93,16 @@ def make_engine(url: str, *, echo: bool = False) -> Engine:
     return create_engine(parsed, echo=echo, pool_pre_ping=True, **pool)
 
 
+def _owner_only(path: Path) -> None:
+    """Create the SQLite file owner-only (0600) before SQLite does, and keep its journal files
+    so: the logbook is nobody else's to read on a shared machine."""
+    if not path.exists():
+        os.close(os.open(path, os.O_WRONLY | os.O_CREAT, 0o600))
+    for companion in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
+        if companion.exists() and companion.stat().st_mode & 0o077:
+            companion.chmod(0o600)
+
+
 def _configure_sqlite(engine: Engine) -> None:
     @event.listens_for(engine, "connect")
     def _on_connect(dbapi_connection: Any, _record: Any) -> None:
@@ -98,6 +110,9 @@ def _configure_sqlite(engine: Engine) -> None:
         dbapi_connection.isolation_level = None
         cursor = dbapi_connection.cursor()
         cursor.execute("PRAGMA journal_mode=WAL")
+        database = engine.url.database
+        if database and database != ":memory:" and not database.startswith("file:"):
+            _owner_only(Path(database))  # the -wal and -shm files WAL mode just made
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.execute(f"PRAGMA busy_timeout={int(SQLITE_BUSY_TIMEOUT_S * 1000)}")
         cursor.close()

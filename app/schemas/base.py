@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import re
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict
+from pydantic import AfterValidator, BaseModel, ConfigDict, model_validator
+from pydantic_core import PydanticCustomError
 
 __all__ = [
     "CONTROL_CHARACTERS",
@@ -21,6 +22,7 @@ __all__ = [
 
 #: NUL and the other control characters: never in a name, serial or label (PostgreSQL refuses
 #: NUL in text, and none of them has a place in one line of text).
+_SURROGATE = re.compile("[\ud800-\udfff]")
 CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
 
 
@@ -63,6 +65,22 @@ class RequestModel(BaseModel):
     ``model_validate(..., strict=False)``."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_lone_surrogates(cls, data: Any) -> Any:
+        """A lone UTF-16 surrogate (``"\\ud800"`` in JSON) is no character: refused naming its
+        field, before it can reach a codec or the database."""
+        if isinstance(data, dict):
+            for key, value in data.items():
+                if isinstance(value, str) and _SURROGATE.search(value):
+                    raise PydanticCustomError(
+                        "lone_surrogate",
+                        "{field}: contains a lone UTF-16 surrogate, which is not a character; "
+                        "send the text as valid Unicode",
+                        {"field": str(key)[:64]},
+                    )
+        return data
 
 
 class ApiModel(BaseModel):

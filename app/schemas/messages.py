@@ -145,10 +145,26 @@ def jsonable_errors(errors: list[Any]) -> list[dict[str, Any]]:
             value = item["input"]
             if isinstance(value, float) and not math.isfinite(value):
                 item["input"] = str(value)
-            elif not isinstance(value, str | int | float | bool | None):
+            elif isinstance(value, str):
+                item["input"] = excerpt(value)
+            elif not isinstance(value, int | float | bool | None):
                 item.pop("input")
+        if "msg" in item and isinstance(item["msg"], str):
+            item["msg"] = excerpt(item["msg"], INPUT_EXCERPT * 2)
         clean.append(item)
     return clean
+
+
+#: The most of a rejected input a 422 echoes back, in characters.
+INPUT_EXCERPT = 80
+
+
+def excerpt(text: str, limit: int = INPUT_EXCERPT) -> str:
+    """At most ``limit`` characters of ``text`` (with "…" and the full length when cut), lone
+    surrogates shown as ``\\udXXX`` so the answer is valid UTF-8."""
+    if len(text) > limit:
+        text = f"{text[:limit]}… ({len(text)} characters)"
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 def _plain(value: Any) -> Any:

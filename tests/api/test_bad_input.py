@@ -59,3 +59,41 @@ def test_not_found(client: TestClient, db: Session, technician: User) -> None:
     page = client.get("/no/such/page")
     assert page.status_code == 404
     assert db.execute(select(func.count()).select_from(User)).scalar_one() == 1
+
+
+def test_streamed_oversized_body_is_413_like_a_declared_one(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = {**bearer(db, technician), "content-type": "application/json"}
+
+    def chunks():  # type: ignore[no-untyped-def]
+        yield b'{"x": "'
+        for _ in range(40):
+            yield b"y" * 65536  # 2.6 MB, no Content-Length: sent chunked
+        yield b'"}'
+
+    r = client.post("/api/v1/analysis/acceptance", content=chunks(), headers=headers)
+    assert r.status_code == 413, r.text
+    assert "larger than" in r.json()["message"]
+
+
+def test_a_lone_surrogate_is_a_422_naming_its_field(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = {**bearer(db, technician), "content-type": "application/json"}
+    body = b'{"name": "bench \\ud800 one", "latitude_deg": 40.0}'
+    r = client.post("/api/v1/benches", content=body, headers=headers)
+    assert r.status_code == 422, r.text
+    assert "name" in r.json()["message"] and "surrogate" in r.json()["message"]
+    assert "codec" not in r.text and "position" not in r.text
+
+
+def test_a_422_echoes_only_an_excerpt_of_the_input(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = bearer(db, technician)
+    r = client.post(
+        "/api/v1/analysis/acceptance", json={"azimuth_limit_arcmin": "9" * 500_000}, headers=headers
+    )
+    assert r.status_code == 422
+    assert len(r.content) < 5_000, len(r.content)
