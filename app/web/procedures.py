@@ -11,6 +11,8 @@ refuses (422, 409 for a run that moved on, 403).
 from __future__ import annotations
 
 import math
+import re
+from decimal import Decimal
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Form, Query, Request
@@ -38,7 +40,7 @@ from app.services import runs as svc
 from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS
 from app.web.benches.controls import ActionFormError, controls_for, page_message, parse_action_form
-from app.web.templating import render
+from app.web.templating import render, templates
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
@@ -47,6 +49,97 @@ RunIdPath = Annotated[int, Query(ge=1, le=MAX_ID)]
 
 def _principal(user: User) -> Principal:
     return Principal.of(user)
+
+
+# --- how numbers are written ---------------------------------------------------------------
+
+#: Units written against their number, as the thesis prints them (``+0.53′``, ``30°``).
+_TIGHT_UNITS = ("′", "″", "°")
+_NBSP = "\u00a0"
+
+
+def with_unit(number: str, unit: str) -> str:
+    """``number`` with its ``unit``: ``+8.883′``, ``30°`` (′, ″ and ° take no space),
+    ``+0.000123 g``, ``2 °/h`` (a rate takes one). The templates put the pair in a
+    ``nowrap`` span, so it never breaks across lines.
+
+    Examples
+    --------
+    >>> with_unit("+8.883", "′"), with_unit("2", "°/h")
+    ('+8.883′', '2 °/h')
+    """
+    if not unit:
+        return number
+    if unit in _TIGHT_UNITS:
+        return f"{number}{unit}"
+    return f"{number} {unit}"
+
+
+def sig3(value: float | None) -> str:
+    """``value`` to three significant figures, without an exponent, with a true minus:
+    a limit as a technician reads it (``7.14594`` → ``7.15``, ``0.0003`` → ``0.0003``,
+    ``1234`` → ``1230``).
+
+    Examples
+    --------
+    >>> sig3(7.14594), sig3(-0.000312345), sig3(1234.0), sig3(20.0)
+    ('7.15', '−0.000312', '1230', '20')
+    """
+    if value is None or not math.isfinite(value):
+        return "—"
+    if value == 0:
+        return "0"
+    rounded = Decimal(f"{value:.3g}")
+    text = format(rounded, "f")
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return text.replace("-", "−")
+
+
+def measured_text(value: float | None, unit: str, kind: str = "value") -> str:
+    """A measurement as the pages write it: a strip chart by its sample count (``1801
+    samples``), a g value to the µg (``+0.000123 g``), anything else to four significant
+    figures with its sign (``+8.883′``).
+
+    Examples
+    --------
+    >>> measured_text(1801.0, "V", "series")
+    '1801 samples'
+    >>> measured_text(-0.5, "g")
+    '−0.500000 g'
+    """
+    if value is None:
+        return "—"
+    if kind == "series":
+        n = round(value)
+        return f"{n} sample{'' if n == 1 else 's'}"
+    digits = f"{value:+.6f}" if unit == "g" else f"{value:+.4g}"
+    return with_unit(digits.replace("-", "−"), unit)
+
+
+_NUMBER_UNIT = re.compile(r"(\d) (?=[^\d\s(±≤≥+−-])")
+_NUMBER_TIGHT = re.compile(r"(\d) (?=[′″°](?!/))")
+
+
+def keep_together(text: str) -> str:
+    """An analysis's figure text with each number bound to its unit: no space before ′, ″
+    or ° (``+8.883 ′`` → ``+8.883′``) and a non-breaking one before any other unit
+    (``−1.20 µg``), so a narrow cell never puts a unit on a line of its own.
+
+    Examples
+    --------
+    >>> keep_together("+8.883 ′ east of north")
+    '+8.883′ east of north'
+    >>> keep_together("−1.20 µg") == "−1.20\u00a0µg"
+    True
+    """
+    text = _NUMBER_TIGHT.sub(r"\1", text)
+    return _NUMBER_UNIT.sub(lambda m: m.group(1) + _NBSP, text)
+
+
+templates.env.filters.update(
+    with_unit=with_unit, sig3=sig3, measured=measured_text, keep_together=keep_together
+)
 
 
 # --- the list -------------------------------------------------------------------------------
@@ -268,7 +361,13 @@ def measure(
     platform_serial: Annotated[str, Form(max_length=64)] = "",
     expected_sequence: Annotated[str, Form(max_length=12)] = "",
 ) -> Response:
-    values = {"name": name, "value": value, "series": series, "platform_serial": platform_serial}
+    values = {
+        "name": name,
+        "source": source,
+        "value": value,
+        "series": series,
+        "platform_serial": platform_serial,
+    }
     try:
         number: float | None = None
         if source == "entered" and value.strip():
@@ -436,6 +535,7 @@ def report(request: Request, run_id: int, user: PageUser, session: SessionDep) -
         raise NotFound(f"no run with id {run_id}")
     run = svc.get_run(session, run_id)
     proc = PROCEDURES[run.procedure]
+    bench = bench_service.get_bench(session, run.bench_id)
     return render(
         request,
         "procedures/report.html",
@@ -444,5 +544,6 @@ def report(request: Request, run_id: int, user: PageUser, session: SessionDep) -
             "run": run,
             "proc": proc,
             "specs": {s.key: svc.step_spec(s) for s in proc.steps},
+            "bench_name": bench.name,
         },
     )

@@ -140,6 +140,9 @@ def live_verdict(page) -> str | None:  # type: ignore[no-untyped-def]
     v = page.locator("#live-h .verdict")
     if not v.count():
         return None
+    shown = v.get_attribute("data-verdict")  # a fail the step repeats reads "not yet"
+    if shown:
+        return str(shown)
     cls = v.get_attribute("class") or ""
     return next((x for x in ("pass", "marginal", "fail") if f"verdict-{x}" in cls), None)
 
