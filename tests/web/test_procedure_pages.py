@@ -91,6 +91,7 @@ def test_a_repeat_reads_not_yet_and_an_instruction_reads_done(
         assert "fail → repeated" not in text and "→ went on" not in text, path
         assert re.search(r"Done \(tech, \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC\)", text), path
         assert "Attempt 1: — →" not in text, path
+        assert "Read, turn the screws, repeat — in progress, not within spec yet" in text, path
     page = client.get(f"/runs/{run_id}").text
     assert 'class="verdict verdict-notyet"' in page
 
