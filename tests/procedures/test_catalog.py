@@ -123,3 +123,13 @@ def test_table_leveling_on_the_simulated_bench() -> None:
     assert len(state.steps[1].attempts) > 1
     level = d.bench.truth()["table_level_error_arcsec"]
     assert math.hypot(level["north_south"], level["east_west"]) < TARGET + 1.0  # reading scatter
+
+
+@pytest.mark.parametrize("name", sorted(PROCEDURES))
+def test_a_drift_run_step_offers_navigate(name: str) -> None:
+    """A drift run needs the platform navigating: a step that records one offers navigate, so
+    a platform left in align by the step before is never a dead end (found in the browser)."""
+    for step in PROCEDURES[name].steps:
+        actions = {m.reading.action for m in step.measurements if m.reading is not None}
+        if actions & {"drift_run", "gyro_drift_test"}:
+            assert "navigate" in step.actions, (name, step.key)

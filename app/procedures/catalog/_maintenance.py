@@ -123,8 +123,8 @@ def _drift_step(gyro: str) -> Step:
     }[gyro]
     actions = {
         "north": ("set_table", "navigate"),
-        "east": ("slew_azimuth",),
-        "azimuth": ("slew_azimuth",),
+        "east": ("slew_azimuth", "navigate"),
+        "azimuth": ("slew_azimuth", "navigate"),
     }[gyro]
     hours = DRIFT_TEST_RUN_S / 3600.0
     return Step(

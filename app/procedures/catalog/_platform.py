@@ -157,7 +157,9 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
     }[gyro]
     limit = _AZIMUTH if gyro == "azimuth" else _LEVEL
     measurements: tuple[Measurement, ...] = (_chart(gyro, test_point),)
-    actions: tuple[str, ...] = ("drift_run", "adjust_drift_pot") if trim else ("drift_run",)
+    # navigate: a drift run needs the platform navigating; offered here too, so a platform
+    # left in align after the previous step is not a dead end
+    actions: tuple[str, ...] = ("navigate", "drift_run") + (("adjust_drift_pot",) if trim else ())
     if gyro == "azimuth":
         measurements = (
             Measurement(
@@ -171,7 +173,7 @@ def _drift_step(gyro: str, *, trim: bool) -> Step:
             ),
             *measurements,
         )
-        actions = ("read_control_transformer", "align", "navigate", *actions)
+        actions = ("read_control_transformer", "align", *actions)
     verb = (
         "turn its drift-trim pot as the app says and record again, until the fitted drift is "
         "within "
