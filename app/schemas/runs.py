@@ -277,6 +277,12 @@ class RunPublic(ApiModel):
         description="the current attempt's analysis with the values taken so far (null until "
         "every measurement of the step is in)"
     )
+    suggestions: list[SuggestionPublic] = Field(
+        default_factory=list,
+        description="what the last decision asks to be done before the current attempt's "
+        "readings (a failed attempt's adjustment, or the turn the step just finished computed): "
+        "bench actions with their parameters, each allowed at POST …/actions",
+    )
     next: str = Field(description="the next thing to do, in words")
     abort_reason: str | None
     signoffs: list[SignoffPublic]

@@ -385,6 +385,41 @@ def _analysis_json(a: StepAnalysis) -> dict[str, Any]:
     )
 
 
+def _pending(state: RunState) -> tuple[str, int, list[dict[str, Any]], str] | None:
+    """What the last decision asks to be done before the current attempt's readings: the
+    current step's failed attempt (a repeat), or, before any reading of a step, the step just
+    finished (e.g. "turn the barrel by the mean", then confirm on north). (Its step key, the
+    attempt number it came from, its suggestions and advice.)"""
+    progress = state.current
+    if progress is None:
+        return None
+    if (
+        progress.attempts
+        and progress.attempts[-1].decision is None
+        and progress.attempts[-1].values
+    ):
+        return None  # readings taken since: the suggestion has been acted on
+    decided = [a for a in progress.attempts if a.decision is not None]
+    source = None
+    if decided:
+        if decided[-1].decision.outcome == "repeat":  # type: ignore[union-attr]
+            source = (progress.step.key, decided[-1])
+    else:
+        index = state.steps.index(progress)
+        if index > 0:
+            before = [a for a in state.steps[index - 1].attempts if a.decision is not None]
+            if before and before[-1].decision.outcome == "continue":  # type: ignore[union-attr]
+                source = (state.steps[index - 1].step.key, before[-1])
+    if source is None:
+        return None
+    key, attempt = source
+    results = attempt.decision.results  # type: ignore[union-attr]
+    suggestions = [dict(x) for x in results.get("suggestions", []) if isinstance(x, Mapping)]
+    if not suggestions and not decided:
+        return None
+    return key, attempt.number, suggestions, str(results.get("advice", "")).strip()
+
+
 def _values(loaded: _Loaded) -> dict[str, float]:
     progress = loaded.state.current
     if progress is None or not progress.attempts or progress.attempts[-1].decision is not None:
@@ -445,16 +480,18 @@ def _next_text(loaded: _Loaded, live: StepAnalysis | None, live_error: str | Non
     step = progress.step
     values = _values(loaded)
     missing = [m for m in step.measurements if m.name not in values]
-    decided = [a for a in progress.attempts if a.decision is not None]
-    if decided and not values and decided[-1].decision.outcome == "repeat":  # type: ignore[union-attr]
-        last = decided[-1].decision.results  # type: ignore[union-attr]
-        labels = [str(s.get("label", "")) for s in last.get("suggestions", []) if s.get("label")]
-        again = f"then take attempt {decided[-1].number + 1}'s readings"
+    pending = _pending(state)
+    if pending is not None:
+        _key, _number, suggestions, advice = pending
+        labels = [str(x.get("label", "")) for x in suggestions if x.get("label")]
+        attempt = state.current_attempt or 1
+        again = (
+            f"then take attempt {attempt}'s readings" if attempt > 1 else "then take its readings"
+        )
         if labels:
             return f"Step “{step.title}”: first {'; '.join(_lower(x) for x in labels)}; {again}."
-        advice = str(last.get("advice", "")).strip()
         if advice:
-            return f"Step “{step.title}”: {advice} Then take attempt {decided[-1].number + 1}'s readings."
+            return f"Step “{step.title}”: {advice} Then take attempt {attempt}'s readings."
     if missing:
         m = missing[0]
         how = "take it on the bench" if m.reading is not None else "type it from the instrument"
@@ -577,6 +614,7 @@ def _view(session: Session, loaded: _Loaded) -> RunPublic:
         sequence=loaded.sequence,
         steps=steps,
         live=None if live is None else _analysis_public(_analysis_json(live)),
+        suggestions=[SuggestionPublic(**x) for x in (_pending(loaded.state) or ("", 0, [], ""))[2]],
         next=_next_text(loaded, live, live_error),
         abort_reason=loaded.state.abort_reason,
         signoffs=[SignoffPublic.model_validate(s, from_attributes=True) for s in signoffs],
@@ -1239,11 +1277,10 @@ def bench_action(
     if progress is None:
         raise NotAllowedNow(f"run {run_id} is {loaded.state.status.replace('_', ' ')}")
     offered = list(progress.step.actions)
-    decided = [a for a in progress.attempts if a.decision is not None]
-    if decided:
-        for s in decided[-1].decision.results.get("suggestions", []):  # type: ignore[union-attr]
-            if s.get("action") not in offered:
-                offered.append(str(s.get("action")))
+    pending = _pending(loaded.state)
+    for suggestion in pending[2] if pending is not None else []:
+        if suggestion.get("action") not in offered:
+            offered.append(str(suggestion.get("action")))
     if body.action not in offered:
         raise Invalid(
             f"action: step {progress.step.title!r} offers {', '.join(offered) or 'no bench actions'}"

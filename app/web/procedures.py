@@ -268,10 +268,7 @@ def _run_page(
             state=public,
             supervisor=supervisor,
         )
-        if step_view is not None and step_view.attempts:
-            last = step_view.attempts[-1]
-            if last.analysis is not None and last.outcome == "repeat":
-                suggestions = last.analysis.suggestions
+        suggestions = run.suggestions
     grade = run_grading.grade_run(session, run_id) if supervisor else None
     truth = bench_service.truth(session, record) if supervisor else None
     return render(

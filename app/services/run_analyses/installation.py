@@ -166,6 +166,7 @@ def table_leveling(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         for s in turns
     )
     if out.verdict == "pass":
+        suggestions = ()  # level within the limit: nothing to turn
         advice = f"Level to {out.tilt_arcsec:.1f}″, within {out.limit_arcsec:.2f}″: go on."
     elif suggestions:
         advice = (
