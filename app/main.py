@@ -28,6 +28,7 @@ from app.db.session import (
 )
 from app.deps import SessionDep, page_auth
 from app.errors import install_error_handlers
+from app.idempotency import IdempotencyMiddleware
 
 __all__ = ["create_app"]
 
@@ -182,6 +183,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.session_factory = make_session_factory(engine)
 
     install_error_handlers(app)
+    app.add_middleware(IdempotencyMiddleware)  # innermost: inside the body limit
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeadersMiddleware)
 
