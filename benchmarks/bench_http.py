@@ -77,6 +77,8 @@ ACTION_CANDIDATES: tuple[dict[str, Any], ...] = (
     {"action": "tap_barrel", "direction": "cw"},
 )
 ANALYSIS_MIN_RATIO = 0.5
+#: A procedure step fragment's throughput against the bare echo's (issue 11).
+STEP_MIN_RATIO = 0.3
 ANALYSIS_P99_MS = 100.0
 READ_P99_MS = 100.0
 ACTION_P99_MS = 50.0
@@ -251,11 +253,34 @@ def _allowed_action(server: Server, auth: dict[str, str], bench_id: int) -> dict
     raise RuntimeError(f"no cheap action is allowed on the demo bench ({', '.join(answers)})")
 
 
+def _step_run(server: Server, auth: dict[str, str], bench_id: int) -> int:
+    """A table-leveling run on the demo bench, on its reading step with a reading taken and the
+    step's bench controls showing: the step page under load (issue 11: ≥ 0.3× bare)."""
+    base = f"{server.url}/api/v1/runs"
+    run = httpx.post(
+        base, json={"procedure": "table_leveling", "bench_id": bench_id}, headers=auth, timeout=60
+    )
+    run.raise_for_status()
+    run_id = int(run.json()["id"])
+    for path, body in (
+        ("decisions", {"step": "clear_platen"}),
+        (
+            "measurements",
+            {"step": "level", "name": "level_0_div", "source": "entered", "value": 1.5},
+        ),
+    ):
+        httpx.post(
+            f"{base}/{run_id}/{path}", json=body, headers=auth, timeout=60
+        ).raise_for_status()
+    return run_id
+
+
 def _app_targets(server: Server, connections: int, action_connections: int) -> list[Target]:
     auth = {"Authorization": f"Bearer {server.token}"}
     bench_id = _demo_bench_id(server, auth)
     action = _allowed_action(server, auth, bench_id)
     cookie = _login_cookie(server)
+    run_id = _step_run(server, auth, bench_id)
     return [
         Target(
             "acceptance",
@@ -283,6 +308,15 @@ def _app_targets(server: Server, connections: int, action_connections: int) -> l
             server,
             "GET",
             f"/benches/{bench_id}",
+            connections,
+            None,
+            {"Cookie": cookie},
+        ),
+        Target(
+            "step page",
+            server,
+            "GET",
+            f"/runs/{run_id}",
             connections,
             None,
             {"Cookie": cookie},
@@ -321,6 +355,14 @@ def goals(figure: Figure) -> list[Goal]:
                 f"p99 ≤ {ANALYSIS_P99_MS:g} ms",
                 figure.p99_ms <= ANALYSIS_P99_MS,
                 f"{figure.p99_ms:.1f} ms",
+            )
+        )
+    elif figure.label == "step page":
+        ratio = figure.ratio or 0.0
+        out.append(Goal(f"≥ {STEP_MIN_RATIO:g}× bare", ratio >= STEP_MIN_RATIO, f"{ratio:.3f}×"))
+        out.append(
+            Goal(
+                f"p99 ≤ {READ_P99_MS:g} ms", figure.p99_ms <= READ_P99_MS, f"{figure.p99_ms:.1f} ms"
             )
         )
     elif figure.label.startswith("GET bench"):
