@@ -220,6 +220,12 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         headers = getattr(exc, "headers", None)
+        if exc.status_code == 400:  # the framework's only 400: a body it could not parse
+            message = (
+                "body: cannot be read as JSON (malformed, not UTF-8, or a number of more than "
+                "4300 digits); send a JSON object with the fields the schema names"
+            )
+            return _respond(request, 400, message, detail=message, headers=headers)
         return _respond(
             request, exc.status_code, str(exc.detail), detail=exc.detail, headers=headers
         )

@@ -138,6 +138,26 @@ class SecurityHeadersMiddleware:
         await self.app(scope, receive, send_with_headers)
 
 
+class HeadAsGetMiddleware:
+    """``HEAD`` answered as ``GET`` without the body (RFC 9110 §9.3.2): FastAPI's routes list
+    only ``GET``, so a monitor's or a proxy's ``HEAD`` was a 405."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope.get("method") != "HEAD":
+            await self.app(scope, receive, send)
+            return
+
+        async def no_body(message: Message) -> None:
+            if message["type"] == "http.response.body":
+                message = {**message, "body": b""}
+            await send(message)
+
+        await self.app({**scope, "method": "GET"}, receive, no_body)
+
+
 class _BodyTooLarge(Exception):
     pass
 
@@ -186,6 +206,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.add_middleware(IdempotencyMiddleware)  # innermost: inside the body limit
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeadersMiddleware)
+    app.add_middleware(HeadAsGetMiddleware)
 
     from app.api import router as api_router
     from app.paths import STATIC_DIR

@@ -11,6 +11,11 @@ __all__ = ["ERROR_RESPONSES", "ApiModel", "AuditVerifyPublic", "RequestModel", "
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, object]] = {
+    400: {
+        "model": ErrorBody,
+        "description": "The body cannot be read: not JSON, not UTF-8, or a number of more than "
+        "4300 digits",
+    },
     401: {"model": ErrorBody, "description": "Missing, unknown, revoked or expired bearer token"},
     403: {"model": ErrorBody, "description": "Your role may not do this"},
     404: {"model": ErrorBody, "description": "No such resource"},
@@ -24,7 +29,8 @@ ERROR_RESPONSES: dict[int | str, dict[str, object]] = {
     },
     503: {
         "model": ErrorBody,
-        "description": "The database is busy: retry after the `Retry-After` seconds",
+        "description": "The database is busy or cannot be reached: retry after the "
+        "`Retry-After` seconds",
     },
 }
 

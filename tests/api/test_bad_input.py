@@ -97,3 +97,34 @@ def test_a_422_echoes_only_an_excerpt_of_the_input(
     )
     assert r.status_code == 422
     assert len(r.content) < 5_000, len(r.content)
+
+
+def test_head_is_answered_like_get_without_a_body(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = bearer(db, technician)
+    r = client.head("/api/v1/benches", headers=headers)
+    assert r.status_code == 200 and r.content == b""
+    assert r.headers["content-type"].startswith("application/json")
+    assert client.head("/health").status_code == 200
+
+
+def test_a_number_too_long_to_read_says_so(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = {**bearer(db, technician), "content-type": "application/json"}
+    body = b'{"azimuth_limit_arcmin": ' + b"9" * 5000 + b"}"
+    r = client.post("/api/v1/analysis/acceptance", content=body, headers=headers)
+    assert r.status_code == 400
+    assert "body" in r.json()["message"] and "4300 digits" in r.json()["message"]
+
+
+def test_a_period_that_ends_before_it_starts_is_refused(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    r = client.get(
+        "/api/v1/gyrocompass-results",
+        params={"recorded_from": "2026-12-31T00:00:00Z", "recorded_to": "2026-01-01T00:00:00Z"},
+        headers=bearer(db, technician),
+    )
+    assert r.status_code == 422 and "recorded_from" in r.json()["message"]

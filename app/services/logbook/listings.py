@@ -22,6 +22,7 @@ from app.schemas.logbook import (
     RealignmentPublic,
     RealignmentsPublic,
 )
+from app.services.errors import Invalid
 from app.services.logbook._common import _after, _bench, _check_limit, public_result
 
 __all__ = [
@@ -50,8 +51,25 @@ class ResultQuery:
     limit: int = 100
 
 
+def _check_period(filters: store.ResultFilters) -> None:
+    start, end = filters.recorded_from, filters.recorded_to
+    if start is not None and end is not None and start > end:
+        raise Invalid(
+            f"recorded_from: {start.isoformat()} is after recorded_to {end.isoformat()}; "
+            "the period must start before it ends",
+            field="recorded_from",
+        )
+
+
 def list_results(session: Session, query: ResultQuery) -> GyrocompassResultsPublic:
-    """One page of results (keyset pagination: ``next_cursor`` continues after the last)."""
+    """One page of results (keyset pagination: ``next_cursor`` continues after the last).
+
+    Raises
+    ------
+    Invalid
+        A period that ends before it starts, a cursor not of this listing, a bad limit.
+    """
+    _check_period(query.filters)
     limit = _check_limit(query.limit)
     after = _after(query.cursor)
     if query.filters.bench_id is not None:
@@ -91,6 +109,7 @@ def export_results(
 
 def check_listing(session: Session, query: ResultQuery) -> None:
     """Raise what :func:`export_results` would, before a streamed response starts."""
+    _check_period(query.filters)
     _after(query.cursor)
     _check_limit(query.limit)
     if query.filters.bench_id is not None:
