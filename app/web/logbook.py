@@ -520,7 +520,7 @@ def result_correct(
 # --- a platform's history -------------------------------------------------------------------
 
 
-@router.get("/logbook/platforms/{serial}")
+@router.get("/logbook/platforms/{serial:path}")
 def platform_page(
     request: Request,
     serial: Annotated[str, Path(max_length=64, pattern=r"^[^\x00-\x1f\x7f]+$")],

@@ -314,3 +314,32 @@ def test_a_recommended_realignment_leads_into_its_procedure(
         "Realignment by the running average" in run.text
         and "Review the running average" in run.text
     )
+
+
+def test_a_serial_with_a_slash_has_its_platform_page_and_history(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    svc.record_result(
+        db,
+        bench_id,
+        GyrocompassResultCreate(
+            platform_serial="12/0042",
+            platform_model="LN-12",
+            azimuth_difference_arcmin=1.5,
+            level_north_south_arcmin=0.2,
+            level_east_west_arcmin=0.1,
+        ),
+        actor="tech",
+    )
+    login(client, "tech")
+    page = client.get("/logbook/platforms/12%2F0042")
+    assert page.status_code == 200 and "12/0042" in page.text and "+1.50′" in page.text
+    assert client.get("/logbook/platforms/12/0042").status_code == 200
+    from tests.conftest import bearer
+
+    api = client.get(
+        "/api/v1/platforms/12/0042/gyrocompass-results", headers=bearer(db, technician)
+    )
+    assert api.status_code == 200 and [r["platform_serial"] for r in api.json()["data"]] == [
+        "12/0042"
+    ]

@@ -392,7 +392,7 @@ def get_corrections(
 
 
 @router.get(
-    "/platforms/{serial}/gyrocompass-results",
+    "/platforms/{serial:path}/gyrocompass-results",
     response_model=GyrocompassResultsPublic,
     summary="A platform's history: its results across benches, oldest first",
     responses=_CSV,
