@@ -37,6 +37,15 @@ def _migrate() -> None:
 
     upgrade(get_settings().database_url)
     with _session() as session:
+        from app.db import append_only
+
+        repaired = append_only.ensure(session.connection())
+        session.commit()
+        if repaired:  # the owner dropped or disabled them: the audit chain still verifies
+            print(
+                "append-only triggers were missing and are made again on: " + ", ".join(repaired),
+                file=sys.stderr,
+            )
         result = audit.rekey_if_unkeyed(session, actor="cli")
     if result is not None:  # a chain written before keying (migration 0007)
         print(f"audit chain: {result.message}", file=sys.stderr)

@@ -222,3 +222,26 @@ def test_migrate_rekeys_an_old_chain(
     assert main(["migrate"]) == 0
     assert "audit chain: re-keyed 1 entries (plain SHA-256 chain)" in capsys.readouterr().err
     assert main(["audit", "verify"]) == 0
+
+
+def test_migrate_makes_dropped_append_only_triggers_again(
+    cli_db: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sqlalchemy import text
+
+    from app.db import append_only
+
+    assert main(["migrate"]) == 0
+    engine = make_engine(cli_db)
+    with engine.begin() as conn:  # the owner drops two tables' triggers
+        for statement in append_only.drop_statements("sqlite", "run_records") + (
+            append_only.drop_statements("sqlite", "gyrocompass_results")
+        ):
+            conn.execute(text(statement))
+        assert append_only.missing(conn) == ["gyrocompass_results", "run_records"]
+    capsys.readouterr()
+    assert main(["migrate"]) == 0
+    assert "made again on: gyrocompass_results, run_records" in capsys.readouterr().err
+    with engine.connect() as conn:
+        assert append_only.missing(conn) == []
+    engine.dispose()

@@ -33,7 +33,9 @@ __all__ = [
     "create_statements",
     "drop",
     "drop_statements",
+    "ensure",
     "is_violation",
+    "missing",
     "suspended",
 ]
 
@@ -132,6 +134,48 @@ def suspended(connection: Connection, table: str) -> Iterator[None]:
     finally:
         for statement in create_statements(dialect, table):
             connection.execute(text(statement))
+
+
+def _trigger_names(dialect: str, table: str) -> list[str]:
+    if dialect == "sqlite":
+        return [f"{table}_no_update", f"{table}_no_delete"]
+    return [f"{table}_append_only", f"{table}_no_truncate"]
+
+
+def missing(connection: Connection) -> list[str]:
+    """The tables of :data:`TABLES` whose triggers are missing or disabled (dropped by the
+    owner, or lost to a SQLite batch migration that recreated the table)."""
+    dialect = connection.dialect.name
+    if dialect == "sqlite":
+        present = set(
+            connection.execute(text("SELECT name FROM sqlite_master WHERE type = 'trigger'"))
+            .scalars()
+            .all()
+        )
+    elif dialect == "postgresql":
+        present = set(
+            connection.execute(
+                text("SELECT tgname FROM pg_trigger WHERE NOT tgisinternal AND tgenabled <> 'D'")
+            )
+            .scalars()
+            .all()
+        )
+    else:
+        return []
+    return [t for t in TABLES if not set(_trigger_names(dialect, t)) <= present]
+
+
+def ensure(connection: Connection) -> list[str]:
+    """Make every table of :data:`TABLES` append-only again where its triggers are missing or
+    disabled (``surveyless migrate`` and ``serve`` call it); the tables it repaired."""
+    repaired = missing(connection)
+    dialect = connection.dialect.name
+    for table in repaired:
+        if dialect == "postgresql":
+            connection.execute(text(f"ALTER TABLE {_checked(table)} ENABLE TRIGGER USER"))
+        for statement in drop_statements(dialect, table) + create_statements(dialect, table):
+            connection.execute(text(statement))
+    return repaired
 
 
 def is_violation(exc: BaseException) -> bool:
