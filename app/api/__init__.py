@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Depends
 
+from app.api.query_check import no_unknown_query
 from app.api.routes import analysis, audit, benches, logbook, me, procedures, shelf, sites
 from app.api.schemas import ERROR_RESPONSES
 
 __all__ = ["router"]
 
-router = APIRouter(prefix="/api/v1", responses=ERROR_RESPONSES)
+router = APIRouter(
+    prefix="/api/v1", responses=ERROR_RESPONSES, dependencies=[Depends(no_unknown_query)]
+)
 router.include_router(me.router)
 router.include_router(sites.router)
 router.include_router(benches.router)

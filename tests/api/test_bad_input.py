@@ -128,3 +128,17 @@ def test_a_period_that_ends_before_it_starts_is_refused(
         headers=bearer(db, technician),
     )
     assert r.status_code == 422 and "recorded_from" in r.json()["message"]
+
+
+def test_an_unknown_query_parameter_is_refused_naming_it(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    headers = bearer(db, technician)
+    r = client.get("/api/v1/gyrocompass-results?bench=3", headers=headers)  # bench_id meant
+    assert r.status_code == 422
+    assert r.json()["message"].startswith("bench: not a query parameter") and "bench_id" in r.text
+    assert client.get("/api/v1/gyrocompass-results?bench_id=1", headers=headers).status_code in (
+        200,
+        404,
+    )
+    assert client.get("/api/v1/benches", headers=headers).status_code == 200
