@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, Protocol
 
-from sqlalchemy import Table, bindparam, func, or_, select, update
+from sqlalchemy import Table, bindparam, func, or_, select, text, update
 from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_record, register_audited
@@ -38,6 +38,7 @@ __all__ = [
     "insert_user",
     "list_tokens",
     "list_users",
+    "lock_users",
     "login_wait_s",
     "record_login_attempt",
     "resolve_session",
@@ -72,6 +73,19 @@ def get_token(session: Session, token_id: int) -> ApiToken | None:
 
 def count_users(session: Session) -> int:
     return int(session.execute(select(func.count()).select_from(User)).scalar_one())
+
+
+def lock_users(session: Session) -> None:
+    """Hold back every other writer of ``users`` until this write transaction ends (the first
+    run: "no user yet" must still be true when the first one is inserted).
+
+    On SQLite the ``BEGIN IMMEDIATE`` of :func:`~app.db.session.writing` already serialises
+    writers; on PostgreSQL, whose ``READ COMMITTED`` lets two transactions both count zero
+    users, the table lock (``SHARE ROW EXCLUSIVE`` conflicts with itself and with inserts,
+    not with reads) makes the second wait, and its next count sees the first's commit.
+    """
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(text("LOCK TABLE users IN SHARE ROW EXCLUSIVE MODE"))
 
 
 def get_user_by_username(session: Session, username: str) -> User | None:

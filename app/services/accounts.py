@@ -99,6 +99,9 @@ def add_user(
 def setup_first_admin(session: Session, *, username: str, full_name: str, password: str) -> User:
     """Create the first admin of an empty database (the first-run page).
 
+    Of simultaneous first runs exactly one wins: the users table is locked for the write
+    (:func:`app.db.users.lock_users`) before the count, so every other one sees the winner.
+
     Raises
     ------
     Conflict
@@ -107,6 +110,7 @@ def setup_first_admin(session: Session, *, username: str, full_name: str, passwo
     _check_new_user(username, password)
     password_hash = hash_password(password)  # argon2: slow, so before the write lock
     with writing(session):
+        store.lock_users(session)
         if store.count_users(session) > 0:
             raise Conflict("the first administrator exists already; log in instead")
         return store.insert_user(

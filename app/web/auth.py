@@ -200,6 +200,12 @@ def _setup_form(
     return _with_csrf_cookie(request, response, token, fresh)
 
 
+def _already_set_up(request: Request) -> Response:
+    """The answer to a first-run form once the first administrator exists (409): a page that
+    says so, with a link to log in."""
+    return render(request, "setup_done.html", {"title": "Already set up"}, status_code=409)
+
+
 @router.get("/setup")
 def setup_page(request: Request, session: SessionDep) -> Response:
     if accounts.user_count(session) > 0:
@@ -218,7 +224,7 @@ def setup_submit(
     password_repeat: Annotated[str, Form(max_length=1000)] = "",
 ) -> Response:
     if accounts.user_count(session) > 0:
-        return RedirectResponse("/login", status_code=303)
+        return _already_set_up(request)
     username = username.strip()
     errors: dict[str, str] = {}
     if not re.fullmatch(USERNAME_PATTERN, username):
@@ -232,8 +238,8 @@ def setup_submit(
             accounts.setup_first_admin(
                 session, username=username, full_name=full_name.strip(), password=password
             )
-        except Conflict:
-            return RedirectResponse("/login", status_code=303)
+        except Conflict:  # another first run won meanwhile
+            return _already_set_up(request)
         except Invalid as exc:
             errors["username"] = exc.message
     if errors:
