@@ -1,4 +1,5 @@
-"""The ``surveyless`` command line (API.md): serve, migrate, user add/role, token add, demo,
+"""The ``surveyless`` command line (API.md): serve, migrate, user add/role/list/deactivate/
+activate/tokens/sessions/revoke-token/revoke-sessions, token add, demo,
 audit verify/checkpoint/rekey."""
 
 from __future__ import annotations
@@ -123,6 +124,47 @@ def cmd_user_role(args: argparse.Namespace) -> None:
         print(f"{user.username!r} is {user.role.value}")
 
 
+def _user_command(action: str, args: argparse.Namespace) -> None:
+    """The administrator's user commands (every change audited, the actor ``cli``)."""
+    from app.services import accounts
+    from app.services.errors import DomainError
+
+    _migrate()
+    with _session() as session:
+        try:
+            if action == "list":
+                for u in accounts.list_users(session):
+                    state = "active" if u.is_active else "deactivated"
+                    print(f"{u.username:<20} {u.role.value:<11} {state}")
+            elif action in ("activate", "deactivate"):
+                user = accounts.set_active(session, args.name, action == "activate", actor="cli")
+                print(f"{user.username!r} is {'active' if user.is_active else 'deactivated'}")
+            elif action == "tokens":
+                for t in reversed(accounts.list_user_tokens(session, args.name)):
+                    state = "revoked" if t.revoked_at else "live"
+                    expires = t.expires_at.strftime("%Y-%m-%d") if t.expires_at else "never"
+                    access = "read-only" if t.read_only else "read-write"
+                    print(
+                        f"{t.id:<6} {t.prefix}…  {access:<10} expires {expires}  {state}  {t.label}"
+                    )
+            elif action == "sessions":
+                for r in reversed(accounts.list_user_sessions(session, args.name)):
+                    state = (
+                        "ended"
+                        if r.revoked_at
+                        else "live until " + r.expires_at.strftime("%Y-%m-%d %H:%M UTC")
+                    )
+                    print(f"{r.id:<6} started {r.created_at:%Y-%m-%d %H:%M} UTC  {state}")
+            elif action == "revoke-token":
+                record = accounts.revoke_user_token(session, args.name, args.token_id, actor="cli")
+                print(f"token {record.id} of {args.name!r} revoked")
+            elif action == "revoke-sessions":
+                count = accounts.revoke_user_sessions(session, args.name, actor="cli")
+                print(f"{count} session(s) of {args.name!r} ended")
+        except DomainError as exc:
+            raise CliError(exc.message) from exc
+
+
 def cmd_token_add(args: argparse.Namespace) -> None:
     from app.services.accounts import issue_token_for
     from app.services.errors import DomainError
@@ -132,7 +174,12 @@ def cmd_token_add(args: argparse.Namespace) -> None:
         try:
             print(
                 issue_token_for(
-                    session, args.name, label=args.label, actor="cli", read_only=args.read_only
+                    session,
+                    args.name,
+                    label=args.label,
+                    actor="cli",
+                    read_only=args.read_only,
+                    expires_in_days=args.expires_in_days,
                 )
             )
         except DomainError as exc:
@@ -250,6 +297,23 @@ def build_parser() -> argparse.ArgumentParser:
     user_role.add_argument("name")
     user_role.add_argument("role", choices=["technician", "supervisor", "admin"])
     user_role.set_defaults(func=cmd_user_role)
+    simple = {
+        "list": "list users: name, role, active or deactivated",
+        "tokens": "list a user's API tokens (id, prefix, access, expiry, state)",
+        "sessions": "list a user's browser sessions",
+        "deactivate": "deactivate a user: their tokens and sessions stop at once (audited)",
+        "activate": "activate a deactivated user again (audited; revoked tokens stay revoked)",
+        "revoke-sessions": "end every live browser session of a user (audited)",
+    }
+    for action, text in simple.items():
+        command = user_sub.add_parser(action, help=text)
+        if action != "list":
+            command.add_argument("name")
+        command.set_defaults(func=lambda a, action=action: _user_command(action, a))
+    revoke = user_sub.add_parser("revoke-token", help="revoke one of a user's tokens (audited)")
+    revoke.add_argument("name")
+    revoke.add_argument("token_id", type=int, help="the token's id (see 'user tokens NAME')")
+    revoke.set_defaults(func=lambda a: _user_command("revoke-token", a))
 
     token = sub.add_parser("token", help="manage API tokens")
     token_sub = token.add_subparsers(dest="token_command", required=True)
@@ -258,6 +322,13 @@ def build_parser() -> argparse.ArgumentParser:
     token_add.add_argument("--label", default="")
     token_add.add_argument(
         "--read-only", action="store_true", help="the token may only GET and HEAD"
+    )
+    token_add.add_argument(
+        "--expires-in-days",
+        type=int,
+        default=None,
+        metavar="DAYS",
+        help="lifetime in days (default 90, at most 365)",
     )
     token_add.set_defaults(func=cmd_token_add)
 

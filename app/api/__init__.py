@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.api.routes import analysis, audit, benches, logbook, me, procedures, shelf, sites
+from app.api.routes import analysis, audit, benches, logbook, me, procedures, shelf, sites, users
 from app.api.schemas import ERROR_RESPONSES
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api/v1", responses=ERROR_RESPONSES)
 router.include_router(me.router)
+router.include_router(users.router)
 router.include_router(sites.router)
 router.include_router(benches.router)
 router.include_router(shelf.router)

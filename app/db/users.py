@@ -30,12 +30,14 @@ __all__ = [
     "Principal",
     "check_session",
     "check_session_async",
+    "count_active_admins",
     "count_users",
     "create_session",
     "create_token",
     "get_token",
     "get_user_by_username",
     "insert_user",
+    "list_sessions",
     "list_tokens",
     "list_users",
     "lock_users",
@@ -46,6 +48,7 @@ __all__ = [
     "resolve_token_async",
     "revoke_session",
     "revoke_token",
+    "set_active",
     "set_role",
     "touch_token",
 ]
@@ -69,6 +72,33 @@ def list_tokens(session: Session, user_id: int) -> list[ApiToken]:
 
 def get_token(session: Session, token_id: int) -> ApiToken | None:
     return session.get(ApiToken, token_id)
+
+
+def list_sessions(session: Session, user_id: int) -> list[WebSession]:
+    """A user's browser sessions, newest first (with the user loaded)."""
+    return list(
+        session.execute(
+            select(WebSession)
+            .join(User, WebSession.user_id == User.id)
+            .options(contains_eager(WebSession.user))
+            .where(WebSession.user_id == user_id)
+            .order_by(WebSession.id.desc())
+        ).scalars()
+    )
+
+
+def get_session(session: Session, session_id: int) -> WebSession | None:
+    return session.get(WebSession, session_id)
+
+
+def count_active_admins(session: Session) -> int:
+    return int(
+        session.execute(
+            select(func.count())
+            .select_from(User)
+            .where(User.role == Role.admin, User.is_active.is_(True))
+        ).scalar_one()
+    )
 
 
 def count_users(session: Session) -> int:
@@ -117,6 +147,16 @@ def set_role(session: Session, user: User, role: Role, *, actor: str) -> None:
     user.role = role
     session.flush()
     append_record(session, actor=actor, action="user.role", entity="users", record=user)
+
+
+def set_active(session: Session, user: User, active: bool, *, actor: str) -> None:
+    """Activate or deactivate ``user`` (``user.activate`` / ``user.deactivate``, with the
+    user's whole new state). Every token and session check joins the user's ``is_active``, so
+    a deactivated user's tokens and sessions are refused from the next request on."""
+    user.is_active = active
+    session.flush()
+    action = "user.activate" if active else "user.deactivate"
+    append_record(session, actor=actor, action=action, entity="users", record=user)
 
 
 def record_login_attempt(
@@ -461,13 +501,24 @@ def _web_session(row: tuple[Any, ...]) -> WebSession:
     )
 
 
-def revoke_session(session: Session, record: WebSession, *, action: str = "user.logout") -> None:
+def revoke_session(
+    session: Session,
+    record: WebSession,
+    *,
+    action: str = "user.logout",
+    actor: str | None = None,
+) -> None:
     """End a browser session (``user.logout``; ``session.replace`` when a new login replaces
-    it), with its audit entry."""
+    it; ``session.revoke`` when an administrator ends it), with its audit entry. The actor is
+    the session's user unless given."""
     record.revoked_at = utcnow()
     session.flush()
     append_record(
-        session, actor=record.user.username, action=action, entity="web_sessions", record=record
+        session,
+        actor=actor or record.user.username,
+        action=action,
+        entity="web_sessions",
+        record=record,
     )
 
 

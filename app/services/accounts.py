@@ -10,14 +10,14 @@ from __future__ import annotations
 import hashlib
 import re
 from dataclasses import dataclass
-from datetime import timedelta
+from datetime import UTC, datetime, timedelta
 
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
 from app.db import users as store
 from app.db.base import utcnow
-from app.db.models import ApiToken, Role, User
+from app.db.models import ApiToken, Role, User, WebSession
 from app.db.session import end_read, is_database_busy, writing
 from app.db.users import Identity, TokenBearer
 from app.schemas.base import CONTROL_CHARACTERS
@@ -26,19 +26,28 @@ from app.services.errors import Conflict, Invalid, NotFound, Throttled, Unauthen
 
 __all__ = [
     "MIN_PASSWORD_LENGTH",
+    "TOKEN_DEFAULT_DAYS",
+    "TOKEN_MAX_DAYS",
     "TOKEN_USE_EVERY_S",
     "USERNAME_PATTERN",
     "add_user",
     "authenticate_token_async",
     "change_role",
+    "get_user",
     "issue_token",
     "issue_token_for",
     "list_tokens",
+    "list_user_sessions",
+    "list_user_tokens",
     "list_users",
     "log_in",
     "log_out",
     "record_token_use",
     "revoke_own_token",
+    "revoke_user_session",
+    "revoke_user_sessions",
+    "revoke_user_token",
+    "set_active",
     "setup_first_admin",
     "token_use_due",
     "user_count",
@@ -204,6 +213,12 @@ def list_tokens(session: Session, user: Identity) -> list[ApiToken]:
     return rows
 
 
+#: A token's lifetime when the request names none (days).
+TOKEN_DEFAULT_DAYS = 90
+#: The longest lifetime a request may ask for (days): every token expires.
+TOKEN_MAX_DAYS = 365
+
+
 def issue_token(
     session: Session,
     user: Identity,
@@ -214,10 +229,18 @@ def issue_token(
     read_only: bool = False,
 ) -> store.IssuedToken:
     """Issue an API token; the plain token is in the result, once. A ``read_only`` token
-    may only read (every other request is a 403)."""
-    if expires_in_days is not None and not 1 <= expires_in_days <= 3650:
+    may only read (every other request is a 403).
+
+    Every token expires: after ``expires_in_days`` (1 to :data:`TOKEN_MAX_DAYS`), by default
+    :data:`TOKEN_DEFAULT_DAYS`. Tokens are issued from a signed-in browser session (the
+    account page) or the CLI, never by another token (``POST /api/v1/me/tokens`` is a 403).
+    """
+    if expires_in_days is None:
+        expires_in_days = TOKEN_DEFAULT_DAYS
+    if not 1 <= expires_in_days <= TOKEN_MAX_DAYS:
         raise Invalid(
-            "expires_in_days: a whole number of days from 1 to 3650", field="expires_in_days"
+            f"expires_in_days: a whole number of days from 1 to {TOKEN_MAX_DAYS}",
+            field="expires_in_days",
         )
     if len(label) > 200 or CONTROL_CHARACTERS.search(label):
         raise Invalid(
@@ -225,7 +248,7 @@ def issue_token(
             "newline)",
             field="label",
         )
-    expires = utcnow() + timedelta(days=expires_in_days) if expires_in_days else None
+    expires = utcnow() + timedelta(days=expires_in_days)
     with writing(session):
         return store.create_token(
             session,
@@ -238,14 +261,30 @@ def issue_token(
 
 
 def issue_token_for(
-    session: Session, username: str, *, label: str, actor: str, read_only: bool = False
+    session: Session,
+    username: str,
+    *,
+    label: str,
+    actor: str,
+    read_only: bool = False,
+    expires_in_days: int | None = None,
 ) -> str:
     """Issue a token for the user named ``username`` (the CLI); return the plain token."""
     user = store.get_user_by_username(session, username)
     if user is None:
         end_read(session)
         raise NotFound(f"no user named {username!r} (create one with 'surveyless user add')")
-    return issue_token(session, user, label=label, actor=actor, read_only=read_only).token
+    if not user.is_active:
+        end_read(session)
+        raise Conflict(f"user {username!r} is deactivated: activate it first")
+    return issue_token(
+        session,
+        user,
+        label=label,
+        actor=actor,
+        read_only=read_only,
+        expires_in_days=expires_in_days,
+    ).token
 
 
 #: A token's use is recorded (``last_used_at`` and a ``token.use`` audit entry) at most this
@@ -283,21 +322,174 @@ def record_token_use(session: Session, bearer: TokenBearer) -> None:
             raise
 
 
+def _user_named(session: Session, username: str) -> User:
+    user = store.get_user_by_username(session, username)
+    if user is None:
+        raise NotFound(f"no user named {username!r}")
+    return user
+
+
+def _keep_an_admin(session: Session, user: User, what: str) -> None:
+    """Refuse to leave the facility without an active administrator."""
+    if user.role == Role.admin and user.is_active and store.count_active_admins(session) <= 1:
+        raise Conflict(
+            f"{user.username!r} is the only active administrator: {what} would leave nobody "
+            "to manage users; make another administrator first"
+        )
+
+
 def change_role(session: Session, username: str, role: Role, *, actor: str) -> User:
-    """Give the user ``username`` the role ``role`` (audited as ``user.role``).
+    """Give the user ``username`` the role ``role`` (audited as ``user.role``); it applies to
+    the user's next request (every token and session check reads the role).
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    Conflict
+        The user is the only active administrator and would lose the role.
+    """
+    with writing(session):
+        user = _user_named(session, username)
+        if user.role != role:
+            if role != Role.admin:
+                _keep_an_admin(session, user, "taking the admin role away")
+            store.set_role(session, user, role, actor=actor)
+    return user
+
+
+def get_user(session: Session, username: str) -> User:
+    """The user named ``username``.
 
     Raises
     ------
     NotFound
         No such user.
     """
-    with writing(session):
-        user = store.get_user_by_username(session, username)
-        if user is None:
-            raise NotFound(f"no user named {username!r}")
-        if user.role != role:
-            store.set_role(session, user, role, actor=actor)
+    user = store.get_user_by_username(session, username)
+    end_read(session)
+    if user is None:
+        raise NotFound(f"no user named {username!r}")
     return user
+
+
+def set_active(session: Session, username: str, active: bool, *, actor: str) -> User:
+    """Activate or deactivate the user ``username`` (audited: ``user.activate`` /
+    ``user.deactivate``).
+
+    Deactivation stops the user at once: every token and session check joins the user's
+    active flag, and the user's live tokens and sessions are revoked besides (each audited),
+    so activating the user again brings none of them back.
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    Conflict
+        The user is the only active administrator.
+    """
+    with writing(session):
+        user = _user_named(session, username)
+        if user.is_active == active:
+            return user
+        if not active:
+            _keep_an_admin(session, user, "deactivating them")
+        store.set_active(session, user, active, actor=actor)
+        if not active:
+            for token in store.list_tokens(session, user.id):
+                store.revoke_token(session, token, actor=actor)
+            for record in store.list_sessions(session, user.id):
+                if record.revoked_at is None:
+                    store.revoke_session(session, record, action="session.revoke", actor=actor)
+    return user
+
+
+def list_user_tokens(session: Session, username: str) -> list[ApiToken]:
+    """The tokens of the user ``username``, newest first (an administrator's view).
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    """
+    try:
+        return store.list_tokens(session, _user_named(session, username).id)
+    finally:
+        end_read(session)
+
+
+def list_user_sessions(session: Session, username: str) -> list[WebSession]:
+    """The browser sessions of the user ``username``, newest first.
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    """
+    try:
+        return store.list_sessions(session, _user_named(session, username).id)
+    finally:
+        end_read(session)
+
+
+def revoke_user_token(session: Session, username: str, token_id: int, *, actor: str) -> ApiToken:
+    """Revoke a token of the user ``username`` at once (``token.revoke``, by ``actor``).
+
+    Raises
+    ------
+    NotFound
+        No such user, or the user has no token with that id.
+    """
+    with writing(session):
+        user = _user_named(session, username)
+        record = store.get_token(session, token_id)
+        if record is None or record.user_id != user.id:
+            raise NotFound(f"{username!r} has no token with id {token_id}")
+        store.revoke_token(session, record, actor=actor)
+    return record
+
+
+def revoke_user_session(
+    session: Session, username: str, session_id: int, *, actor: str
+) -> WebSession:
+    """End a browser session of the user ``username`` at once (``session.revoke``).
+
+    Raises
+    ------
+    NotFound
+        No such user, or the user has no session with that id.
+    """
+    with writing(session):
+        user = _user_named(session, username)
+        record = store.get_session(session, session_id)
+        if record is None or record.user_id != user.id:
+            raise NotFound(f"{username!r} has no session with id {session_id}")
+        if record.revoked_at is None:
+            store.revoke_session(session, record, action="session.revoke", actor=actor)
+    return record
+
+
+def revoke_user_sessions(session: Session, username: str, *, actor: str) -> int:
+    """End every live browser session of the user ``username``; return how many.
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    """
+    now = utcnow()
+    count = 0
+    with writing(session):
+        user = _user_named(session, username)
+        for record in store.list_sessions(session, user.id):
+            if record.revoked_at is None and _aware(record.expires_at) > now:
+                store.revoke_session(session, record, action="session.revoke", actor=actor)
+                count += 1
+    return count
+
+
+def _aware(value: datetime) -> datetime:
+    return value if value.tzinfo else value.replace(tzinfo=UTC)
 
 
 def revoke_own_token(session: Session, user: Identity, token_id: int) -> ApiToken:

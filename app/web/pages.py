@@ -174,13 +174,16 @@ def account_token_create(
 ) -> Response:
     days = None
     if expires_in_days.strip():
-        if not expires_in_days.strip().isdigit() or not 1 <= int(expires_in_days) <= 3650:
+        if (
+            not expires_in_days.strip().isdigit()
+            or not 1 <= int(expires_in_days) <= accounts.TOKEN_MAX_DAYS
+        ):
             return _account_page(
                 request,
                 user,
                 session,
                 status_code=422,
-                error="Expiry must be a whole number of days from 1 to 3650.",
+                error=f"Expiry must be a whole number of days from 1 to {accounts.TOKEN_MAX_DAYS}.",
             )
         days = int(expires_in_days)
     try:

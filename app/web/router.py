@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.web import analysis, audit, auth, logbook, pages, procedures, run_links
+from app.web import analysis, audit, auth, logbook, pages, procedures, run_links, users
 from app.web.benches.routes import router as benches_router
 
 __all__ = ["router"]
@@ -18,3 +18,4 @@ router.include_router(logbook.router)
 router.include_router(benches_router)
 router.include_router(procedures.router)
 router.include_router(run_links.router)
+router.include_router(users.router)

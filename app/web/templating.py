@@ -43,6 +43,8 @@ NAV = [
     ("/logbook", "Logbook"),
     ("/analysis", "Analysis"),
 ]
+#: The navigation of an administrator: the users page besides.
+ADMIN_NAV = [*NAV, ("/users", "Users")]
 
 
 def _base_context(request: Request) -> dict[str, Any]:
@@ -52,7 +54,7 @@ def _base_context(request: Request) -> dict[str, Any]:
         "user": user,
         "can_supervise": bool(user and user.role.at_least(Role.supervisor)),
         "csrf_token": getattr(request.state, "csrf_token", None),
-        "nav": NAV,
+        "nav": ADMIN_NAV if user and user.role.at_least(Role.admin) else NAV,
         "current_path": request.url.path,
     }
 

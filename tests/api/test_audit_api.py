@@ -149,16 +149,16 @@ def test_read_only_token_may_only_read(client: TestClient, db: Session, admin: U
         assert r.json()["message"] == "this token is read-only: it may only GET and HEAD"
 
 
-def test_api_issues_read_only_tokens(client: TestClient, db: Session, technician: User) -> None:
+def test_api_refuses_to_issue_tokens(client: TestClient, db: Session, technician: User) -> None:
+    """Tokens come from the account page or the CLI (issue 11): a token may not mint one,
+    read-only or not; a bad body is still a 422 naming its field."""
     r = client.post(
         "/api/v1/me/tokens",
         json={"label": "ro", "read_only": True},
         headers=bearer(db, technician),
     )
-    assert r.status_code == 201, r.text
-    assert r.json()["read_only"] is True
-    token = r.json()["token"]
-    r = client.post("/api/v1/me/tokens", json={}, headers={"Authorization": f"Bearer {token}"})
+    assert r.status_code == 403 and "a token may not issue tokens" in r.json()["message"]
+    r = client.post("/api/v1/me/tokens", json={}, headers=_read_only_headers(db, technician))
     assert r.status_code == 403
     r = client.post("/api/v1/me/tokens", json={"read_only": "yes"}, headers=bearer(db, technician))
     assert r.status_code == 422 and "read_only" in r.json()["message"]

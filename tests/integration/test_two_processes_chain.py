@@ -2,8 +2,8 @@
 processes").
 
 Two uvicorn processes share one fresh database and one secret key. Threads send writes to both
-at once: actions on one shared bench and on a bench of each server's own, new benches, and new
-API tokens, while a thread per server verifies the chain over and over (each verification must
+at once: actions on one shared bench and on a bench of each server's own, and new
+benches, while a thread per server verifies the chain over and over (each verification must
 be ok: it reads one snapshot) — every one of them appends to the one chain, whose head row both processes lock
 (``FOR UPDATE`` on PostgreSQL; SQLite's ``BEGIN IMMEDIATE``). Afterwards the chain verifies (by
 either server's ``GET /api/v1/audit/verify`` and, independently, in this process with the
@@ -88,7 +88,10 @@ def test_two_processes_write_one_valid_chain(servers: list[Server]) -> None:
                         json={"action": "tap_barrel", "direction": "cw"},
                     )
                 elif kind == 2:
-                    r = client.post("/api/v1/me/tokens", json={"label": f"t{k}-{j}"})
+                    r = client.post(  # a bench: tokens no longer mint tokens (issue 11)
+                        "/api/v1/benches",
+                        json={"name": f"{server.name}-{k}-{j}", "latitude_deg": 35.0},
+                    )
                 else:
                     r = client.post(
                         f"/api/v1/benches/{shared_id}/actions",
@@ -147,8 +150,9 @@ def test_two_processes_write_one_valid_chain(servers: list[Server]) -> None:
             actors = session.execute(
                 select(func.count())
                 .select_from(AuditEntry)
-                .where(AuditEntry.action == "token.create")
+                .where(AuditEntry.action == "bench.create")
             ).scalar_one()
-            assert actors >= len(servers) * THREADS_PER_SERVER * (WRITES_PER_THREAD // 4)
+            # each thread's own bench and its kind-2 benches
+            assert actors >= len(servers) * THREADS_PER_SERVER * (1 + WRITES_PER_THREAD // 4)
     finally:
         engine.dispose()

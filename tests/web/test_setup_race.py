@@ -78,7 +78,7 @@ def test_only_one_of_simultaneous_first_runs_wins(server: str, own_engine: Engin
         barrier.wait()
         try:
             answers[k] = clients[k].post("/setup", data=data)
-        except BaseException as exc:  # noqa: BLE001 - reported below
+        except BaseException as exc:
             answers[k] = exc
 
     threads = [threading.Thread(target=contend, args=(k,)) for k in range(CONTENDERS)]

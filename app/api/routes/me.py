@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated
 
-from fastapi import APIRouter, Depends, status
+from fastapi import APIRouter, HTTPException, status
 from pydantic import Field
 
 from app.api.schemas import ApiModel, RequestModel, UserPublic
-from app.db.models import Role
-from app.db.users import Principal
-from app.deps import ApiUser, SessionDep, TokenIdPath, require_api_role
+from app.deps import ApiUser, SessionDep, TokenIdPath
 from app.schemas.base import Line
 from app.services import accounts
 
@@ -20,7 +17,8 @@ router = APIRouter(tags=["account"])
 
 class TokenCreate(RequestModel):
     label: Line = Field(default="", max_length=200)
-    expires_in_days: int | None = Field(default=None, ge=1, le=3650)
+    #: Absent: :data:`~app.services.accounts.TOKEN_DEFAULT_DAYS` (90).
+    expires_in_days: int | None = Field(default=None, ge=1, le=accounts.TOKEN_MAX_DAYS)
     #: A read-only token may only GET and HEAD: every other request is a 403.
     read_only: bool = False
 
@@ -57,23 +55,25 @@ def list_tokens(user: ApiUser, session: SessionDep) -> TokensPublic:
     return TokensPublic(data=data, count=len(data))
 
 
+#: Why ``POST /me/tokens`` is refused to every bearer token.
+TOKENS_NOT_FROM_TOKENS = (
+    "a token may not issue tokens: tokens are issued from a signed-in browser session "
+    "(your account page, /account) or the CLI (surveyless token add NAME)"
+)
+
+
 @router.post(
     "/me/tokens",
     response_model=TokenCreated,
     status_code=status.HTTP_201_CREATED,
-    summary="Issue a new token (shown once)",
+    summary="Issue a new token: refused to tokens (403); use the account page or the CLI",
+    responses={403: {"description": TOKENS_NOT_FROM_TOKENS}},
 )
-def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCreated:
-    issued = accounts.issue_token(
-        session,
-        user,
-        label=body.label,
-        expires_in_days=body.expires_in_days,
-        read_only=body.read_only,
-    )
-    return TokenCreated(
-        **TokenPublic.model_validate(issued.record).model_dump(), token=issued.token
-    )
+def add_token(body: TokenCreate, user: ApiUser) -> TokenCreated:
+    """Always a 403 once the body is valid: every API request carries a token, and a token
+    that could mint tokens would outlive its own expiry and revocation through its children
+    (issue 11). The body is still validated first, so a bad one is a 422 naming its field."""
+    raise HTTPException(status_code=status.HTTP_403_FORBIDDEN, detail=TOKENS_NOT_FROM_TOKENS)
 
 
 @router.delete(
@@ -81,16 +81,3 @@ def add_token(body: TokenCreate, user: ApiUser, session: SessionDep) -> TokenCre
 )
 def delete_token(token_id: TokenIdPath, user: ApiUser, session: SessionDep) -> TokenPublic:
     return TokenPublic.model_validate(accounts.revoke_own_token(session, user, token_id))
-
-
-class UsersPublic(ApiModel):
-    data: list[UserPublic]
-    count: int
-
-
-@router.get("/users", response_model=UsersPublic, summary="All users (admin only)")
-def list_users(
-    _admin: Annotated[Principal, Depends(require_api_role(Role.admin))], session: SessionDep
-) -> UsersPublic:
-    data = [UserPublic.model_validate(u) for u in accounts.list_users(session)]
-    return UsersPublic(data=data, count=len(data))
