@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, Protocol
 
-from sqlalchemy import Table, bindparam, func, or_, select, text, update
+from sqlalchemy import Table, and_, bindparam, func, or_, select, text, update
 from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_record, register_audited
@@ -25,6 +25,7 @@ from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
 from app.security import hash_token, new_token
 
 __all__ = [
+    "TOKEN_DEFAULT_DAYS",
     "USERNAME_PATTERN",
     "Identity",
     "Principal",
@@ -54,6 +55,9 @@ __all__ = [
 ]
 
 USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
+#: A token's lifetime when none is asked for (days). A token stored without an expiry (issued
+#: before every token had one) expires this long after it was made: the token check applies it.
+TOKEN_DEFAULT_DAYS = 90
 MIN_PASSWORD_LENGTH = 8
 
 
@@ -315,10 +319,22 @@ _TOKEN_LOOKUP = (
     .where(
         ApiToken.token_hash == bindparam("token_hash"),
         ApiToken.revoked_at.is_(None),
-        or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > bindparam("now")),
+        or_(
+            ApiToken.expires_at > bindparam("now"),
+            and_(ApiToken.expires_at.is_(None), ApiToken.created_at > bindparam("made_since")),
+        ),
         User.is_active.is_(True),
     )
 )
+
+
+def _token_params(token: str) -> dict[str, Any]:
+    now = utcnow()
+    return {
+        "token_hash": hash_token(token),
+        "now": now,
+        "made_since": now - timedelta(days=TOKEN_DEFAULT_DAYS),
+    }
 
 
 #: Run at the driver's cost, outside any transaction (``app/db/lookups.py``).
@@ -330,8 +346,9 @@ def resolve_token(session: Session, token: str) -> TokenBearer | None:
     expired, inactive).
 
     Checked against the database on every request, so a revoked token is refused at once.
+    A token stored without an expiry expires :data:`TOKEN_DEFAULT_DAYS` after it was made.
     """
-    row = _TOKEN_CHECK.one_or_none(session, {"token_hash": hash_token(token), "now": utcnow()})
+    row = _TOKEN_CHECK.one_or_none(session, _token_params(token))
     return _bearer(row) if row is not None else None
 
 
@@ -370,9 +387,7 @@ def touch_token(session: Session, token_id: int, *, now: datetime, every_s: floa
 
 async def resolve_token_async(session: Session, token: str) -> TokenBearer | None:
     """:func:`resolve_token` for the event loop (``Lookup.one_or_none_async``)."""
-    row = await _TOKEN_CHECK.one_or_none_async(
-        session, {"token_hash": hash_token(token), "now": utcnow()}
-    )
+    row = await _TOKEN_CHECK.one_or_none_async(session, _token_params(token))
     return _bearer(row) if row is not None else None
 
 

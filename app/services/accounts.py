@@ -213,8 +213,9 @@ def list_tokens(session: Session, user: Identity) -> list[ApiToken]:
     return rows
 
 
-#: A token's lifetime when the request names none (days).
-TOKEN_DEFAULT_DAYS = 90
+#: A token's lifetime when the request names none (days); a token stored without an expiry
+#: (from before every token had one) expires this long after it was made.
+TOKEN_DEFAULT_DAYS = store.TOKEN_DEFAULT_DAYS
 #: The longest lifetime a request may ask for (days): every token expires.
 TOKEN_MAX_DAYS = 365
 

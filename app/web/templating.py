@@ -5,6 +5,7 @@ asks for; responses that differ by ``HX-Request`` say so with ``Vary: HX-Request
 from __future__ import annotations
 
 from collections.abc import Mapping
+from datetime import timedelta
 from typing import Any
 
 from fastapi import Request
@@ -13,6 +14,7 @@ from fastapi.templating import Jinja2Templates
 from jinja2 import Template, Undefined
 
 from app.db.models import Role
+from app.db.users import TOKEN_DEFAULT_DAYS
 from app.paths import TEMPLATES_DIR
 from app.web.assets import HTMX_VERSION, UPLOT_VERSION
 
@@ -32,7 +34,12 @@ class PrintStrictUndefined(Undefined):
 
 templates = Jinja2Templates(directory=str(TEMPLATES_DIR))
 templates.env.undefined = PrintStrictUndefined
-templates.env.globals.update(htmx_version=HTMX_VERSION, uplot_version=UPLOT_VERSION)
+templates.env.globals.update(
+    htmx_version=HTMX_VERSION,
+    uplot_version=UPLOT_VERSION,
+    # a token stored without an expiry expires this long after it was made (app/db/users.py)
+    token_default_lifetime=timedelta(days=TOKEN_DEFAULT_DAYS),
+)
 
 #: The main navigation: (path, label). Every area exists as a page.
 NAV = [

@@ -296,3 +296,20 @@ def test_cli_manages_users_tokens_and_sessions(
         assert "only active administrator" in capsys.readouterr().err
         assert main(["user", "tokens", "nobody"]) == 2
         assert main(["audit", "verify"]) == 0
+
+
+def test_a_token_stored_without_expiry_expires_90_days_after_it_was_made(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    """Tokens from before every token had an expiry (such as the probe's child) are not
+    immortal: the token check gives them the default lifetime from when they were made."""
+    token_id, headers = _token(db, technician)  # stored with no expiry, as before
+    record = db.get(ApiToken, token_id)
+    assert record is not None and record.expires_at is None
+    listed = client.get("/api/v1/me/tokens", headers=headers).json()["data"]
+    shown = next(t for t in listed if t["id"] == token_id)
+    assert shown["expires_at"] is not None
+    made = utcnow() - timedelta(days=accounts.TOKEN_DEFAULT_DAYS, minutes=1)
+    db.execute(update(ApiToken).where(ApiToken.id == token_id).values(created_at=made))
+    db.commit()
+    assert client.get("/api/v1/me", headers=headers).status_code == 401

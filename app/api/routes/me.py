@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from datetime import datetime
+from datetime import datetime, timedelta
 
 from fastapi import APIRouter, HTTPException, status
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from app.api.schemas import ApiModel, RequestModel, UserPublic
 from app.deps import ApiUser, SessionDep, TokenIdPath
@@ -28,10 +28,17 @@ class TokenPublic(ApiModel):
     label: str
     prefix: str
     created_at: datetime
+    #: Always set: a token stored without one expires 90 days after it was made.
     expires_at: datetime | None
     revoked_at: datetime | None
     last_used_at: datetime | None
     read_only: bool
+
+    @model_validator(mode="after")
+    def _default_expiry(self) -> TokenPublic:
+        if self.expires_at is None:
+            self.expires_at = self.created_at + timedelta(days=accounts.TOKEN_DEFAULT_DAYS)
+        return self
 
 
 class TokenCreated(TokenPublic):
