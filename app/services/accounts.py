@@ -399,8 +399,9 @@ def set_active(session: Session, username: str, active: bool, *, actor: str) -> 
         if not active:
             for token in store.list_tokens(session, user.id):
                 store.revoke_token(session, token, actor=actor)
+            now = utcnow()
             for record in store.list_sessions(session, user.id):
-                if record.revoked_at is None:
+                if record.revoked_at is None and _aware(record.expires_at) > now:
                     store.revoke_session(session, record, action="session.revoke", actor=actor)
     return user
 

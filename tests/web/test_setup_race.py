@@ -3,7 +3,7 @@
 Eight unauthenticated ``POST /setup`` at once against a live uvicorn server on a fresh
 database (the module's own, both databases): one creates the first administrator and is
 signed in, the seven others get a page saying the facility is already set up, with a link to
-log in — never a second account, never a 500.
+log in — never a second account, never a 500. Each race has a fresh database of its own.
 """
 
 from __future__ import annotations
@@ -17,12 +17,14 @@ from pathlib import Path
 import httpx
 import pytest
 import uvicorn
-from sqlalchemy import Engine, func, select
+from sqlalchemy import Engine, create_engine, func, make_url, select, text
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.audit import verify_audit
+from app.db.migrate import upgrade
 from app.db.models import Role, User
+from app.db.session import make_engine
 from app.main import create_app
 from tests.conftest import SECRET_KEY
 
@@ -30,7 +32,42 @@ CONTENDERS = 8
 
 
 @pytest.fixture
-def server(own_engine: Engine, tmp_path: Path) -> Iterator[str]:
+def fresh_engine(
+    database_url: str, tmp_path: Path, request: pytest.FixtureRequest
+) -> Iterator[Engine]:
+    """A fresh, migrated database of this test's own (each race needs an empty one; the
+    module's ``own_engine`` would hold the previous race's administrator)."""
+    if database_url.startswith("sqlite"):
+        url = f"sqlite:///{tmp_path / 'race.db'}"
+        upgrade(url)
+        eng = make_engine(url)
+        yield eng
+        eng.dispose()
+        return
+    base = make_url(database_url)
+    name = f"{base.database}_race_{abs(hash(request.node.name)) % 10**8}".lower()
+    admin = create_engine(base.set(drivername="postgresql+psycopg"), isolation_level="AUTOCOMMIT")
+    drop = text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+    try:
+        with admin.connect() as conn:
+            conn.execute(drop)
+            conn.execute(text(f'CREATE DATABASE "{name}"'))
+        url = base.set(database=name).render_as_string(hide_password=False)
+        upgrade(url)
+        eng = make_engine(url)
+        try:
+            yield eng
+        finally:
+            eng.dispose()
+            with admin.connect() as conn:
+                conn.execute(drop)
+    finally:
+        admin.dispose()
+
+
+@pytest.fixture
+def server(fresh_engine: Engine, tmp_path: Path) -> Iterator[str]:
+    own_engine = fresh_engine
     settings = Settings(
         database_url=own_engine.url.render_as_string(hide_password=False),
         var_dir=tmp_path / "var",
@@ -60,7 +97,11 @@ def _csrf(html: str) -> str:
     return match.group(1)
 
 
-def test_only_one_of_simultaneous_first_runs_wins(server: str, own_engine: Engine) -> None:
+@pytest.mark.parametrize("same_name", [False, True], ids=["own-names", "one-name"])
+def test_only_one_of_simultaneous_first_runs_wins(
+    server: str, fresh_engine: Engine, same_name: bool
+) -> None:
+    """Each contender its own username, or all the same one (a unique-key race besides)."""
     clients = [httpx.Client(base_url=server, timeout=60) for _ in range(CONTENDERS)]
     forms = [c.get("/setup") for c in clients]
     assert all(f.status_code == 200 for f in forms), [f.status_code for f in forms]
@@ -69,7 +110,7 @@ def test_only_one_of_simultaneous_first_runs_wins(server: str, own_engine: Engin
 
     def contend(k: int) -> None:
         data = {
-            "username": f"admin{k}",
+            "username": "admin" if same_name else f"admin{k}",
             "full_name": f"Admin {k}",
             "password": "correct-horse-battery",
             "password_repeat": "correct-horse-battery",
@@ -99,7 +140,7 @@ def test_only_one_of_simultaneous_first_runs_wins(server: str, own_engine: Engin
     for answer in lost:
         assert "already set up" in answer.text
         assert 'href="/login"' in answer.text
-    with Session(own_engine) as session:
+    with Session(fresh_engine) as session:
         users = session.execute(select(User)).scalars().all()
         assert [u.role for u in users] == [Role.admin]
         assert session.execute(select(func.count()).select_from(User)).scalar_one() == 1
