@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, Protocol
 
-from sqlalchemy import Table, bindparam, func, or_, select, update
+from sqlalchemy import Table, and_, bindparam, func, or_, select, text, update
 from sqlalchemy.orm import Session, contains_eager
 
 from app.db.audit import append_record, register_audited
@@ -25,19 +25,23 @@ from app.db.models import ApiToken, LoginAttempt, Role, User, WebSession
 from app.security import hash_token, new_token
 
 __all__ = [
+    "TOKEN_DEFAULT_DAYS",
     "USERNAME_PATTERN",
     "Identity",
     "Principal",
     "check_session",
     "check_session_async",
+    "count_active_admins",
     "count_users",
     "create_session",
     "create_token",
     "get_token",
     "get_user_by_username",
     "insert_user",
+    "list_sessions",
     "list_tokens",
     "list_users",
+    "lock_users",
     "login_wait_s",
     "record_login_attempt",
     "resolve_session",
@@ -45,11 +49,15 @@ __all__ = [
     "resolve_token_async",
     "revoke_session",
     "revoke_token",
+    "set_active",
     "set_role",
     "touch_token",
 ]
 
 USERNAME_PATTERN = r"^[A-Za-z0-9_.-]{1,64}$"
+#: A token's lifetime when none is asked for (days). A token stored without an expiry (issued
+#: before every token had one) expires this long after it was made: the token check applies it.
+TOKEN_DEFAULT_DAYS = 90
 MIN_PASSWORD_LENGTH = 8
 
 
@@ -70,8 +78,48 @@ def get_token(session: Session, token_id: int) -> ApiToken | None:
     return session.get(ApiToken, token_id)
 
 
+def list_sessions(session: Session, user_id: int) -> list[WebSession]:
+    """A user's browser sessions, newest first (with the user loaded)."""
+    return list(
+        session.execute(
+            select(WebSession)
+            .join(User, WebSession.user_id == User.id)
+            .options(contains_eager(WebSession.user))
+            .where(WebSession.user_id == user_id)
+            .order_by(WebSession.id.desc())
+        ).scalars()
+    )
+
+
+def get_session(session: Session, session_id: int) -> WebSession | None:
+    return session.get(WebSession, session_id)
+
+
+def count_active_admins(session: Session) -> int:
+    return int(
+        session.execute(
+            select(func.count())
+            .select_from(User)
+            .where(User.role == Role.admin, User.is_active.is_(True))
+        ).scalar_one()
+    )
+
+
 def count_users(session: Session) -> int:
     return int(session.execute(select(func.count()).select_from(User)).scalar_one())
+
+
+def lock_users(session: Session) -> None:
+    """Hold back every other writer of ``users`` until this write transaction ends (the first
+    run: "no user yet" must still be true when the first one is inserted).
+
+    On SQLite the ``BEGIN IMMEDIATE`` of :func:`~app.db.session.writing` already serialises
+    writers; on PostgreSQL, whose ``READ COMMITTED`` lets two transactions both count zero
+    users, the table lock (``SHARE ROW EXCLUSIVE`` conflicts with itself and with inserts,
+    not with reads) makes the second wait, and its next count sees the first's commit.
+    """
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(text("LOCK TABLE users IN SHARE ROW EXCLUSIVE MODE"))
 
 
 def get_user_by_username(session: Session, username: str) -> User | None:
@@ -103,6 +151,16 @@ def set_role(session: Session, user: User, role: Role, *, actor: str) -> None:
     user.role = role
     session.flush()
     append_record(session, actor=actor, action="user.role", entity="users", record=user)
+
+
+def set_active(session: Session, user: User, active: bool, *, actor: str) -> None:
+    """Activate or deactivate ``user`` (``user.activate`` / ``user.deactivate``, with the
+    user's whole new state). Every token and session check joins the user's ``is_active``, so
+    a deactivated user's tokens and sessions are refused from the next request on."""
+    user.is_active = active
+    session.flush()
+    action = "user.activate" if active else "user.deactivate"
+    append_record(session, actor=actor, action=action, entity="users", record=user)
 
 
 def record_login_attempt(
@@ -261,10 +319,22 @@ _TOKEN_LOOKUP = (
     .where(
         ApiToken.token_hash == bindparam("token_hash"),
         ApiToken.revoked_at.is_(None),
-        or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > bindparam("now")),
+        or_(
+            ApiToken.expires_at > bindparam("now"),
+            and_(ApiToken.expires_at.is_(None), ApiToken.created_at > bindparam("made_since")),
+        ),
         User.is_active.is_(True),
     )
 )
+
+
+def _token_params(token: str) -> dict[str, Any]:
+    now = utcnow()
+    return {
+        "token_hash": hash_token(token),
+        "now": now,
+        "made_since": now - timedelta(days=TOKEN_DEFAULT_DAYS),
+    }
 
 
 #: Run at the driver's cost, outside any transaction (``app/db/lookups.py``).
@@ -276,8 +346,9 @@ def resolve_token(session: Session, token: str) -> TokenBearer | None:
     expired, inactive).
 
     Checked against the database on every request, so a revoked token is refused at once.
+    A token stored without an expiry expires :data:`TOKEN_DEFAULT_DAYS` after it was made.
     """
-    row = _TOKEN_CHECK.one_or_none(session, {"token_hash": hash_token(token), "now": utcnow()})
+    row = _TOKEN_CHECK.one_or_none(session, _token_params(token))
     return _bearer(row) if row is not None else None
 
 
@@ -316,9 +387,7 @@ def touch_token(session: Session, token_id: int, *, now: datetime, every_s: floa
 
 async def resolve_token_async(session: Session, token: str) -> TokenBearer | None:
     """:func:`resolve_token` for the event loop (``Lookup.one_or_none_async``)."""
-    row = await _TOKEN_CHECK.one_or_none_async(
-        session, {"token_hash": hash_token(token), "now": utcnow()}
-    )
+    row = await _TOKEN_CHECK.one_or_none_async(session, _token_params(token))
     return _bearer(row) if row is not None else None
 
 
@@ -447,13 +516,24 @@ def _web_session(row: tuple[Any, ...]) -> WebSession:
     )
 
 
-def revoke_session(session: Session, record: WebSession, *, action: str = "user.logout") -> None:
+def revoke_session(
+    session: Session,
+    record: WebSession,
+    *,
+    action: str = "user.logout",
+    actor: str | None = None,
+) -> None:
     """End a browser session (``user.logout``; ``session.replace`` when a new login replaces
-    it), with its audit entry."""
+    it; ``session.revoke`` when an administrator ends it), with its audit entry. The actor is
+    the session's user unless given."""
     record.revoked_at = utcnow()
     session.flush()
     append_record(
-        session, actor=record.user.username, action=action, entity="web_sessions", record=record
+        session,
+        actor=actor or record.user.username,
+        action=action,
+        entity="web_sessions",
+        record=record,
     )
 
 
