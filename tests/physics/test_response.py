@@ -153,7 +153,10 @@ def test_linear_response_matches_numerical_integration(lat, sources, gains) -> N
         (r.azimuth_arcmin, ew[:, 2], ARCMIN_RAD),
     ):
         scale = max(np.max(np.abs(ref)), 1e-300)
-        np.testing.assert_allclose(got * unit, ref, rtol=0, atol=1e-8 * scale)
+        # the reference's own error floor: DOP853 at atol 1e-18 accumulates to ~1e-16 rad
+        # over the run, which is all there is when the inputs are near zero (lat 0, tiny
+        # sources); 1e-14 rad is 2e-9″
+        np.testing.assert_allclose(got * unit, ref, rtol=0, atol=1e-8 * scale + 1e-14)
 
 
 @settings(max_examples=30, deadline=None)
