@@ -10,6 +10,10 @@ status (a 500 means a server fault, logged).
 - A database that cannot be reached at all (an outage: refused or dropped connections) is a
   503 saying so, as an HTML page on pages, with one log line per outage (not one traceback per
   request); the server keeps running and answers again as soon as the database is back.
+- A database that cannot store a write — read-only (its file, folder or file system made
+  read-only, a read-only engine or transaction), a full disk, a failed disk write — is a 503
+  (read-only) or a 507 (full, I/O error) saying that nothing of the request was stored and
+  reads still work, with one log line per fault (:func:`storage_fault_response`).
 - A write refused by an append-only table's trigger (``app/db/append_only.py``) is a 409 that
   says so, never a 500 showing SQL (no route updates such a table; this is the guard).
 
@@ -30,7 +34,12 @@ from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.db import append_only
-from app.db.session import is_database_busy, is_database_unreachable
+from app.db.session import (
+    StorageFault,
+    is_database_busy,
+    is_database_unreachable,
+    storage_fault,
+)
 from app.deps import CsrfError, LoginRequired, PageForbidden
 from app.schemas.messages import body_models_of, jsonable_errors, validation_message
 from app.services.errors import (
@@ -44,7 +53,7 @@ from app.services.errors import (
 )
 from app.web.templating import render_error
 
-__all__ = ["ErrorBody", "install_error_handlers", "status_for"]
+__all__ = ["ErrorBody", "install_error_handlers", "status_for", "storage_fault_response"]
 
 log = logging.getLogger("surveyless")
 
@@ -90,6 +99,68 @@ def database_unreachable_response(request: Request, exc: BaseException) -> Respo
         OUTAGE_MESSAGE,
         title="Database unavailable",
         headers={"Retry-After": str(OUTAGE_RETRY_AFTER_S)},
+    )
+
+
+#: Per storage fault: the status, the page title and what the client is told.
+STORAGE_FAULTS: dict[StorageFault, tuple[int, str, str]] = {
+    "read-only": (
+        503,
+        "Database read-only",
+        "the database is read-only just now (its file or disk cannot be written): nothing of "
+        "this request was stored; everything stored before is kept and can still be read. "
+        "Tell the administrator.",
+    ),
+    "full": (
+        507,
+        "Disk full",
+        "the server's disk is full: nothing of this request was stored; everything stored "
+        "before is kept and can still be read. Tell the administrator.",
+    ),
+    "io-error": (
+        507,
+        "Disk write failed",
+        "the database could not write to its disk (an I/O error: a full disk, a file-size "
+        "limit or a failing device): nothing of this request was stored; everything stored "
+        "before is kept and can still be read. Tell the administrator.",
+    ),
+}
+#: Seconds a client is asked to wait after a storage fault (it needs an administrator).
+STORAGE_RETRY_AFTER_S = 60
+
+
+class _StorageFaults:
+    """When each storage fault was last seen (monotonic), to log each episode once."""
+
+    last: dict[StorageFault, float] = {}  # noqa: RUF012 (process-wide, like _Outage.last)
+
+    @classmethod
+    def note(cls, request: Request, fault: StorageFault, exc: BaseException) -> None:
+        now = time.monotonic()
+        last = cls.last.get(fault)
+        if last is None or now - last > OUTAGE_QUIET_S:
+            text = str(getattr(exc, "orig", None) or exc).strip().splitlines()
+            log.error(
+                "database %s (first seen on %s %s): %s — writes answer %d until it is fixed",
+                fault,
+                request.method,
+                request.url.path,
+                text[0][:200] if text else type(exc).__name__,
+                STORAGE_FAULTS[fault][0],
+            )
+        cls.last[fault] = now
+
+
+def storage_fault_response(request: Request, exc: BaseException, fault: StorageFault) -> Response:
+    """The answer to a write the database could not store (and the fault's one log line)."""
+    _StorageFaults.note(request, fault, exc)
+    status_code, title, message = STORAGE_FAULTS[fault]
+    return _respond(
+        request,
+        status_code,
+        message,
+        title=title,
+        headers={"Retry-After": str(STORAGE_RETRY_AFTER_S)},
     )
 
 
@@ -188,6 +259,8 @@ def install_error_handlers(app: FastAPI) -> None:
         return _respond(request, 422, message, title="The input could not be computed")
 
     async def _busy(request: Request, exc: Exception) -> Response:
+        if (fault := storage_fault(exc)) is not None:
+            return storage_fault_response(request, exc, fault)
         if is_database_unreachable(exc):
             return database_unreachable_response(request, exc)
         if not is_database_busy(exc):
@@ -205,6 +278,8 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(DBAPIError)
     async def _database(request: Request, exc: DBAPIError) -> Response:
+        if (fault := storage_fault(exc)) is not None:
+            return storage_fault_response(request, exc, fault)
         if is_database_unreachable(exc):
             return database_unreachable_response(request, exc)
         if not append_only.is_violation(exc):
@@ -249,6 +324,8 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> Response:  # pragma: no cover
+        if (fault := storage_fault(exc)) is not None:  # a driver's error not wrapped by SQLAlchemy
+            return storage_fault_response(request, exc, fault)
         if is_database_unreachable(exc):  # psycopg's own errors (the event-loop lookups)
             return database_unreachable_response(request, exc)
         log.exception("unhandled error on %s %s", request.method, request.url.path)

@@ -24,7 +24,7 @@ import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
@@ -38,11 +38,13 @@ __all__ = [
     "POOL_TIMEOUT_S",
     "SQLITE_BUSY_TIMEOUT_S",
     "WORKER_THREADS",
+    "StorageFault",
     "end_read",
     "is_database_busy",
     "is_database_unreachable",
     "make_engine",
     "make_session_factory",
+    "storage_fault",
     "writing",
 ]
 
@@ -231,3 +233,63 @@ def is_database_unreachable(exc: BaseException) -> bool:
         orig = getattr(current, "orig", None)
         current = orig if isinstance(orig, BaseException) else current.__cause__
     return False
+
+
+#: What :func:`storage_fault` names: the database refuses writes (a read-only file, directory,
+#: file system or transaction), its disk is full, or writing to the disk failed.
+StorageFault = Literal["read-only", "full", "io-error"]
+
+#: Words of the drivers' messages for each storage fault (SQLite's and PostgreSQL's), checked
+#: in this order.
+_STORAGE_FAULTS: tuple[tuple[StorageFault, tuple[str, ...]], ...] = (
+    (
+        "read-only",
+        (
+            "attempt to write a readonly database",  # SQLITE_READONLY (file, dir or mode=ro)
+            "in a read-only transaction",  # PostgreSQL 25006 (default_transaction_read_only)
+            "read-only file system",  # EROFS
+        ),
+    ),
+    (
+        "full",
+        (
+            "database or disk is full",  # SQLITE_FULL (ENOSPC)
+            "no space left on device",  # PostgreSQL 53100 disk_full, and ENOSPC anywhere
+            "disk quota exceeded",  # EDQUOT
+            "could not extend file",  # PostgreSQL 53100 disk_full
+        ),
+    ),
+    ("io-error", ("disk i/o error",)),  # SQLITE_IOERR_* (EFBIG at a file-size limit, EIO)
+)
+#: PostgreSQL's SQLSTATEs for the same faults.
+_STORAGE_SQLSTATES: dict[str, StorageFault] = {"25006": "read-only", "53100": "full"}
+
+
+def storage_fault(exc: BaseException) -> StorageFault | None:
+    """Which storage fault ``exc`` is, or None for any other error.
+
+    ``"read-only"`` when the database cannot be written at all (SQLite's "attempt to write a
+    readonly database": the file, its folder or its file system made read-only, or an engine
+    opened ``mode=ro``; PostgreSQL's read-only transaction), ``"full"`` when its disk is full
+    (SQLite's "database or disk is full", PostgreSQL's ``disk_full``), ``"io-error"`` when
+    writing failed (SQLite's "disk I/O error", e.g. a write past a file-size limit). The write
+    was rolled back: nothing of it is stored. They become a 503 (read-only) or a 507 (full,
+    I/O error) saying so, never a 500 (``app/errors.py``); reads go on working.
+    """
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        sqlstate = getattr(current, "sqlstate", None)
+        if isinstance(sqlstate, str) and sqlstate in _STORAGE_SQLSTATES:
+            return _STORAGE_SQLSTATES[sqlstate]
+        text = str(current).lower()
+        if isinstance(current, DBAPIError | sqlite3.Error) or type(current).__module__.startswith(
+            "psycopg"
+        ):
+            for fault, words in _STORAGE_FAULTS:
+                if any(word in text for word in words):
+                    return fault
+        orig = getattr(current, "orig", None)
+        current = orig if isinstance(orig, BaseException) else current.__cause__
+    return None
