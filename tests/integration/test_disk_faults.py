@@ -137,16 +137,13 @@ def _file_size_limit(limit: int) -> Any:
 
 def test_full_disk_refuses_writes_clearly_and_loses_nothing() -> None:
     with installation("sqlite", "diskfull") as inst:
-        first = inst.start("writable")
-        with inst.client(first) as client:
-            bench_id = _bench(client)
-        first.stop()
         files = [inst.sqlite_path.with_name(inst.sqlite_path.name + s) for s in ("", "-wal")]
         largest = max(f.stat().st_size for f in files if f.exists())
         # room for a few writes in the WAL, then every file is at the limit
         server = inst.start("full", preexec_fn=_file_size_limit(largest + 128 * 1024))
         acked: set[int] = set()
         with inst.client(server) as client:
+            bench_id = _bench(client)  # and the token's use recorded: room for those first
             refused = None
             for _ in range(500):
                 r = client.post(f"/api/v1/benches/{bench_id}/gyrocompass-results", json=RESULT)
