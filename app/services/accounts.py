@@ -12,13 +12,13 @@ import re
 from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError, OperationalError
 from sqlalchemy.orm import Session
 
 from app.db import users as store
 from app.db.base import utcnow
 from app.db.models import ApiToken, Role, User, WebSession
-from app.db.session import end_read, is_database_busy, writing
+from app.db.session import end_read, is_database_busy, storage_fault, writing
 from app.db.users import Identity, TokenBearer
 from app.schemas.base import CONTROL_CHARACTERS
 from app.security import hash_password, verify_password
@@ -313,13 +313,14 @@ def record_token_use(session: Session, bearer: TokenBearer) -> None:
     short write, unless another request recorded one within :data:`TOKEN_USE_EVERY_S`.
 
     At most once per ten minutes per token, so an ordinary read almost never writes. A
-    database too busy for the write does not fail the request: a later one records the use.
+    database too busy for the write, read-only or full does not fail the request (a read goes on
+    while the disk cannot take writes): a later one records the use.
     """
     try:
         with writing(session):
             store.touch_token(session, bearer.token_id, now=utcnow(), every_s=TOKEN_USE_EVERY_S)
-    except OperationalError as exc:
-        if not is_database_busy(exc):
+    except (OperationalError, DBAPIError) as exc:
+        if not (is_database_busy(exc) or storage_fault(exc)):
             raise
 
 
