@@ -156,7 +156,10 @@ def test_installation_walkthrough(page, tmp_path: Path, artifacts: Path) -> None
         assert current_step(page) == "apply_correction"
         assert "decided by a supervisor" in page.locator(".step-card").inner_text()
         averaging = page.locator("#s-platform_difference .figures").last.inner_text()
-        m = re.search(r"±([\d.]+)′ \(mean ([−+\d.]+)′ … ([−+\d.]+)′\)", averaging)
+        m = re.search(
+            r"±([\d.]+)′: the table's true azimuth error lies within ([−+\d.]+)′ … ([−+\d.]+)′",
+            averaging,
+        )
         assert m, averaging
         half, low, high = float(m.group(1)), _num(m.group(2)), _num(m.group(3))
         run_id = int(page.url.split("/runs/")[1].split("#")[0].split("/")[0])
