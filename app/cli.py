@@ -11,12 +11,14 @@ import os
 import re
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from sqlalchemy.orm import Session
 
-__all__ = ["main"]
+    from app.config import Settings
+
+__all__ = ["main", "uvicorn_options"]
 
 
 class CliError(Exception):
@@ -85,7 +87,28 @@ def cmd_serve(args: argparse.Namespace) -> None:
     if args.demo:
         _seed_demo()
     print(f"Surveyless at http://{args.host}:{args.port}/")
-    uvicorn.run("app.asgi:app", host=args.host, port=args.port, workers=args.workers)
+    options = uvicorn_options(get_settings(), host=args.host, port=args.port, workers=args.workers)
+    uvicorn.run("app.asgi:app", **options)
+
+
+def uvicorn_options(settings: Settings, *, host: str, port: int, workers: int) -> dict[str, Any]:
+    """The options ``serve`` hands to uvicorn.
+
+    uvicorn by default believes ``X-Forwarded-For`` and ``X-Forwarded-Proto`` from 127.0.0.1,
+    so anyone on the machine (or a proxy that passes the header on) could claim any address and
+    step around the per-address login throttle. Here the headers are read only when
+    ``SURVEYLESS_FORWARDED_ALLOW_IPS`` names the proxies allowed to set them.
+    """
+    options: dict[str, Any] = {
+        "host": host,
+        "port": port,
+        "workers": workers,
+        "proxy_headers": False,
+    }
+    if settings.forwarded_allow_ips:
+        options["proxy_headers"] = True
+        options["forwarded_allow_ips"] = settings.forwarded_allow_ips
+    return options
 
 
 def _password() -> str:

@@ -7,13 +7,14 @@ well-known placeholder key is refused at start-up.
 
 from __future__ import annotations
 
+import ipaddress
 import os
 import secrets
 from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 __all__ = ["PLACEHOLDER_SECRETS", "Settings", "get_settings", "resolve_secret_key"]
@@ -36,8 +37,35 @@ class Settings(BaseSettings):
     session_lifetime_s: int = Field(default=12 * 3600, gt=0)
     login_max_failures: int = Field(default=5, gt=0)
     login_window_s: int = Field(default=15 * 60, gt=0)
+    #: The global failure budget: more failed logins than this, across every username and
+    #: address within ``login_global_window_s``, hold back further logins for everyone except
+    #: a user logging in from an address they logged in from within ``login_known_days``.
+    login_global_max_failures: int = Field(default=50, gt=0)
+    login_global_window_s: int = Field(default=10 * 60, gt=0)
+    login_known_days: int = Field(default=30, gt=0)
+    #: The reverse proxies whose ``X-Forwarded-For`` / ``X-Forwarded-Proto`` are believed
+    #: (comma-separated addresses or networks, or ``*``). None (the default): no one's.
+    forwarded_allow_ips: str | None = None
     max_body_bytes: int = Field(default=1_000_000, gt=0)
     sql_echo: bool = False
+
+    @field_validator("forwarded_allow_ips")
+    @classmethod
+    def _check_forwarded_allow_ips(cls, value: str | None) -> str | None:
+        if value is None or not value.strip():
+            return None
+        items = [item.strip() for item in value.split(",") if item.strip()]
+        for item in items:
+            if item == "*":
+                continue
+            try:
+                ipaddress.ip_network(item, strict=False)
+            except ValueError:
+                raise ValueError(
+                    f"SURVEYLESS_FORWARDED_ALLOW_IPS: {item!r} is not an IP address or network "
+                    "(give the reverse proxy's addresses, comma-separated, or *)"
+                ) from None
+        return ",".join(items)
 
     @property
     def is_sqlite(self) -> bool:

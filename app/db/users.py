@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import secrets
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, Protocol
@@ -37,7 +38,9 @@ __all__ = [
     "create_token",
     "get_token",
     "get_user_by_username",
+    "global_login_wait_s",
     "insert_user",
+    "known_login",
     "list_sessions",
     "list_tokens",
     "list_users",
@@ -209,14 +212,64 @@ def login_wait_s(
                 LoginAttempt.succeeded.is_(False),
                 LoginAttempt.at > floor,
             )
-            .order_by(LoginAttempt.at)
+            .order_by(LoginAttempt.at.desc())
+            .limit(max_failures)
         )
         .scalars()
         .all()
     )
-    if len(failures) < max_failures:
+    return _wait(failures, max_failures=max_failures, window_s=window_s, now=now)
+
+
+def global_login_wait_s(session: Session, *, max_failures: int, window_s: int) -> int:
+    """Seconds until the global failure budget allows a login again, or 0 when it does.
+
+    The budget is spent when ``max_failures`` failed logins, whatever the username and
+    address, fall within the last ``window_s`` seconds; it frees up as the oldest of them
+    leaves the window. Successes do not refill it (spraying many usernames would otherwise
+    hide behind one account the attacker owns).
+    """
+    now = utcnow()
+    failures = (
+        session.execute(
+            select(LoginAttempt.at)
+            .where(
+                LoginAttempt.succeeded.is_(False),
+                LoginAttempt.at > now - timedelta(seconds=window_s),
+            )
+            .order_by(LoginAttempt.at.desc())
+            .limit(max_failures)
+        )
+        .scalars()
+        .all()
+    )
+    return _wait(failures, max_failures=max_failures, window_s=window_s, now=now)
+
+
+def known_login(session: Session, *, username: str, address: str, within_s: int) -> bool:
+    """Whether ``username`` logged in successfully from ``address`` in the last
+    ``within_s`` seconds (such a pair passes the global failure budget's hold)."""
+    since = utcnow() - timedelta(seconds=within_s)
+    found = session.execute(
+        select(LoginAttempt.id)
+        .where(
+            LoginAttempt.username == username[:64],
+            LoginAttempt.address == address[:64],
+            LoginAttempt.succeeded.is_(True),
+            LoginAttempt.at >= since,
+        )
+        .limit(1)
+    ).scalar_one_or_none()
+    return found is not None
+
+
+def _wait(
+    newest_first: Sequence[datetime], *, max_failures: int, window_s: int, now: datetime
+) -> int:
+    """Seconds until the ``max_failures``-th newest failure leaves the window (0 if fewer)."""
+    if len(newest_first) < max_failures:
         return 0
-    oldest_counted = _aware(failures[-max_failures])
+    oldest_counted = _aware(newest_first[max_failures - 1])
     wait = (oldest_counted + timedelta(seconds=window_s) - now).total_seconds()
     return max(1, int(wait) + 1)
 

@@ -147,13 +147,29 @@ def log_in(
     window_s: int,
     lifetime_s: int,
     old_cookie: str | None = None,
+    global_max_failures: int | None = None,
+    global_window_s: int = 600,
+    known_s: int = 30 * 86400,
 ) -> LoggedIn:
     """Check a login and start a browser session with a fresh id.
+
+    Two holds are checked before the password, and a held-back attempt is refused whatever
+    the password (were the right one let through, the answer would tell a guesser when a
+    guess was right, and the hold would protect nothing) and not recorded (so waiting
+    attempts do not prolong the hold):
+
+    - per user and address: ``max_failures`` failures for this username from this address
+      within ``window_s`` (since its last success);
+    - the global failure budget (when ``global_max_failures`` is given): that many failures
+      across all usernames and addresses within ``global_window_s``. A user who logged in
+      from this address within ``known_s`` passes it, so spraying (or keeping the budget
+      spent on purpose) can hold back only users at addresses they have not used lately,
+      and only until the oldest counted failure is ``global_window_s`` old.
 
     Raises
     ------
     Throttled
-        Too many failures for this user and address within the window.
+        A hold applies; the message says which, why and until when.
     Unauthenticated
         Wrong username or password (the failure is recorded).
 
@@ -164,17 +180,32 @@ def log_in(
     """
     valid = re.fullmatch(USERNAME_PATTERN, username) is not None
     key = username if valid else "invalid:" + hashlib.sha256(username.encode()).hexdigest()[:16]
+    shown = key if valid else "this username"
     wait = store.login_wait_s(
         session, username=key, address=address, max_failures=max_failures, window_s=window_s
     )
     if wait:
         end_read(session)
-        minutes, seconds = divmod(wait, 60)
-        wait_text = f"{minutes} min {seconds} s" if minutes else f"{seconds} s"
         raise Throttled(
-            f"Too many failed logins for {key!r} from this address. Try again in {wait_text}.",
+            f"Too many failed logins for user {shown!r} from this address "
+            f"({max_failures} within {_duration(window_s)}). "
+            f"Try again in {_when(wait)}.",
             wait_s=wait,
         )
+    if global_max_failures is not None:
+        wait = store.global_login_wait_s(
+            session, max_failures=global_max_failures, window_s=global_window_s
+        )
+        if wait and not store.known_login(session, username=key, address=address, within_s=known_s):
+            end_read(session)
+            raise Throttled(
+                "Too many failed logins on this server "
+                f"({global_max_failures} within {_duration(global_window_s)}, across all "
+                "users): someone may be guessing passwords. Until it calms down, only users "
+                f"logging in from an address they used in the last {_duration(known_s)} "
+                f"are let in. Try again in {_when(wait)}.",
+                wait_s=wait,
+            )
     candidate = store.get_user_by_username(session, username) if valid else None
     end_read(session)  # argon2 is slow: no transaction is open while it runs
     ok = verify_password(candidate.password_hash if candidate else None, password)
@@ -194,6 +225,25 @@ def log_in(
     if user is None or issued is None:
         raise Unauthenticated("Wrong username or password.")
     return LoggedIn(user=user, cookie_value=issued.cookie_value)
+
+
+def _duration(seconds: int) -> str:
+    """``4 min 10 s``, ``15 min``, ``30 days``: a length of time in plain words."""
+    if seconds >= 86400 and seconds % 86400 == 0:
+        days = seconds // 86400
+        return f"{days} day" if days == 1 else f"{days} days"
+    hours, rest = divmod(seconds, 3600)
+    minutes, secs = divmod(rest, 60)
+    parts = [f"{hours} h"] if hours else []
+    parts += [f"{minutes} min"] if minutes else []
+    parts += [f"{secs} s"] if secs or not parts else []
+    return " ".join(parts)
+
+
+def _when(wait_s: int) -> str:
+    """``4 min 10 s (at 13:45 UTC)``: how long, and the clock time it ends."""
+    until = utcnow() + timedelta(seconds=wait_s)
+    return f"{_duration(wait_s)} (at {until:%H:%M:%S} UTC)"
 
 
 def log_out(session: Session, cookie: str | None) -> None:

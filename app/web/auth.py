@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import re
 import secrets
-from typing import Annotated
+from typing import Annotated, TypedDict
 
 from fastapi import APIRouter, Depends, Form, Request
 from fastapi.responses import RedirectResponse, Response
 from sqlalchemy.orm import Session
 
+from app.config import Settings
 from app.db.session import end_read
 from app.db.users import resolve_session
 from app.deps import CSRF_COOKIE, SESSION_COOKIE, SessionDep, SettingsDep, csrf_guard
@@ -22,8 +23,10 @@ router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
 
 def _is_https(request: Request) -> bool:
-    forwarded = request.headers.get("x-forwarded-proto", "")
-    return request.url.scheme == "https" or forwarded.split(",")[0].strip() == "https"
+    """Whether the browser reached us over https. ``X-Forwarded-Proto`` counts only from a
+    trusted proxy: uvicorn applies it to the scheme then (``SURVEYLESS_FORWARDED_ALLOW_IPS``,
+    see :func:`app.cli.uvicorn_options`), and it is never read here."""
+    return request.url.scheme == "https"
 
 
 def _safe_next(next_url: str | None) -> str:
@@ -69,6 +72,7 @@ def _login_form(
     session: Session,
     *,
     error: str | None = None,
+    held: bool = False,
     username: str = "",
     next_url: str = "/",
     status_code: int = 200,
@@ -79,6 +83,7 @@ def _login_form(
         "login.html",
         {
             "error": error,
+            "held": held,
             "username": username,
             "next_url": next_url,
             "form_csrf": token,
@@ -87,6 +92,50 @@ def _login_form(
         status_code=status_code,
     )
     return _with_csrf_cookie(request, response, token, fresh)
+
+
+def _client_address(request: Request) -> str:
+    """The peer's address; a trusted proxy's ``X-Forwarded-For`` has been applied to it by
+    uvicorn (only with ``SURVEYLESS_FORWARDED_ALLOW_IPS``), and it is never read here."""
+    return request.client.host if request.client else "unknown"
+
+
+class _Limits(TypedDict):
+    max_failures: int
+    window_s: int
+    lifetime_s: int
+    global_max_failures: int
+    global_window_s: int
+    known_s: int
+
+
+def _limits(settings: Settings) -> _Limits:
+    """The login throttle's settings, as :func:`app.services.accounts.log_in` takes them."""
+    return {
+        "max_failures": settings.login_max_failures,
+        "window_s": settings.login_window_s,
+        "lifetime_s": settings.session_lifetime_s,
+        "global_max_failures": settings.login_global_max_failures,
+        "global_window_s": settings.login_global_window_s,
+        "known_s": settings.login_known_days * 86400,
+    }
+
+
+def _held_back(
+    request: Request, session: Session, exc: Throttled, *, username: str, next_url: str
+) -> Response:
+    """The login page saying why and until when a login is held back (429, Retry-After)."""
+    response = _login_form(
+        request,
+        session,
+        error=exc.message,
+        held=True,
+        username=username,
+        next_url=next_url,
+        status_code=429,
+    )
+    response.headers["Retry-After"] = str(exc.wait_s)
+    return response
 
 
 @router.get("/login")
@@ -123,7 +172,7 @@ def login_submit(
     next: Annotated[str, Form(max_length=2000)] = "/",
 ) -> Response:
     username = username.strip()
-    address = request.client.host if request.client else "unknown"
+    address = _client_address(request)
     next_url = _safe_next(next)
     if not username or not password:
         return _login_form(
@@ -140,22 +189,11 @@ def login_submit(
             username=username,
             password=password,
             address=address,
-            max_failures=settings.login_max_failures,
-            window_s=settings.login_window_s,
-            lifetime_s=settings.session_lifetime_s,
             old_cookie=request.cookies.get(SESSION_COOKIE),
+            **_limits(settings),
         )
     except Throttled as exc:
-        response = _login_form(
-            request,
-            session,
-            error=exc.message,
-            username=username,
-            next_url=next_url,
-            status_code=429,
-        )
-        response.headers["Retry-After"] = str(exc.wait_s)
-        return response
+        return _held_back(request, session, exc, username=username, next_url=next_url)
     except Unauthenticated as exc:
         return _login_form(
             request,
@@ -250,13 +288,14 @@ def setup_submit(
             values={"username": username, "full_name": full_name},
             status_code=422,
         )
-    logged_in = accounts.log_in(
-        session,
-        username=username,
-        password=password,
-        address=request.client.host if request.client else "unknown",
-        max_failures=settings.login_max_failures,
-        window_s=settings.login_window_s,
-        lifetime_s=settings.session_lifetime_s,
-    )
+    try:
+        logged_in = accounts.log_in(
+            session,
+            username=username,
+            password=password,
+            address=_client_address(request),
+            **_limits(settings),
+        )
+    except Throttled as exc:  # the account exists; logging in waits like any other
+        return _held_back(request, session, exc, username=username, next_url="/")
     return _session_response(request, settings, logged_in.cookie_value, "/")
