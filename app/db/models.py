@@ -117,7 +117,11 @@ class LoginAttempt(Base):
     """Every login attempt, for throttling failed logins per user and address."""
 
     __tablename__ = "login_attempts"
-    __table_args__ = (Index("ix_login_attempts_username_address_at", "username", "address", "at"),)
+    __table_args__ = (
+        Index("ix_login_attempts_username_address_at", "username", "address", "at"),
+        # the global failure budget: the newest failures of any user and address
+        Index("ix_login_attempts_succeeded_at", "succeeded", "at"),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     username: Mapped[str] = mapped_column(String(64))
