@@ -57,6 +57,7 @@ SQLITE_ONLY_MODULES = frozenset(
         "tests/api/test_analysis_api.py",
         "tests/api/test_analysis_docs.py",
         "tests/web/test_analysis_pages.py",
+        "tests/api/test_typed_runs.py",  # the run service's storage is tested on both elsewhere
     }
 )
 _ROOT = Path(__file__).resolve().parent.parent
@@ -76,11 +77,18 @@ def _audit_key() -> None:
     use_secret(SECRET_KEY)
 
 
+#: Browser tests long enough to run on a worker (and a Chromium) of their own while the other
+#: browser tests run on another: the whole installation through the pages (about 2 min).
+LONG_BROWSER_TESTS = frozenset({"test_installation_walkthrough"})
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Under ``--dist loadgroup``, keep the browser tests on one worker (one Chromium)."""
+    """Under ``--dist loadgroup``, keep the browser tests on one worker (one Chromium), the
+    long walkthrough on another."""
     for item in items:
         if item.get_closest_marker("browser"):
-            item.add_marker(pytest.mark.xdist_group("browser"))
+            group = "walkthrough" if item.name in LONG_BROWSER_TESTS else "browser"
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
