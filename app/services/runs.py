@@ -225,6 +225,7 @@ class _Loaded:
     rows: list[RunRecordRow]
     state: RunState
     signed: bool
+    reviewed: bool = False
 
     @property
     def sequence(self) -> int:
@@ -240,8 +241,8 @@ def _load(session: Session, run_id: int) -> _Loaded:
         raise NotFound(f"run {run_id}'s procedure {run.procedure!r} is no longer offered")
     rows = store.records_of(session, run_id)
     state = replay(procedure, [_record_of(r) for r in rows])
-    signed = any(s.meaning == "performed" for s in store.signoffs_of(session, run_id))
-    return _Loaded(run, procedure, rows, state, signed)
+    meanings = {s.meaning for s in store.signoffs_of(session, run_id)}
+    return _Loaded(run, procedure, rows, state, "performed" in meanings, "reviewed" in meanings)
 
 
 def _table_model(text: str) -> str:
@@ -466,15 +467,24 @@ def _status(loaded: _Loaded) -> str:
 def _next_text(loaded: _Loaded, live: StepAnalysis | None, live_error: str | None) -> str:
     state = loaded.state
     if loaded.signed:
-        return "Signed: nothing more to do. A correction is a new run that names this one."
+        if not loaded.reviewed:
+            return (
+                "Signed as performed. A supervisor (another person) signs it as reviewed next; "
+                "it no longer changes (a correction is a new run that names this one)."
+            )
+        return "Signed and reviewed: nothing more to do. A correction is a new run that names it."
     if state.status == "aborted":
         return f"Aborted ({state.abort_reason}). Start a new run to do it again."
     if state.status == "completed":
-        verdict = "passed" if state.verdict == "pass" else "failed"
-        return (
-            f"The run {verdict}. Sign it as performed (your password again); a supervisor then "
-            "signs it as reviewed."
-        )
+        sign = "Sign it as performed (your password again); a supervisor then signs it as reviewed."
+        if state.verdict == "pass":
+            return f"The run passed. {sign}"
+        stopped = next((p for p in state.steps if p.status == "stopped"), None)
+        advice = ""
+        if stopped is not None and stopped.attempts and stopped.attempts[-1].decision:
+            advice = str(stopped.attempts[-1].decision.results.get("advice", "")).strip()
+        where = f" at “{stopped.step.title}”" if stopped is not None else ""
+        return f"The run failed{where}. {advice + ' ' if advice else ''}{sign}"
     progress = state.current
     assert progress is not None
     step = progress.step

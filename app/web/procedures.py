@@ -44,6 +44,13 @@ from app.web.templating import render, templates
 
 router = APIRouter(include_in_schema=False, dependencies=[Depends(csrf_guard)])
 
+
+def _dict_without(value: dict[str, Any], *keys: str) -> dict[str, Any]:
+    return {k: v for k, v in value.items() if k not in keys}
+
+
+templates.env.filters["dict_without"] = _dict_without
+
 RunIdPath = Annotated[int, Query(ge=1, le=MAX_ID)]
 
 

@@ -154,6 +154,8 @@ def test_bias_nulling_run_on_the_simulated_bench(
     )
     assert signed.status_code == 201, signed.text
     assert signed.json()["content_sha256"] == run["content_sha256"]
+    waiting = client.get(f"/api/v1/runs/{run['id']}", headers=tech).json()
+    assert waiting["next"].startswith("Signed as performed. A supervisor")  # not "nothing more"
     assert (
         _post(
             client, f"/runs/{run['id']}/signoffs", tech, meaning="reviewed", password=PASSWORD
