@@ -36,13 +36,18 @@ def east_of_north(arcmin: float, digits: int = 2, what: str = "north") -> str:
 
 
 def degrees_minutes(deg: float) -> str:
-    """A large angle in degrees and minutes with its sign: ``+12° 34.5′``.
+    """A large angle in degrees and minutes with its sign: ``+12° 34.5′`` (under a degree,
+    minutes alone).
 
     Examples
     --------
     >>> degrees_minutes(-1.5)
     '−1° 30.0′'
+    >>> degrees_minutes(-0.5)
+    '−30.0′'
     """
+    if abs(deg) < 1.0:  # under a degree: minutes alone ("−30.0′", not "−0° 30.0′")
+        return signed(deg * 60.0, "′", 1)
     sign = "−" if deg < 0 else "+"
     whole = abs(deg)
     d = int(whole)

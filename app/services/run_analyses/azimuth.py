@@ -879,7 +879,7 @@ def averaging_correction(values: Mapping[str, float], ctx: Context) -> StepAnaly
             "′",
             f"{east_of_north(now)}; target {east_of_north(target)}",
         ),
-        _delta_figure(c, "Turn still to make"),
+        _delta_figure(c, "Off the target (the barrel turns the other way)"),
         Figure(
             f"The table's azimuth error now, {100 * gamma_avg:g} %",
             remaining,

@@ -801,7 +801,7 @@ def realignment_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis
             note="the barrel's turn as the platform sees it (+ clockwise)",
         ),
         Figure(
-            "Still to turn",
+            "Off the target (the barrel turns the other way)",
             residual,
             "′",
             east_of_north(residual, what="the target"),
