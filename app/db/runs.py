@@ -10,7 +10,7 @@ the service's conflict).
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -28,13 +28,13 @@ __all__ = [
     "canonical_record",
     "canonical_run",
     "canonical_signoff",
+    "correction_of",
     "dumps",
     "get_run",
     "insert_link",
     "insert_record",
     "insert_run",
     "insert_signoff",
-    "last_records",
     "links_of",
     "list_runs",
     "loads",
@@ -299,12 +299,14 @@ class RunFilters:
     corrects_id: int | None = None
 
 
-def _last_record_ids() -> Any:
-    """Each run's newest record id (a subquery)."""
+def _last_sequence() -> Any:
+    """Each run's newest record sequence: a correlated subquery, one index probe on the unique
+    ``(run_id, sequence)`` per run listed, so a listing's cost does not grow with history."""
     return (
-        select(RunRecordRow.run_id, func.max(RunRecordRow.sequence).label("sequence"))
-        .group_by(RunRecordRow.run_id)
-        .subquery()
+        select(func.max(RunRecordRow.sequence))
+        .where(RunRecordRow.run_id == ProcedureRun.id)
+        .correlate(ProcedureRun)
+        .scalar_subquery()
     )
 
 
@@ -316,15 +318,13 @@ def list_runs(
     ``status`` is ``in_progress`` (no record yet, or the last says so), ``completed``,
     ``aborted`` (the last record's ``status_after``) or ``signed`` (a ``performed`` sign-off).
     """
-    last = _last_record_ids()
     record = aliased(RunRecordRow)
     performed = aliased(RunSignoff)
     reviewed = aliased(RunSignoff)
     query: Select[Any] = (
         select(ProcedureRun, record, performed.id, reviewed.id)
-        .outerjoin(last, last.c.run_id == ProcedureRun.id)
         .outerjoin(
-            record, and_(record.run_id == ProcedureRun.id, record.sequence == last.c.sequence)
+            record, and_(record.run_id == ProcedureRun.id, record.sequence == _last_sequence())
         )
         .outerjoin(
             performed, and_(performed.run_id == ProcedureRun.id, performed.meaning == "performed")
@@ -356,17 +356,8 @@ def list_runs(
     return [(r[0], r[1], r[2] is not None, r[3] is not None) for r in rows]
 
 
-def last_records(session: Session, run_ids: Sequence[int]) -> dict[int, RunRecordRow]:
-    """The newest record of each of ``run_ids`` (those with any)."""
-    if not run_ids:
-        return {}
-    last = _last_record_ids()
-    rows = session.execute(
-        select(RunRecordRow)
-        .join(
-            last,
-            and_(last.c.run_id == RunRecordRow.run_id, last.c.sequence == RunRecordRow.sequence),
-        )
-        .where(RunRecordRow.run_id.in_(list(run_ids)))
-    ).scalars()
-    return {r.run_id: r for r in rows}
+def correction_of(session: Session, run_id: int) -> int | None:
+    """The run that corrects ``run_id`` (None when none does); one index probe."""
+    return session.execute(
+        select(ProcedureRun.id).where(ProcedureRun.corrects_id == run_id)
+    ).scalar_one_or_none()

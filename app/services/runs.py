@@ -606,9 +606,7 @@ def _view(session: Session, loaded: _Loaded) -> RunPublic:
     live, live_error = _live(session, loaded)
     current = loaded.state.current
     signoffs = store.signoffs_of(session, loaded.run.id)
-    corrected_by = store.list_runs(
-        session, store.RunFilters(corrects_id=loaded.run.id), before_id=None, limit=1
-    )
+    corrected_by = store.correction_of(session, loaded.run.id)
     run = loaded.run
     return RunPublic(
         id=run.id,
@@ -634,7 +632,7 @@ def _view(session: Session, loaded: _Loaded) -> RunPublic:
             for link in store.links_of(session, run.id)
         ],
         corrects_id=run.corrects_id,
-        corrected_by=corrected_by[0][0].id if corrected_by else None,
+        corrected_by=corrected_by,
         reason=run.reason,
         started_at=run.started_at,
         started_by=run.started_by,
