@@ -323,6 +323,7 @@ def list_runs(
     reviewed = aliased(RunSignoff)
     query: Select[Any] = (
         select(ProcedureRun, record, performed.id, reviewed.id)
+        .select_from(ProcedureRun)
         .outerjoin(
             record, and_(record.run_id == ProcedureRun.id, record.sequence == _last_sequence())
         )
