@@ -155,7 +155,14 @@ def test_full_disk_refuses_writes_clearly_and_loses_nothing() -> None:
             assert refused.status_code == 507, refused.text
             assert "nothing of this request was stored" in refused.json()["message"]
             for answer in _writes(client, bench_id):
-                assert answer.status_code == 507, (answer.request.url, answer.text)
+                # a clear 507, or — when a refused write's rollback left room in the WAL for a
+                # smaller one — a success; never a 500 (the bench, if created, is then listed)
+                assert answer.status_code == 507 or answer.is_success, (
+                    answer.request.url,
+                    answer.text,
+                )
+                if answer.is_success and answer.request.url.path.endswith("/gyrocompass-results"):
+                    acked.add(int(answer.json()["id"]))
             assert acked and _result_ids(client, bench_id) == acked  # reads go on
         log = server.log_text()
         assert "Traceback" not in log and "unhandled error" not in log, log[-3000:]
