@@ -64,6 +64,7 @@ __all__ = [
     "Audited",
     "Checkpoint",
     "RekeyResult",
+    "add_record",
     "append_audit",
     "append_record",
     "audit_key",
@@ -251,6 +252,16 @@ def append_record(
         entity_id=record.id,
         content=audited.canonical(record),
     )
+
+
+def add_record(
+    session: Session, *, actor: str | None, action: str, entity: str, record: Any
+) -> int:
+    """Insert ``record`` (a new row of the registered ``entity``) and chain it, in the caller's
+    write transaction: the one way an audited row is written. The entry's id."""
+    session.add(record)
+    session.flush()
+    return append_record(session, actor=actor, action=action, entity=entity, record=record)
 
 
 def append_audit(

@@ -19,13 +19,13 @@ import binascii
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import datetime
 from typing import Any
 
 from sqlalchemy import Select, func, select, union
 from sqlalchemy.orm import Session, aliased
 
-from app.db.audit import append_record, register_audited
+from app.db.audit import add_record, iso, register_audited
 from app.db.base import utcnow
 from app.db.bench_models import PlatformRecord
 from app.db.logbook_models import Adjustment, Exclusion, GyrocompassResult, Realignment
@@ -68,13 +68,6 @@ __all__ = [
 # --- canonical content (what the audit entry of each row covers) ---------------------------
 
 
-def _iso(value: datetime) -> str:
-    """UTC ISO text with microseconds, as the audit log writes datetimes."""
-    if value.tzinfo is None:
-        value = value.replace(tzinfo=UTC)
-    return value.astimezone(UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-
-
 def canonical_result(row: GyrocompassResult) -> dict[str, Any]:
     """The audited content of a gyrocompass result: every stored column."""
     return {
@@ -97,7 +90,7 @@ def canonical_result(row: GyrocompassResult) -> dict[str, Any]:
         "epoch_count": row.epoch_count,
         "epoch_sum_arcmin": row.epoch_sum_arcmin,
         "epoch_sum_sq_arcmin2": row.epoch_sum_sq_arcmin2,
-        "recorded_at": _iso(row.recorded_at),
+        "recorded_at": iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
 
@@ -111,7 +104,7 @@ def canonical_realignment(row: Realignment) -> dict[str, Any]:
         "azimuth_correction_arcmin": row.azimuth_correction_arcmin,
         "platforms_averaged": row.platforms_averaged,
         "note": row.note,
-        "recorded_at": _iso(row.recorded_at),
+        "recorded_at": iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
 
@@ -124,7 +117,7 @@ def canonical_exclusion(row: Exclusion) -> dict[str, Any]:
         "epoch": row.epoch,
         "result_id": row.result_id,
         "reason": row.reason,
-        "recorded_at": _iso(row.recorded_at),
+        "recorded_at": iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
 
@@ -139,7 +132,7 @@ def canonical_adjustment(row: Adjustment) -> dict[str, Any]:
         "amount": row.amount,
         "unit": row.unit,
         "note": row.note,
-        "recorded_at": _iso(row.recorded_at),
+        "recorded_at": iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
 
@@ -225,9 +218,7 @@ def insert_result(
         recorded_at=utcnow(),
         recorded_by=recorded_by,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=recorded_by,
         action="gyrocompass_result.correct"
@@ -259,9 +250,7 @@ def insert_realignment(
         recorded_at=utcnow(),
         recorded_by=recorded_by,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=recorded_by,
         action="realignment.record",
@@ -283,9 +272,7 @@ def insert_exclusion(
         recorded_at=utcnow(),
         recorded_by=recorded_by,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=recorded_by,
         action="gyrocompass_result.exclude",
@@ -317,9 +304,7 @@ def insert_adjustment(
         recorded_at=utcnow(),
         recorded_by=recorded_by,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=recorded_by,
         action="adjustment.record",

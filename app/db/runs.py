@@ -12,13 +12,12 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import Select, and_, func, select
 from sqlalchemy.orm import Session, aliased
 
-from app.db.audit import append_record, register_audited
+from app.db.audit import add_record, iso, register_audited
 from app.db.base import utcnow
 from app.db.run_models import ProcedureRun, RunLogbookLink, RunRecordRow, RunSignoff
 
@@ -55,12 +54,6 @@ def loads(text: str) -> dict[str, Any]:
     return value if isinstance(value, dict) else {}
 
 
-def _iso(value: datetime) -> str:
-    if value.tzinfo is None:
-        value = value.replace(tzinfo=UTC)
-    return value.astimezone(UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-
-
 def canonical_run(row: ProcedureRun) -> dict[str, Any]:
     """The audited content of a run: every stored column."""
     return {
@@ -71,7 +64,7 @@ def canonical_run(row: ProcedureRun) -> dict[str, Any]:
         "platform_model": row.platform_model,
         "corrects_id": row.corrects_id,
         "reason": row.reason,
-        "started_at": _iso(row.started_at),
+        "started_at": iso(row.started_at),
         "started_by": row.started_by,
     }
 
@@ -95,7 +88,7 @@ def canonical_record(row: RunRecordRow) -> dict[str, Any]:
         "payload": row.payload,
         "status_after": row.status_after,
         "verdict_after": row.verdict_after,
-        "recorded_at": _iso(row.recorded_at),
+        "recorded_at": iso(row.recorded_at),
         "recorded_by": row.recorded_by,
     }
 
@@ -111,7 +104,7 @@ def canonical_signoff(row: RunSignoff) -> dict[str, Any]:
         "signer_role": row.signer_role,
         "content_sha256": row.content_sha256,
         "records": row.records,
-        "signed_at": _iso(row.signed_at),
+        "signed_at": iso(row.signed_at),
     }
 
 
@@ -161,9 +154,7 @@ def insert_run(
         started_at=utcnow(),
         started_by=started_by,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=started_by,
         action="run.correct" if corrects_id else "run.start",
@@ -185,9 +176,7 @@ def insert_record(session: Session, **fields: Any) -> RunRecordRow:
         recorded_at=utcnow(),
         **fields,
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session,
         actor=row.recorded_by,
         action=f"run.{row.kind}",
@@ -219,9 +208,7 @@ def insert_signoff(
         records=records,
         signed_at=utcnow(),
     )
-    session.add(row)
-    session.flush()
-    append_record(
+    add_record(
         session, actor=signer, action=f"run.sign.{meaning}", entity="run_signoffs", record=row
     )
     return row
@@ -232,9 +219,7 @@ def insert_link(
 ) -> RunLogbookLink:
     """Link a logbook record to the run record that wrote it (audited)."""
     row = RunLogbookLink(run_id=run_id, sequence=sequence, kind=kind, record_id=record_id)
-    session.add(row)
-    session.flush()
-    append_record(session, actor=actor, action="run.link", entity="run_logbook_links", record=row)
+    add_record(session, actor=actor, action="run.link", entity="run_logbook_links", record=row)
     return row
 
 

@@ -20,6 +20,7 @@ from app.schemas.runs import DecisionCreate, MeasurementCreate, RunCreate, Signo
 from app.services import benches as bench_svc
 from app.services import runs as svc
 from app.services.errors import Stale
+from app.services.runs import _state
 from tests.conftest import PASSWORD, make_user
 from tests.db.test_audit import _entry_of, tampering
 
@@ -103,13 +104,13 @@ def test_two_writers_one_record_one_conflict(db: Session) -> None:
         db, BenchCreate(name="race", latitude_deg=40.0, seed=4), actor="t", role=Role.supervisor
     )
     run = svc.start_run(db, RunCreate(procedure="table_leveling", bench_id=bench.id), actor=user)
-    first = svc._load(db, run.id)  # both read the run at sequence 0
-    second = svc._load(db, run.id)
+    first = _state._load(db, run.id)  # both read the run at sequence 0
+    second = _state._load(db, run.id)
     record = StepDecided("clear_platen", 1, None, "continue")
     fields = dict(kind="decision", step="clear_platen", attempt=1, verdict=None, outcome="continue")
-    svc._insert(db, first, record, actor="a", **fields)
+    _state._insert(db, first, record, actor="a", **fields)
     with pytest.raises(Stale):
-        svc._insert(
+        _state._insert(
             db, second, StepDecided("clear_platen", 1, None, "continue"), actor="b", **fields
         )
     after = svc.get_run(db, run.id)

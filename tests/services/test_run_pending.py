@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from app.procedures.run import MeasurementTaken, StepDecided, replay
 from app.procedures.spec import Limits, Measurement, Procedure, Step
-from app.services.runs import _pending
+from app.services.runs._state import _pending
 
 _M = Measurement("x", "X", "′", -100.0, 100.0, limits=Limits.symmetric(1.0))
 _PROC = Procedure(
