@@ -322,6 +322,15 @@ def _app_targets(server: Server, connections: int, action_connections: int) -> l
             {"Cookie": cookie},
         ),
         Target(
+            "step fragment",
+            server,
+            "GET",
+            f"/runs/{run_id}/step",
+            connections,
+            None,
+            {"Cookie": cookie, "HX-Request": "true"},
+        ),
+        Target(
             f"action {action['action']}",
             server,
             "POST",
@@ -357,9 +366,12 @@ def goals(figure: Figure) -> list[Goal]:
                 f"{figure.p99_ms:.1f} ms",
             )
         )
-    elif figure.label == "step page":
+    elif figure.label in ("step page", "step fragment"):
         ratio = figure.ratio or 0.0
-        out.append(Goal(f"≥ {STEP_MIN_RATIO:g}× bare", ratio >= STEP_MIN_RATIO, f"{ratio:.3f}×"))
+        if figure.label == "step fragment":  # issue 11's figure; the whole page is shown beside
+            out.append(
+                Goal(f"≥ {STEP_MIN_RATIO:g}× bare", ratio >= STEP_MIN_RATIO, f"{ratio:.3f}×")
+            )
         out.append(
             Goal(
                 f"p99 ≤ {READ_P99_MS:g} ms", figure.p99_ms <= READ_P99_MS, f"{figure.p99_ms:.1f} ms"

@@ -14,11 +14,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import Select, and_, func, select
+from sqlalchemy import Select, and_, bindparam, func, literal_column, select
 from sqlalchemy.orm import Session, aliased
 
 from app.db.audit import add_record, iso, register_audited
 from app.db.base import utcnow
+from app.db.bench_models import BenchRecord
+from app.db.benches import STAMP_COLUMNS
+from app.db.lookups import Lookup
+from app.db.models import AuditHead
 from app.db.run_models import ProcedureRun, RunLogbookLink, RunRecordRow, RunSignoff
 
 __all__ = [
@@ -38,6 +42,8 @@ __all__ = [
     "list_runs",
     "loads",
     "records_of",
+    "run_stamp",
+    "run_stamp_async",
     "runs_linking",
     "signoffs_of",
 ]
@@ -52,6 +58,30 @@ def loads(text: str) -> dict[str, Any]:
     """A stored payload back as a mapping (``{}`` for an empty one)."""
     value = json.loads(text) if text else {}
     return value if isinstance(value, dict) else {}
+
+
+#: What everything shown of a run depends on, in one indexed lookup: the audit chain's head
+#: (every audited write — the run's records, sign-offs and logbook links, a correcting run, the
+#: logbook results, exclusions and epochs a live analysis reads, a site's edit, a user's role —
+#: advances it in its own transaction) and the run's bench's stamp (its events and row fields,
+#: ``app.db.benches.STAMP_COLUMNS``). No row: no such run.
+_RUN_STAMP = Lookup(
+    select(AuditHead.last_id, *STAMP_COLUMNS)
+    .select_from(ProcedureRun)
+    .join(BenchRecord, BenchRecord.id == ProcedureRun.bench_id)
+    .outerjoin(AuditHead, AuditHead.id == literal_column("1"))
+    .where(ProcedureRun.id == bindparam("run_id"))
+)
+
+
+def run_stamp(session: Session, run_id: int) -> tuple[Any, ...] | None:
+    """The run's stamp (see ``_RUN_STAMP``), or None if no such run: at the driver's cost."""
+    return _RUN_STAMP.one_or_none(session, {"run_id": run_id})
+
+
+async def run_stamp_async(session: Session, run_id: int) -> tuple[Any, ...] | None:
+    """:func:`run_stamp` for the event loop (``Lookup.one_or_none_async``)."""
+    return await _RUN_STAMP.one_or_none_async(session, {"run_id": run_id})
 
 
 def canonical_run(row: ProcedureRun) -> dict[str, Any]:

@@ -16,7 +16,9 @@ from decimal import Decimal
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Form, Query, Request
-from fastapi.responses import RedirectResponse, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from sqlalchemy.orm import Session
 from starlette.datastructures import FormData
 
 from app.db.models import Role, User
@@ -39,6 +41,7 @@ from app.services import run_grading
 from app.services import runs as svc
 from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS
+from app.web import page_cache
 from app.web.benches.controls import ActionFormError, controls_for, page_message, parse_action_form
 from app.web.templating import render, templates
 
@@ -256,6 +259,7 @@ def _run_page(
     values: dict[str, str] | None = None,
     status_code: int = 200,
     readings: dict[str, Any] | None = None,
+    block: str | None = None,
 ) -> Response:
     run = svc.get_run(session, run_id)
     proc = PROCEDURES[run.procedure]
@@ -300,9 +304,18 @@ def _run_page(
             "readings": readings,
             "plots": _plots(run),
             "actions": ACTIONS,
+            "waiting": _waiting_on_other(run, current, supervisor),
         },
         status_code=status_code,
+        block=block,
     )
+
+
+def _waiting_on_other(run: RunPublic, current: Any, supervisor: bool) -> bool:
+    """Whether this viewer can only wait: the current step is a supervisor's and they are not
+    one. Their page then asks for the step again now and then (``GET /runs/{id}/step``) and
+    moves on when the supervisor records it."""
+    return current is not None and current.role == "supervisor" and not supervisor
 
 
 def _refused(
@@ -345,10 +358,59 @@ def _expected(raw: str) -> int | None:
 
 
 @router.get("/runs/{run_id}")
-def run_page(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+async def run_page(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+    return await _cached_run_page(request, session, user, run_id, None)
+
+
+@router.get("/runs/{run_id}/step")
+async def run_step(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
+    """The step fragment of a run's page (htmx): the Next box, the steps rail and the current
+    step with its readings, live analysis and controls."""
+    return await _cached_run_page(request, session, user, run_id, "step")
+
+
+async def _cached_run_page(
+    request: Request, session: Session, user: User, run_id: int, block: str | None
+) -> Response:
+    """A run's page (or its step fragment) as rendered at the run's stored stamp.
+
+    The stamp first (one indexed query, awaited on the loop as the session check is: the audit
+    chain's head and the bench's stamp, :func:`app.services.runs.run_stamp`), then the render
+    made at that stamp for this viewer, else a new one in a worker thread. A run's page at 50 or
+    at 5 000 bench events, after one reading or forty, costs one lookup when nothing changed.
+    """
     if not 1 <= run_id <= MAX_ID:
         raise NotFound(f"no run with id {run_id}")
-    return _run_page(request, session, user, run_id)
+    stamp = await svc.run_stamp_async(session, run_id)
+    html = page_cache.pages.get(_key(stamp, user, request, run_id, block))
+    if html is None:
+        html = await run_in_threadpool(_render_run_page, request, session, user, run_id, block)
+    response = HTMLResponse(page_cache.with_csrf(html, request))
+    response.headers["Vary"] = "HX-Request"
+    return response
+
+
+def _key(
+    stamp: svc.RunStamp, user: User, request: Request, run_id: int, block: str | None
+) -> tuple[Any, ...]:
+    return page_cache.page_key(stamp, user, request, "run", run_id, block)
+
+
+def _render_run_page(
+    request: Request, session: Session, user: User, run_id: int, block: str | None
+) -> str:
+    """Render with the CSRF placeholder and keep the render under the stamp read before any of
+    what it shows (so what it shows is at least as new as its key)."""
+    stamp = svc.run_stamp(session, run_id)
+    token = getattr(request.state, "csrf_token", None)
+    request.state.csrf_token = page_cache.CSRF_PLACEHOLDER
+    try:
+        response = _run_page(request, session, user, run_id, block=block)
+    finally:
+        request.state.csrf_token = token
+    html = bytes(response.body).decode()
+    page_cache.pages.put(_key(stamp, user, request, run_id, block), html)
+    return html
 
 
 @router.post("/runs/{run_id}/measure")
@@ -445,6 +507,13 @@ def decide(
 async def act(request: Request, run_id: int, user: PageUser, session: SessionDep) -> Response:
     form: FormData = await request.form()
     fields = {k: str(v) for k, v in form.items() if isinstance(v, str)}
+    # the form read on the loop; the action, its write and the page in a worker thread
+    return await run_in_threadpool(_act, request, run_id, user, session, fields)
+
+
+def _act(
+    request: Request, run_id: int, user: User, session: Session, fields: dict[str, str]
+) -> Response:
     try:
         action, params, expected = parse_action_form(fields)
     except ActionFormError as exc:

@@ -246,3 +246,49 @@ def test_the_event_loop_lookups_answer_the_same(
         session.commit()
     got, _ = run(with_pool())
     assert got[0] is None  # revoked: refused at once on the loop too
+
+
+def test_run_stamp_is_the_audit_head_and_the_bench_stamp(factory: sessionmaker[Session]) -> None:
+    """What a run page's cached render is keyed on: the audit chain's head as stored and the
+    run's bench's stamp; it moves with any audited write; None for no such run; the loop's
+    path answers the same."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from sqlalchemy import select
+
+    from app.db.models import AuditHead
+    from app.db.runs import run_stamp, run_stamp_async
+    from app.db.users import Principal
+    from app.schemas.runs import RunCreate
+    from app.services import runs as runs_svc
+
+    with factory() as session:
+        record = svc.create_bench(
+            session, BenchCreate(name="run stamp", latitude_deg=20.0, seed=6), actor="t"
+        )
+        actor = Principal(
+            id=0, username="t", role=Role.technician, full_name="T", created_at=utcnow()
+        )
+        run = runs_svc.start_run(
+            session, RunCreate(procedure="table_leveling", bench_id=record.id), actor=actor
+        )
+    with factory() as session:
+        head = session.execute(select(AuditHead.last_id).where(AuditHead.id == 1)).scalar_one()
+        bench = svc.stamp_of(svc.get_bench(session, record.id))
+        session.rollback()
+        first = run_stamp(session, run.id)
+        assert not session.in_transaction()
+        assert first == (head, *bench)
+        assert run_stamp(session, run.id + 10_000) is None
+
+        def loop() -> Any:
+            with ThreadPoolExecutor(1) as pool:
+                return pool.submit(asyncio.run, run_stamp_async(session, run.id)).result()
+
+        assert loop() == first
+    with factory() as session:
+        svc.create_bench(session, BenchCreate(name="another", latitude_deg=21.0), actor="t")
+    with factory() as session:
+        second = run_stamp(session, run.id)
+        assert second is not None and second[0] > first[0] and second[1:] == first[1:]

@@ -661,7 +661,7 @@ class _Cost:
 def _page_cost(client: TestClient, db: Session, engine: Engine, path: str) -> _Cost:
     """SQL statements of one GET, and event rows it loads (a warm state cache, as in use; the
     page rendered anew, not answered from the render cache)."""
-    from app.web.benches import page_cache
+    from app.web import page_cache
 
     client.get(path)
     page_cache.pages.clear()

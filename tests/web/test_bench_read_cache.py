@@ -21,7 +21,7 @@ from app.db.models import Role, User
 from app.schemas.benches import BenchCreate
 from app.services import benches as svc
 from app.services.caching import LRU
-from app.web.benches import page_cache
+from app.web import page_cache
 from tests.conftest import bearer, csrf_from, login, make_user
 
 

@@ -20,6 +20,7 @@ from app.schemas.benches import BenchCreate
 from app.schemas.runs import DecisionCreate, MeasurementCreate, RunCreate, RunPublic
 from app.services import benches as bench_service
 from app.services import runs as svc
+from app.web import page_cache
 from app.web import procedures as pages
 from tests.conftest import csrf_from, login
 
@@ -225,5 +226,7 @@ def test_a_plot_renders_with_its_numbers(
     long["series"] = [{"label": "s", "values": [float(i) for i in range(400)], "color": "#000"}]
     spec.clear()
     spec.update(long)
+    # the patched view changed with no write, which no stored stamp can see: drop the render
+    page_cache.pages.clear()
     text = _text(client.get(f"/runs/{run_id}").text)
     assert "(every 10th of 400 points)" in text

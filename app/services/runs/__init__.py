@@ -42,9 +42,12 @@ from app.services.runs.measuring import (
     take_measurement,
 )
 from app.services.runs.views import (
+    RunStamp,
     get_run,
     list_runs,
     run_content_sha256,
+    run_stamp,
+    run_stamp_async,
     runs_writing,
 )
 from app.services.runs.writes import (
@@ -57,6 +60,7 @@ from app.services.runs.writes import (
 )
 
 __all__ = [
+    "RunStamp",
     "abort_run",
     "bench_action",
     "correct_run",
@@ -66,6 +70,8 @@ __all__ = [
     "list_runs",
     "procedure_detail",
     "run_content_sha256",
+    "run_stamp",
+    "run_stamp_async",
     "runs_writing",
     "sign_run",
     "start_run",

@@ -30,7 +30,7 @@ from app.schemas.runs import (
     StepPublic,
     SuggestionPublic,
 )
-from app.services.errors import Invalid
+from app.services.errors import Invalid, NotFound
 from app.services.run_analyses import StepAnalysis
 from app.services.runs._state import (
     _analysis_json,
@@ -246,6 +246,38 @@ def get_run(session: Session, run_id: int) -> RunPublic:
     view = _view(session, _load(session, run_id))
     end_read(session)
     return view
+
+
+#: What a run's view depends on, as stored now (``app.db.runs.run_stamp``: the audit chain's
+#: head and the run's bench's stamp). Equal stamps, equal views: every audited write advances
+#: the head, every bench event the bench's stamp.
+RunStamp = tuple[Any, ...]
+
+
+def run_stamp(session: Session, run_id: int) -> RunStamp:
+    """The run's stamp as stored now: one indexed Core query, and the read ends.
+
+    What a cached render of the run's page checks first, so no reader is answered from a view
+    older than the database's (another process may have recorded meanwhile).
+
+    Raises
+    ------
+    NotFound
+        No such run.
+    """
+    return _found(run_id, store.run_stamp(session, run_id), session)
+
+
+async def run_stamp_async(session: Session, run_id: int) -> RunStamp:
+    """:func:`run_stamp` for the event loop: never blocks it on a database round trip."""
+    return _found(run_id, await store.run_stamp_async(session, run_id), session)
+
+
+def _found(run_id: int, stamp: RunStamp | None, session: Session) -> RunStamp:
+    end_read(session)
+    if stamp is None:
+        raise NotFound(f"no run with id {run_id}")
+    return stamp
 
 
 def runs_writing(session: Session, kind: str, record_id: int) -> list[int]:

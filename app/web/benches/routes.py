@@ -36,7 +36,7 @@ from app.services import benches as svc
 from app.services import sites as site_service
 from app.services.errors import DomainError, Forbidden, Invalid, NotFound, Stale
 from app.sim import ACTIONS, READOUT_LABELS
-from app.web.benches import page_cache
+from app.web import page_cache
 from app.web.benches.controls import (
     ActionFormError,
     action_groups,

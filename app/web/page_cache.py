@@ -1,4 +1,8 @@
-"""The bench page's renders, kept per process and keyed on everything the HTML depends on.
+"""The bench and run pages' renders, kept per process and keyed on everything the HTML depends on.
+
+A run's page (and its step fragment) is keyed the same way on the run's stamp
+(:func:`app.services.runs.run_stamp`: the audit chain's head, which every audited write
+advances, and the run's bench's stamp) with the route's name and the run's id.
 
 A bench page is a function of the bench's stored history (its stamp,
 :func:`app.services.benches.bench_stamp`: ``last_sequence`` and the bench row's fields), the
@@ -28,8 +32,9 @@ from app.web.templating import wants_block
 
 __all__ = ["CSRF_PLACEHOLDER", "PAGE_CACHE_SIZE", "page_key", "pages", "with_csrf"]
 
-#: Renders kept (each some tens of kB): a few per bench for the users looking at it now.
-PAGE_CACHE_SIZE = 128
+#: Renders kept (each some tens of kB): a few per bench and per run for the users looking at
+#: them now.
+PAGE_CACHE_SIZE = 256
 
 #: Stands for the session's CSRF token in a cached render; random per process, URL-safe (so
 #: Jinja's escaping leaves it as it is), so no content can spell it.
