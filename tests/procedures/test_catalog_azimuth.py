@@ -361,3 +361,15 @@ def test_a_floor_wider_than_the_target_is_said() -> None:
     assert a.verdict == "fail"
     assert a.results["platforms_still_needed"] is None
     assert "floor" in a.advice
+
+
+def test_the_barrel_suggestions_say_sign_sense_and_count() -> None:
+    """One wording of the barrel's turn for alignment, averaging and realignment: the signed
+    turn in minutes, its sense seen from above, and degrees beside it past one; taps counted
+    in the singular or plural."""
+    import doctest
+
+    import app.services.run_analyses._barrel as module
+
+    result = doctest.testmod(module)
+    assert result.failed == 0 and result.attempted >= 4

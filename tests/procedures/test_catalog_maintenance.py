@@ -1,6 +1,6 @@
 """The maintenance procedures (``app/procedures/catalog/_maintenance.py``) end to end on the
 simulated bench through the run model, their analyses (``app/services/run_analyses/
-maintenance.py``) answered by the services the API uses, against the bench's hidden truth and
+acceptance.py`` and ``realignment.py``) answered by the services the API uses, against the bench's hidden truth and
 independent computations (:mod:`app.stats` directly, as ``tests/sim/test_demo_shelf_faults.py``
 does); and each with values typed as a technician would from a real instrument.
 
@@ -30,7 +30,7 @@ from app.procedures.spec import Step
 from app.services import logbook as svc
 from app.services.errors import Invalid
 from app.services.run_analyses import Context, StepAnalysis, analyse
-from app.services.run_analyses.maintenance import drift_wander_std_error_deg_per_h
+from app.services.run_analyses.acceptance import drift_wander_std_error_deg_per_h
 from app.sim import BenchConfig
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS, FACILITY_SPEC
 from app.sim.platform import PLATFORM_MODELS
@@ -743,7 +743,7 @@ def test_the_gyrocompass_test_refuses_another_platforms_readings() -> None:
 
 
 def test_the_analyses_module_is_documented_and_its_examples_run() -> None:
-    import app.services.run_analyses.maintenance as module
+    import app.services.run_analyses.acceptance as module
 
     assert module.__doc__ and "running_average" in module.__doc__
     result = doctest.testmod(module)

@@ -231,8 +231,10 @@ def analyse(name: str, values: Mapping[str, float], ctx: Context) -> StepAnalysi
         raise Invalid(str(exc)) from None
 
 
-from app.services.run_analyses import azimuth as _azimuth  # noqa: E402,F401
+from app.services.run_analyses import acceptance as _acceptance  # noqa: E402,F401
+from app.services.run_analyses import alignment as _alignment  # noqa: E402,F401
+from app.services.run_analyses import averaging as _averaging  # noqa: E402,F401
 from app.services.run_analyses import installation as _installation  # noqa: E402,F401
-from app.services.run_analyses import maintenance as _maintenance  # noqa: E402,F401
 from app.services.run_analyses import platform as _platform  # noqa: E402,F401
+from app.services.run_analyses import realignment as _realignment  # noqa: E402,F401
 from app.services.run_analyses import site as _site  # noqa: E402,F401
