@@ -11,12 +11,13 @@ Run with ``make bench``, ``python -m benchmarks http`` or, alone and with option
   set (a database is created beside the one it names and dropped afterwards).
 
 ``wrk`` (``apt-get install -y wrk``) drives ``POST /api/v1/analysis/acceptance``,
-``POST /api/v1/analysis/error-budget``, ``GET /api/v1/benches/{id}`` and the bench page
-``GET /benches/{id}`` at 32 connections, and a bench action (``read_compass``, always allowed on
+``POST /api/v1/analysis/error-budget``, ``GET /api/v1/benches/{id}``, the running average of a bench with 100 000 results
+(``GET /api/v1/benches/{id}/running-average``), the bench page ``GET /benches/{id}``, a run's
+page and its step fragment (``GET /runs/{id}/step``) at 32 connections, and a bench action (``read_compass``, always allowed on
 the demo bench) on one bench at 4. Each throughput is a ratio to the echo's measured in the same
 run (echo GET for GETs, echo POST at the same connection count for POSTs), because absolute
-figures depend on the machine. The goals: analysis ≥ 0.5× bare with p99 ≤ 100 ms, bench reads
-p99 ≤ 100 ms, the action p99 ≤ 50 ms at 4 connections, and no errors (non-2xx/3xx answers,
+figures depend on the machine. The goals: analysis ≥ 0.5× bare with p99 ≤ 100 ms, the step
+fragment ≥ 0.3×, reads p99 ≤ 100 ms, the action p99 ≤ 50 ms at 4 connections, and no errors (non-2xx/3xx answers,
 socket errors, timeouts) anywhere; each is printed PASS or MISS, followed by the server's log
 lines mentioning "database is locked" or "QueuePool limit". Every process the benchmark starts
 is stopped when it ends, also on Ctrl-C.
@@ -275,12 +276,42 @@ def _step_run(server: Server, auth: dict[str, str], bench_id: int) -> int:
     return run_id
 
 
+#: Results on the running-average target's bench (issue 11: the running average with 100 000).
+RUNNING_AVERAGE_RESULTS = 100_000
+
+
+def _logbook_bench(server: Server, auth: dict[str, str], n: int) -> int:
+    """A bench of its own with ``n`` gyrocompass results, stored in bulk into the server's
+    database from here (``benchmarks.bench_logbook``: the rows the service would store, without
+    their audit entries, which the running average never reads)."""
+    from sqlalchemy.orm import sessionmaker
+
+    from app.db.session import make_engine
+    from benchmarks.bench_logbook import _bulk_results
+
+    r = httpx.post(
+        f"{server.url}/api/v1/benches",
+        json={"name": "Logbook load bench", "latitude_deg": 40.0},
+        headers=auth,
+        timeout=60,
+    )
+    r.raise_for_status()
+    bench_id = int(r.json()["id"])
+    engine = make_engine(server.database_url)
+    try:
+        _bulk_results(sessionmaker(bind=engine), bench_id, n, seed=11)
+    finally:
+        engine.dispose()
+    return bench_id
+
+
 def _app_targets(server: Server, connections: int, action_connections: int) -> list[Target]:
     auth = {"Authorization": f"Bearer {server.token}"}
     bench_id = _demo_bench_id(server, auth)
     action = _allowed_action(server, auth, bench_id)
     cookie = _login_cookie(server)
     run_id = _step_run(server, auth, bench_id)
+    logbook_bench = _logbook_bench(server, auth, RUNNING_AVERAGE_RESULTS)
     return [
         Target(
             "acceptance",
@@ -302,6 +333,15 @@ def _app_targets(server: Server, connections: int, action_connections: int) -> l
         ),
         Target(
             "GET bench (API)", server, "GET", f"/api/v1/benches/{bench_id}", connections, None, auth
+        ),
+        Target(
+            "running average (100k)",
+            server,
+            "GET",
+            f"/api/v1/benches/{logbook_bench}/running-average",
+            connections,
+            None,
+            auth,
         ),
         Target(
             "GET bench page",
@@ -377,7 +417,7 @@ def goals(figure: Figure) -> list[Goal]:
                 f"p99 ≤ {READ_P99_MS:g} ms", figure.p99_ms <= READ_P99_MS, f"{figure.p99_ms:.1f} ms"
             )
         )
-    elif figure.label.startswith("GET bench"):
+    elif figure.label.startswith(("GET bench", "running average")):
         out.append(
             Goal(
                 f"p99 ≤ {READ_P99_MS:g} ms", figure.p99_ms <= READ_P99_MS, f"{figure.p99_ms:.1f} ms"

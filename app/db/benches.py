@@ -19,13 +19,14 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import Table, and_, bindparam, func, insert, select, update
+from sqlalchemy import Table, and_, bindparam, func, insert, literal_column, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_record, canonical_json, register_audited
 from app.db.base import utcnow
 from app.db.bench_models import BenchEvent, BenchRecord, BenchSnapshot, PlatformRecord
 from app.db.lookups import Lookup
+from app.db.models import AuditHead
 from app.sim import BenchConfig
 from app.sim.shelf import DEFAULT_SHELF_SIZE
 
@@ -104,6 +105,22 @@ def bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
 async def bench_stamp_async(session: Session, bench_id: int) -> tuple[Any, ...] | None:
     """:func:`bench_stamp` for the event loop (``Lookup.one_or_none_async``)."""
     return await _STAMP_CHECK.one_or_none_async(session, {"bench_id": bench_id})
+
+
+#: A bench's stamp with the audit chain's head before it: what a view of the bench that also
+#: reads audited records (its logbook: results, corrections, exclusions, realignments; its
+#: site) depends on. Every audited write advances the head in its own transaction.
+_AUDITED_STAMP_CHECK = Lookup(
+    select(AuditHead.last_id, *STAMP_COLUMNS)
+    .select_from(BenchRecord)
+    .outerjoin(AuditHead, AuditHead.id == literal_column("1"))
+    .where(BenchRecord.id == bindparam("bench_id"))
+)
+
+
+def audited_bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:
+    """(audit head id, *:data:`STAMP_COLUMNS`) of the bench, None if no such bench: one lookup."""
+    return _AUDITED_STAMP_CHECK.one_or_none(session, {"bench_id": bench_id})
 
 
 def list_benches(session: Session) -> list[BenchRecord]:

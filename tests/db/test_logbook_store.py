@@ -287,3 +287,45 @@ def test_history_listing_and_cursor(db: Session, bench_id: int) -> None:
     assert bad.value.field == "cursor"
     with pytest.raises(Invalid):
         svc.list_results(db, svc.ResultQuery(filters=filters, limit=0))
+
+
+def test_the_running_average_is_computed_once_per_stamp(db: Session, bench_id: int) -> None:
+    """The answer is kept under the bench's audited stamp (the audit chain's head and the
+    bench's row): the same object while nothing is written; a new answer after a result, an
+    exclusion, or any other audited write; never a stale one."""
+    params = RunningAverageParams()
+    first_id = svc.record_result(db, bench_id, _result(4.0), actor="t").id
+    a = svc.running_average(db, bench_id, params)
+    assert svc.running_average(db, bench_id, params) is a
+    assert a.n == 1 and a.mean_arcmin == pytest.approx(4.0)
+
+    svc.record_result(db, bench_id, _result(-2.0), actor="t")
+    b = svc.running_average(db, bench_id, params)
+    assert b is not a and b.n == 2 and b.mean_arcmin == pytest.approx(1.0)
+
+    svc.exclude_result(
+        db, first_id, ExclusionCreate(reason="bumped"), actor="s", role=Role.supervisor
+    )
+    c = svc.running_average(db, bench_id, params)
+    assert c.n == 1 and c.mean_arcmin == pytest.approx(-2.0)
+
+    # another bench's record moves the audit head: computed again, the same numbers
+    other = bench_store.insert_bench(
+        db,
+        name="Other bench",
+        latitude_deg=41.0,
+        seed=6,
+        readout_device="synchro_bridge",
+        earth_preset="wgs84",
+        site_id=None,
+        actor="sup",
+        simulation_version=1,
+    )
+    svc.record_result(db, other.id, _result(9.0), actor="t")
+    d = svc.running_average(db, bench_id, params)
+    assert d is not c and d == c
+    # other parameters are another answer
+    e = svc.running_average(db, bench_id, RunningAverageParams(realign_every=4))
+    assert e is not d and e.realign_every == 4
+    with pytest.raises(NotFound):
+        svc.running_average(db, 10**9, params)

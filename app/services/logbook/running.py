@@ -11,6 +11,7 @@ import numpy as np
 from scipy import special
 from sqlalchemy.orm import Session
 
+from app.db import benches as bench_store
 from app.db import logbook as store
 from app.db import sites as site_store
 from app.db.bench_models import BenchRecord
@@ -56,6 +57,7 @@ _STATES: LRU[tuple[object, ...], tuple[store.EpochStamp, ShiftDetectorState]] = 
 
 def clear_caches() -> None:
     _STATES.clear()
+    _ANSWERS.clear()
     _floor.cache_clear()
 
 
@@ -126,7 +128,41 @@ def _latitude_error(session: Session, bench: BenchRecord) -> float:
     return 1.0
 
 
+#: Per-process answers: (bench, parameters) → (the bench's audited stamp, the answer). A warm
+#: request costs the one stamp lookup; any audited write (a result, a correction, an
+#: exclusion, a realignment, anywhere) or a change to the bench's row makes a new stamp.
+_ANSWERS: LRU[tuple[object, ...], tuple[tuple[object, ...], RunningAveragePublic]] = LRU(256)
+
+
 def running_average(
+    session: Session, bench_id: int, params: RunningAverageParams
+) -> RunningAveragePublic:
+    """The running average since the last realignment, as :func:`_running_average` computes
+    it, answered from the one computed at the same stamp when there is one.
+
+    The stamp (:func:`app.db.benches.audited_bench_stamp`: the audit chain's head and the
+    bench's row) is read before anything the answer is computed from, so an answer is never
+    older than the stamp it is kept under.
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    """
+    stamp = bench_store.audited_bench_stamp(session, bench_id)
+    key = (bench_id, params.model_dump_json())
+    if stamp is not None:
+        cached = _ANSWERS.get(key)
+        if cached is not None and cached[0] == stamp:
+            end_read(session)
+            return cached[1]
+    answer = _running_average(session, bench_id, params)
+    if stamp is not None:
+        _ANSWERS.put(key, (stamp, answer))
+    return answer
+
+
+def _running_average(
     session: Session, bench_id: int, params: RunningAverageParams
 ) -> RunningAveragePublic:
     """The running average since the last realignment (API.md; thesis VIII, DESIGN §4).
