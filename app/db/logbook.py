@@ -14,9 +14,6 @@ epoch of the result it corrects and takes its place (``position``) in the series
 
 from __future__ import annotations
 
-import base64
-import binascii
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
@@ -42,8 +39,6 @@ __all__ = [
     "canonical_result",
     "correction_of",
     "current_epoch",
-    "decode_cursor",
-    "encode_cursor",
     "epoch_stamp",
     "epoch_sums",
     "epoch_values",
@@ -575,25 +570,6 @@ def epoch_values(
 
 
 # --- listings (keyset pagination) -------------------------------------------------------------
-
-
-def encode_cursor(last_id: int) -> str:
-    """An opaque cursor: the position after which the next page starts."""
-    raw = json.dumps({"after": last_id}, separators=(",", ":")).encode()
-    return base64.urlsafe_b64encode(raw).decode().rstrip("=")
-
-
-def decode_cursor(cursor: str) -> int:
-    """The id a cursor names; ValueError when it is not one this server issued."""
-    try:
-        padded = cursor + "=" * (-len(cursor) % 4)
-        data = json.loads(base64.urlsafe_b64decode(padded.encode("ascii")))
-        value = data["after"]
-    except (ValueError, KeyError, TypeError, UnicodeError, binascii.Error) as exc:
-        raise ValueError("cursor is not a cursor this server issued") from exc
-    if not isinstance(value, int) or isinstance(value, bool) or value < 0 or value > 2**62:
-        raise ValueError("cursor is not a cursor this server issued")
-    return value
 
 
 @dataclass(frozen=True)

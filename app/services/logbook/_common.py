@@ -3,6 +3,9 @@ listings' cursor and page-size checks."""
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 from sqlalchemy.orm import Session
 
 from app.db import benches as bench_store
@@ -13,6 +16,7 @@ from app.schemas.logbook import (
     MAX_LIMIT,
     GyrocompassResultPublic,
 )
+from app.services import cursors
 from app.services.errors import Invalid, NotFound
 
 __all__ = ["public_result"]
@@ -45,13 +49,21 @@ def public_result(
     )
 
 
-def _after(cursor: str | None) -> int | None:
+def _filters_of(filters: store.ResultFilters | dict[str, Any]) -> dict[str, Any]:
+    return dict(filters) if isinstance(filters, dict) else dataclasses.asdict(filters)
+
+
+def _after(
+    cursor: str | None, listing: str, filters: store.ResultFilters | dict[str, Any]
+) -> int | None:
+    """The id a cursor of ``listing`` under ``filters`` continues after (None: the start)."""
     if cursor is None:
         return None
-    try:
-        return store.decode_cursor(cursor)
-    except ValueError as exc:
-        raise Invalid(f"cursor: {exc}", field="cursor") from None
+    return cursors.decode(cursor, listing, _filters_of(filters))
+
+
+def _next_cursor(listing: str, filters: store.ResultFilters | dict[str, Any], last_id: int) -> str:
+    return cursors.encode(listing, _filters_of(filters), last_id)
 
 
 def _check_limit(limit: int) -> int:

@@ -23,7 +23,13 @@ from app.schemas.logbook import (
     RealignmentsPublic,
 )
 from app.services.errors import Invalid
-from app.services.logbook._common import _after, _bench, _check_limit, public_result
+from app.services.logbook._common import (
+    _after,
+    _bench,
+    _check_limit,
+    _next_cursor,
+    public_result,
+)
 
 __all__ = [
     "EXPORT_CHUNK",
@@ -71,7 +77,7 @@ def list_results(session: Session, query: ResultQuery) -> GyrocompassResultsPubl
     """
     _check_period(query.filters)
     limit = _check_limit(query.limit)
-    after = _after(query.cursor)
+    after = _after(query.cursor, "results", query.filters)
     if query.filters.bench_id is not None:
         _bench(session, query.filters.bench_id)
     rows = store.list_results(session, query.filters, after=after, limit=limit + 1)
@@ -79,7 +85,7 @@ def list_results(session: Session, query: ResultQuery) -> GyrocompassResultsPubl
     more = len(rows) > limit
     rows = rows[:limit]
     data = [public_result(r.result, r.exclusion, r.superseded_by) for r in rows]
-    cursor = store.encode_cursor(rows[-1].result.id) if more and rows else None
+    cursor = _next_cursor("results", query.filters, rows[-1].result.id) if more and rows else None
     return GyrocompassResultsPublic(data=data, count=len(data), next_cursor=cursor)
 
 
@@ -89,7 +95,7 @@ def export_results(
     """Every result of the listing from the cursor on (or one page when not ``everything``),
     read :data:`EXPORT_CHUNK` rows at a time, each chunk in its own short read transaction:
     constant memory, and no transaction held while the rows are sent."""
-    after = _after(query.cursor)
+    after = _after(query.cursor, "results", query.filters)
     remaining = None if everything else _check_limit(query.limit)
     while remaining is None or remaining > 0:
         size = EXPORT_CHUNK if remaining is None else min(EXPORT_CHUNK, remaining)
@@ -110,7 +116,7 @@ def export_results(
 def check_listing(session: Session, query: ResultQuery) -> None:
     """Raise what :func:`export_results` would, before a streamed response starts."""
     _check_period(query.filters)
-    _after(query.cursor)
+    _after(query.cursor, "results", query.filters)
     _check_limit(query.limit)
     if query.filters.bench_id is not None:
         _bench(session, query.filters.bench_id)
@@ -120,6 +126,7 @@ def check_listing(session: Session, query: ResultQuery) -> None:
 def _page(
     session: Session,
     *,
+    listing: str,
     rows_of: Callable[..., Sequence[Any]],
     public: type[_P],
     bench_id: int | None,
@@ -129,7 +136,8 @@ def _page(
     """One keyset page of a bench's (or every bench's) records, oldest first: the rows as
     ``public`` models and the cursor after the last (None on the last page)."""
     limit = _check_limit(limit)
-    after = _after(cursor)
+    filters = {"bench_id": bench_id}
+    after = _after(cursor, listing, filters)
     if bench_id is not None:
         _bench(session, bench_id)
     rows = list(rows_of(session, bench_id=bench_id, after=after, limit=limit + 1))
@@ -137,7 +145,7 @@ def _page(
     more = len(rows) > limit
     rows = rows[:limit]
     return [public.model_validate(r) for r in rows], (
-        store.encode_cursor(rows[-1].id) if more else None
+        _next_cursor(listing, filters, rows[-1].id) if more else None
     )
 
 
@@ -146,6 +154,7 @@ def list_realignments(
 ) -> RealignmentsPublic:
     data, after = _page(
         session,
+        listing="realignments",
         rows_of=store.list_realignments,
         public=RealignmentPublic,
         bench_id=bench_id,
@@ -160,6 +169,7 @@ def list_exclusions(
 ) -> ExclusionsPublic:
     data, after = _page(
         session,
+        listing="exclusions",
         rows_of=store.list_exclusions,
         public=ExclusionPublic,
         bench_id=bench_id,
@@ -174,6 +184,7 @@ def list_adjustments(
 ) -> AdjustmentsPublic:
     data, after = _page(
         session,
+        listing="adjustments",
         rows_of=store.list_adjustments,
         public=AdjustmentPublic,
         bench_id=bench_id,

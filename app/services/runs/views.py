@@ -3,6 +3,7 @@ listings of runs."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from collections.abc import Mapping, Sequence
 from typing import Any, cast
@@ -30,7 +31,7 @@ from app.schemas.runs import (
     StepPublic,
     SuggestionPublic,
 )
-from app.services.errors import Invalid
+from app.services import cursors
 from app.services.run_analyses import StepAnalysis
 from app.services.runs._state import (
     _analysis_json,
@@ -274,22 +275,12 @@ def list_runs(
     Invalid
         A cursor that is not one of this listing's.
     """
-    before: int | None = None
-    if cursor is not None:
-        try:
-            before = int(cursor.removeprefix("r"))
-            if not cursor.startswith("r") or before < 1:
-                raise ValueError
-        except ValueError:
-            raise Invalid("cursor: not a runs listing's next_cursor", field="cursor") from None
-    rows = store.list_runs(
-        session,
-        store.RunFilters(
-            bench_id=bench_id, platform_serial=platform_serial, procedure=procedure, status=status
-        ),
-        before_id=before,
-        limit=limit + 1,
+    filters = store.RunFilters(
+        bench_id=bench_id, platform_serial=platform_serial, procedure=procedure, status=status
     )
+    listing_filters = dataclasses.asdict(filters)
+    before = None if cursor is None else cursors.decode(cursor, "runs", listing_filters)
+    rows = store.list_runs(session, filters, before_id=before, limit=limit + 1)
     end_read(session)
     data = []
     for run, last, performed, _reviewed in rows[:limit]:
@@ -312,7 +303,8 @@ def list_runs(
             )
         )
     more = len(rows) > limit
-    return RunsPublic(data=data, next_cursor=f"r{data[-1].id}" if more and data else None)
+    after = cursors.encode("runs", listing_filters, data[-1].id) if more and data else None
+    return RunsPublic(data=data, next_cursor=after)
 
 
 def _current_step_of(proc: Procedure | None, last: RunRecordRow | None) -> str | None:
