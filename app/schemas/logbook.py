@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.physics.defaults import ACCEPTANCE_LIMIT_ARCMIN, LEVEL_SIGMA_ARCMIN, PLATFORM_SIGMA_ARCMIN
 from app.schemas.base import MAX_ID, ApiModel, NonBlankLine, NonBlankText, RequestModel, Text
+from app.sim.platform import PLATFORM_MODELS
 
 __all__ = [
     "DEFAULT_AZIMUTH_LIMIT_ARCMIN",
@@ -100,12 +101,12 @@ class GyrocompassResultCreate(_Measured):
     """A gyrocompass test result on a bench's tilt table (API.md)."""
 
     platform_serial: NonBlankLine = Field(min_length=1, max_length=64)
-    platform_model: NonBlankLine | None = Field(
+    platform_model: Literal[tuple(PLATFORM_MODELS)] | None = Field(  # type: ignore[valid-type]
         default=None,
-        min_length=1,
-        max_length=64,
-        description="the platform model; default the model mounted with that serial on the "
-        "bench, else the site's platform model",
+        description="the platform model, one of the facility's: "
+        + ", ".join(PLATFORM_MODELS)
+        + "; default the model mounted with that serial on the bench, else the site's "
+        "platform model when it is one of these",
     )
     source: Literal["entered", "simulated"] = Field(
         default="entered",

@@ -472,3 +472,18 @@ def test_every_listing_exports_csv_and_json(
     for cell in csv.text.replace("\r", "").replace("\n", ",").split(","):
         assert not cell.strip('"').startswith(("=", "+", "@")), cell  # no formula survives
     assert client.get(url + "?format=bogus", headers=auth).status_code == 422
+
+
+def test_platform_model_is_one_the_facility_knows(
+    client: TestClient, tech: dict[str, str], bench_id: int
+) -> None:
+    known = _post(client, bench_id, tech, 1.0, platform_model="LN-12")
+    assert known.status_code == 201 and known.json()["platform_model"] == "LN-12"
+    unknown = _post(client, bench_id, tech, 1.0, platform_model="LN-99")
+    assert unknown.status_code == 422, unknown.text
+    assert "platform_model" in unknown.json()["message"]
+    assert "LN-12" in unknown.json()["message"]
+    schema = client.get("/openapi.json", headers=tech).json()["components"]["schemas"]
+    prop = schema["GyrocompassResultCreate"]["properties"]["platform_model"]
+    enums = [alt.get("enum") or [alt.get("const")] for alt in prop.get("anyOf", [prop])]
+    assert ["LN-12"] in enums, prop

@@ -150,7 +150,7 @@ def test_browser_paginates(
             bench_id,
             GyrocompassResultCreate(
                 platform_serial="P",
-                platform_model="M",
+                platform_model="LN-12",
                 azimuth_difference_arcmin=float(i % 5),
                 level_north_south_arcmin=0.0,
                 level_east_west_arcmin=0.0,

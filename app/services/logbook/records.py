@@ -27,6 +27,7 @@ from app.schemas.logbook import (
 )
 from app.services.errors import Conflict, Forbidden, Invalid, NotFound
 from app.services.logbook._common import _result, public_result
+from app.sim.platform import PLATFORM_MODELS
 
 __all__ = [
     "LogbookBody",
@@ -60,8 +61,8 @@ def _platform_model(session: Session, bench: BenchRecord, serial: str) -> str:
         )
     if bench.site_id is not None:
         site = site_store.get_site(session, bench.site_id)
-        if site is not None and site.platform_model:
-            return site.platform_model[:64]
+        if site is not None and site.platform_model in PLATFORM_MODELS:
+            return site.platform_model
     return ""
 
 
