@@ -10,6 +10,7 @@ parse, call, and render.
 from __future__ import annotations
 
 import math
+import re
 from datetime import UTC, datetime
 from typing import Annotated, Any
 
@@ -273,6 +274,8 @@ def _bench_page(
     *,
     errors: dict[str, str] | None = None,
     values: dict[str, str] | None = None,
+    form: str = "",
+    saved: str = "",
     status_code: int = 200,
 ) -> Response:
     record = bench_service.get_bench(session, bench_id)
@@ -302,17 +305,61 @@ def _bench_page(
             "can_supervise": user.role.at_least(Role.supervisor),
             "errors": errors or {},
             "values": values or {},
+            "form": form,
+            "saved": _bench_saved(session, bench_id, saved, epochs.data),
         },
         status_code=status_code,
         hx_block="content",
     )
 
 
+#: What a redirect after a save names (Post/Redirect/Get): ``?saved=result-<id>`` or
+#: ``?saved=realignment-<epoch>`` on a bench's page, ``?saved=corrected|excluded`` on a
+#: record's. Only ids travel: the line is built from the stored record.
+_SAVED = re.compile(r"^(result|realignment)-(\d{1,18})$")
+Saved = Annotated[str, Query(max_length=40)]
+
+
+def _result_line(r: GyrocompassResultPublic) -> str:
+    return (
+        f"platform {r.platform_serial}, azimuth difference "
+        f"{format_azimuth(r.azimuth_difference_arcmin)}, N/S level "
+        f"{format_level_ns(r.level_north_south_arcmin)}, E/W level "
+        f"{format_level_ew(r.level_east_west_arcmin)}: "
+        f"{'accepted' if r.accepted else 'rejected'}"
+    )
+
+
+def _bench_saved(session: SessionDep, bench_id: int, saved: str, epochs: list[Any]) -> str:
+    """The confirmation line of what was just recorded on this bench ("" when none)."""
+    match = _SAVED.match(saved)
+    if match is None:
+        return ""
+    kind, number = match.group(1), int(match.group(2))
+    if kind == "realignment":
+        epoch = next((e for e in epochs if e.epoch == number), None)
+        if epoch is None:
+            return ""
+        return (
+            f"Recorded the realignment by {epoch.recorded_by}: misalignment removed "
+            f"{format_azimuth(epoch.azimuth_correction_arcmin)}; epoch {epoch.epoch} starts now."
+        )
+    if number > MAX_ID:
+        return ""
+    try:
+        r = svc.get_result(session, number)
+    except DomainError:
+        return ""
+    if r.bench_id != bench_id:
+        return ""
+    return f"Recorded gyrocompass result #{r.id} by {r.recorded_by}: {_result_line(r)}."
+
+
 @router.get("/logbook/benches/{bench_id}")
 def bench_logbook(
-    request: Request, bench_id: BenchId, user: PageUser, session: SessionDep
+    request: Request, bench_id: BenchId, user: PageUser, session: SessionDep, saved: Saved = ""
 ) -> Response:
-    return _bench_page(request, session, user, bench_id)
+    return _bench_page(request, session, user, bench_id, saved=saved)
 
 
 def _float(raw: str, field: str, errors: dict[str, str]) -> float:
@@ -351,7 +398,7 @@ def bench_realign(
             errors["platforms_averaged"] = "platforms_averaged: a whole number from 1 to 100000"
     if not errors:
         try:
-            svc.record_realignment(
+            done = svc.record_realignment(
                 session,
                 bench_id,
                 RealignmentCreate(
@@ -362,14 +409,24 @@ def bench_realign(
                 actor=user.username,
                 role=user.role,
             )
-            return RedirectResponse(f"/logbook/benches/{bench_id}", status_code=303)
+            return RedirectResponse(
+                f"/logbook/benches/{bench_id}?saved=realignment-{done.epoch}#saved",
+                status_code=303,
+            )
         except (Invalid, Conflict) as exc:  # Forbidden and NotFound: the error page
             field = getattr(exc, "field", None)
             errors[field if field == "platforms_averaged" else "azimuth_correction_arcmin"] = (
                 exc.message
             )
     return _bench_page(
-        request, session, user, bench_id, errors=errors, values=values, status_code=422
+        request,
+        session,
+        user,
+        bench_id,
+        errors=errors,
+        values=values,
+        form="realignment",
+        status_code=422,
     )
 
 
@@ -404,12 +461,21 @@ def bench_record_result(
                 level_north_south_arcmin=ns,
                 level_east_west_arcmin=ew,
             )
-            svc.record_result(session, bench_id, body, actor=user.username)
-            return RedirectResponse(f"/logbook/benches/{bench_id}", status_code=303)
+            new = svc.record_result(session, bench_id, body, actor=user.username)
+            return RedirectResponse(
+                f"/logbook/benches/{bench_id}?saved=result-{new.id}#saved", status_code=303
+            )
         except Invalid as exc:
             errors[exc.field or "platform_serial"] = exc.message
     return _bench_page(
-        request, session, user, bench_id, errors=errors, values=values, status_code=422
+        request,
+        session,
+        user,
+        bench_id,
+        errors=errors,
+        values=values,
+        form="result",
+        status_code=422,
     )
 
 
@@ -423,6 +489,8 @@ def _result_page(
     result_id: int,
     *,
     errors: dict[str, str] | None = None,
+    form: str = "",
+    saved: str = "",
     status_code: int = 200,
 ) -> Response:
     history = svc.result_history(session, result_id)
@@ -441,17 +509,34 @@ def _result_page(
             "can_correct": (is_supervisor or current.recorded_by == user.username)
             and not current.excluded,
             "errors": errors or {},
+            "form": form,
+            "saved": _result_saved(shown, saved),
         },
         status_code=status_code,
         hx_block="content",
     )
 
 
+def _result_saved(shown: GyrocompassResultPublic, saved: str) -> str:
+    """The confirmation line of the correction or exclusion just recorded ("" when none)."""
+    if saved == "excluded" and shown.excluded:
+        return (
+            f"Excluded result #{shown.id} from the running average; "
+            f"reason: {shown.exclusion_reason}."
+        )
+    if saved == "corrected" and shown.corrects_id is not None:
+        return (
+            f"Recorded correction #{shown.id} of result #{shown.corrects_id} by "
+            f"{shown.recorded_by}: {_result_line(shown)}; reason: {shown.reason}."
+        )
+    return ""
+
+
 @router.get("/logbook/results/{result_id}")
 def result_page(
-    request: Request, result_id: ResultId, user: PageUser, session: SessionDep
+    request: Request, result_id: ResultId, user: PageUser, session: SessionDep, saved: Saved = ""
 ) -> Response:
-    return _result_page(request, session, user, result_id)
+    return _result_page(request, session, user, result_id, saved=saved)
 
 
 @router.post("/logbook/results/{result_id}/exclusion")
@@ -474,10 +559,14 @@ def result_exclude(
                 actor=user.username,
                 role=user.role,
             )
-            return RedirectResponse(f"/logbook/results/{result_id}", status_code=303)
+            return RedirectResponse(
+                f"/logbook/results/{result_id}?saved=excluded#saved", status_code=303
+            )
         except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["reason"] = exc.message
-    return _result_page(request, session, user, result_id, errors=errors, status_code=422)
+    return _result_page(
+        request, session, user, result_id, errors=errors, form="exclusion", status_code=422
+    )
 
 
 @router.post("/logbook/results/{result_id}/corrections")
@@ -511,10 +600,14 @@ def result_correct(
                 actor=user.username,
                 role=user.role,
             )
-            return RedirectResponse(f"/logbook/results/{new.id}", status_code=303)
+            return RedirectResponse(
+                f"/logbook/results/{new.id}?saved=corrected#saved", status_code=303
+            )
         except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["correct_reason"] = exc.message
-    return _result_page(request, session, user, result_id, errors=errors, status_code=422)
+    return _result_page(
+        request, session, user, result_id, errors=errors, form="correction", status_code=422
+    )
 
 
 # --- a platform's history -------------------------------------------------------------------

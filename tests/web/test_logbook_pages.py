@@ -191,7 +191,7 @@ def test_result_page_history_and_forms(
     assert c.status_code == 303
     old = client.get(f"/logbook/results/{rid}").text
     assert "This record was corrected" in old and "−0.53′ west of north" in old
-    new_id = int(c.headers["location"].rsplit("/", 1)[1])
+    new_id = int(c.headers["location"].split("?")[0].rsplit("/", 1)[1])
     x = client.post(
         f"/logbook/results/{new_id}/exclusion", data={"reason": "", "csrf_token": token}
     )
@@ -343,3 +343,90 @@ def test_a_serial_with_a_slash_has_its_platform_page_and_history(
     assert api.status_code == 200 and [r["platform_serial"] for r in api.json()["data"]] == [
         "12/0042"
     ]
+
+
+def test_form_errors_lead_the_page_and_a_save_is_confirmed(
+    client: TestClient, supervisor: User, bench_id: int
+) -> None:
+    login(client, "super")
+    token = csrf_from(client.get(f"/logbook/benches/{bench_id}").text)
+    bad = client.post(
+        f"/logbook/benches/{bench_id}/results",
+        data={
+            "platform_serial": "",
+            "azimuth_difference_arcmin": "east",
+            "level_north_south_arcmin": "0",
+            "level_east_west_arcmin": "0",
+            "csrf_token": token,
+        },
+    )
+    assert bad.status_code == 422
+    html = bad.text
+    # the summary comes right after the heading, before the first section of the page
+    summary = html.index('id="error-summary"')
+    assert html.index("<h1>") < summary < html.index('<section class="card"')
+    assert "2 problems" in html[summary : summary + 400] and 'href="#result-form"' in html
+    # at the top of the form, each error links to its field; beside the field too
+    form = html.index('id="result-form"')
+    top = html.index('id="form-errors"')
+    assert form < top < html.index('name="platform_serial"', form)
+    assert 'href="#azimuth_difference_arcmin"' in html and 'id="platform_serial-error"' in html
+    assert html.count('id="form-errors"') == 1  # only the failed form's
+
+    ok = client.post(
+        f"/logbook/benches/{bench_id}/results",
+        data={
+            "platform_serial": "12-777",
+            "azimuth_difference_arcmin": "0.53",
+            "level_north_south_arcmin": "1.2",
+            "level_east_west_arcmin": "-0.4",
+            "csrf_token": token,
+        },
+    )
+    assert ok.status_code == 303
+    where = ok.headers["location"]
+    assert re.match(rf"^/logbook/benches/{bench_id}\?saved=result-\d+#saved$", where)
+    after = client.get(where.split("#")[0]).text
+    line = re.search(r'<p class="notice saved" role="status" id="saved">([^<]*)</p>', after)
+    assert line is not None, after[:2000]
+    text = line.group(1)
+    assert "Recorded gyrocompass result #" in text and "12-777" in text
+    assert "+0.53′ east of north" in text and "accepted" in text
+    # a saved id of another bench, or nonsense, shows no line
+    assert 'id="saved"' not in client.get(f"/logbook/benches/{bench_id}?saved=result-1x").text
+
+    realigned = client.post(
+        f"/logbook/benches/{bench_id}/realignments",
+        data={"azimuth_correction_arcmin": "0.82", "csrf_token": token},
+    )
+    assert realigned.status_code == 303
+    shown = client.get(realigned.headers["location"].split("#")[0]).text
+    assert "Recorded the realignment" in shown and "epoch 1 starts now" in shown
+    assert "+0.82′ east of north" in shown
+
+    rid = int(re.search(r"saved=result-(\d+)", where).group(1))  # type: ignore[union-attr]
+    corrected = client.post(
+        f"/logbook/results/{rid}/corrections",
+        data={
+            "azimuth_difference_arcmin": "0.6",
+            "level_north_south_arcmin": "1.2",
+            "level_east_west_arcmin": "-0.4",
+            "reason": "misread",
+            "csrf_token": token,
+        },
+    )
+    assert corrected.status_code == 303 and "saved=corrected" in corrected.headers["location"]
+    page = client.get(corrected.headers["location"].split("#")[0]).text
+    assert f"of result #{rid}" in page and "reason: misread" in page
+    new_id = corrected.headers["location"].split("?")[0].rsplit("/", 1)[1]
+    missing = client.post(
+        f"/logbook/results/{new_id}/exclusion", data={"reason": " ", "csrf_token": token}
+    )
+    assert missing.status_code == 422 and 'href="#exclude-form"' in missing.text
+    assert 'href="#reason"' in missing.text
+    excluded = client.post(
+        f"/logbook/results/{new_id}/exclusion", data={"reason": "bad mount", "csrf_token": token}
+    )
+    assert excluded.status_code == 303
+    page = client.get(excluded.headers["location"].split("#")[0]).text
+    assert f"Excluded result #{new_id} from the running average; reason: bad mount." in page
