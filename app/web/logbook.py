@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from datetime import UTC, datetime
+from datetime import UTC, date, datetime, timedelta
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Form, Path, Query, Request
@@ -120,19 +120,27 @@ def _parse_filters(
     if verdict and verdict not in ("accepted", "rejected"):
         errors["verdict"] = "Choose accepted, rejected or any."
 
-    def day(raw: str, field: str) -> datetime | None:
-        if not raw.strip():
+    def day(raw: str, field: str, *, end_of_day: bool) -> datetime | None:
+        """An ISO date (``YYYY-MM-DD``, UTC; the end of that day for ``date_to``) or an ISO
+        date and time (``2026-12-15T08:30``, UTC unless it gives its offset)."""
+        text = raw.strip()
+        if not text:
             return None
         try:
-            return datetime.strptime(raw.strip(), "%Y-%m-%d").replace(tzinfo=UTC)
+            if len(text) <= 10:
+                d = date.fromisoformat(text)
+                at = datetime(d.year, d.month, d.day, tzinfo=UTC)
+                return at + timedelta(days=1, microseconds=-1) if end_of_day else at
+            at = datetime.fromisoformat(text.replace("Z", "+00:00"))
         except ValueError:
-            errors[field] = "Enter a date as YYYY-MM-DD."
+            errors[field] = (
+                f"Enter a date as YYYY-MM-DD (an ISO date, e.g. 2026-12-15), not {text!r}."
+            )
             return None
+        return at.replace(tzinfo=UTC) if at.tzinfo is None else at.astimezone(UTC)
 
-    start = day(date_from, "date_from")
-    end = day(date_to, "date_to")
-    if end is not None:
-        end = end.replace(hour=23, minute=59, second=59, microsecond=999999)
+    start = day(date_from, "date_from", end_of_day=False)
+    end = day(date_to, "date_to", end_of_day=True)
     filters = ResultFilters(
         bench_id=bench,
         serial=serial.strip() or None,

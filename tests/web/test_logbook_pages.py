@@ -430,3 +430,25 @@ def test_form_errors_lead_the_page_and_a_save_is_confirmed(
     assert excluded.status_code == 303
     page = client.get(excluded.headers["location"].split("#")[0]).text
     assert f"Excluded result #{new_id} from the running average; reason: bad mount." in page
+
+
+def test_date_filter_takes_what_its_label_says(
+    client: TestClient, technician: User, bench_id: int
+) -> None:
+    login(client, "tech")
+    page = client.get("/logbook").text
+    for name in ("date_from", "date_to"):
+        field = re.search(rf'<label for="{name}">([^<]*)</label>\s*<input ([^>]*)>', page)
+        assert field is not None
+        label, attrs = field.groups()
+        assert "YYYY-MM-DD" in label
+        # a type="date" picker shows the browser's locale format (e.g. mm/dd/yyyy), not the label's
+        assert 'type="text"' in attrs and 'placeholder="YYYY-MM-DD"' in attrs
+    today = client.get(f"/logbook?bench_id={bench_id}&date_from=2000-01-01&date_to=2999-12-31")
+    assert today.status_code == 200 and today.text.count('href="/logbook/results/') == 4
+    iso = client.get(f"/logbook?bench_id={bench_id}&date_from=2000-01-01T08:30:00Z")
+    assert iso.status_code == 200 and iso.text.count('href="/logbook/results/') == 4
+    none = client.get(f"/logbook?bench_id={bench_id}&date_to=2000-01-01T08:30")
+    assert none.status_code == 200 and 'href="/logbook/results/' not in none.text
+    bad = client.get("/logbook?date_to=12/15/2026")
+    assert bad.status_code == 422 and "YYYY-MM-DD" in bad.text and "12/15/2026" in bad.text
