@@ -236,6 +236,7 @@ def _plots(charts: Any, h_sigma: float) -> dict[str, dict[str, Any]]:
             "title": "Azimuth differences since the last realignment, with the EWMA and its limits",
             "x_label": "result since the realignment",
             "y_label": "arcmin (+ east of north)",
+            "x_whole": True,
             "x": x,
             "series": [
                 _series("azimuth difference", cc.azimuth_difference_arcmin, "#1f5f99"),
@@ -251,6 +252,7 @@ def _plots(charts: Any, h_sigma: float) -> dict[str, dict[str, Any]]:
             "title": "CUSUM sums (σ units) against the decision interval h",
             "x_label": "result since the realignment",
             "y_label": "σ",
+            "x_whole": True,
             "x": x,
             "series": [
                 _series("C⁺ (upward)", cc.cusum_upper_sigma, "#1f5f99"),
@@ -264,6 +266,7 @@ def _plots(charts: Any, h_sigma: float) -> dict[str, dict[str, Any]]:
             "title": "Histogram of the azimuth differences against N(mean, σx²)",
             "x_label": "azimuth difference, arcmin (+ east of north)",
             "y_label": "results per bin",
+            "y_whole": True,
             "x": hist.bin_centers_arcmin,
             "series": [
                 _series("results", [float(c) for c in hist.counts], "#1f5f99"),
@@ -418,7 +421,7 @@ def bench_realign(
                 role=user.role,
             )
             return RedirectResponse(
-                f"/logbook/benches/{bench_id}?saved=realignment-{done.epoch}#saved",
+                f"/logbook/benches/{bench_id}?saved=realignment-{done.epoch}",
                 status_code=303,
             )
         except (Invalid, Conflict) as exc:  # Forbidden and NotFound: the error page
@@ -471,7 +474,7 @@ def bench_record_result(
             )
             new = svc.record_result(session, bench_id, body, actor=user.username)
             return RedirectResponse(
-                f"/logbook/benches/{bench_id}?saved=result-{new.id}#saved", status_code=303
+                f"/logbook/benches/{bench_id}?saved=result-{new.id}", status_code=303
             )
         except Invalid as exc:
             errors[exc.field or "platform_serial"] = exc.message
@@ -567,9 +570,7 @@ def result_exclude(
                 actor=user.username,
                 role=user.role,
             )
-            return RedirectResponse(
-                f"/logbook/results/{result_id}?saved=excluded#saved", status_code=303
-            )
+            return RedirectResponse(f"/logbook/results/{result_id}?saved=excluded", status_code=303)
         except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["reason"] = exc.message
     return _result_page(
@@ -608,9 +609,7 @@ def result_correct(
                 actor=user.username,
                 role=user.role,
             )
-            return RedirectResponse(
-                f"/logbook/results/{new.id}?saved=corrected#saved", status_code=303
-            )
+            return RedirectResponse(f"/logbook/results/{new.id}?saved=corrected", status_code=303)
         except Conflict as exc:  # Forbidden: the 403 page, naming the role needed
             errors["correct_reason"] = exc.message
     return _result_page(

@@ -11,6 +11,18 @@
 
   // --- plots: <figure data-plot> holding <div class="plot"> and a JSON spec --------------
   var DASH = [6, 4];
+  // Steps of an axis that counts (results, bins' counts): whole numbers only, never 2.5.
+  var WHOLE_INCRS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000, 100000];
+
+  function axis(label, whole, size) {
+    var a = { label: label };
+    if (size) { a.size = size; }
+    if (whole) {
+      a.incrs = WHOLE_INCRS;
+      a.values = function (u, splits) { return splits.map(function (v) { return String(Math.round(v)); }); };
+    }
+    return a;
+  }
 
   function plotWidth(el) {
     return Math.max(320, Math.floor(el.getBoundingClientRect().width || el.parentElement.clientWidth || 600));
@@ -36,7 +48,7 @@
       height: 260,
       series: series,
       scales: { x: spec.log_x ? { time: false, distr: 3 } : { time: false } },
-      axes: [{ label: spec.x_label }, { label: spec.y_label, size: 70 }],
+      axes: [axis(spec.x_label, spec.x_whole), axis(spec.y_label, spec.y_whole, 70)],
       legend: { live: true }
     };
     fig._uplot = new uPlot(opts, data, holder);

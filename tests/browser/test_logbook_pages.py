@@ -85,5 +85,6 @@ def test_bench_logbook_and_browser(
     page.screenshot(path=str(artifacts / "logbook-platform.png"), full_page=True)
     page.goto(f"{live_server}/logbook/benches/{bench_id}")
     page.get_by_role("button", name="Record the realignment (starts epoch 1)").click()
-    page.wait_for_url(f"**/logbook/benches/{bench_id}")
+    page.wait_for_url(f"**/logbook/benches/{bench_id}?saved=realignment-1")
     assert page.get_by_role("heading", name="Running average, epoch 1").is_visible()
+    assert page.get_by_role("status").filter(has_text="epoch 1 starts now").is_visible()

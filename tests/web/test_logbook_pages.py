@@ -385,7 +385,7 @@ def test_form_errors_lead_the_page_and_a_save_is_confirmed(
     )
     assert ok.status_code == 303
     where = ok.headers["location"]
-    assert re.match(rf"^/logbook/benches/{bench_id}\?saved=result-\d+#saved$", where)
+    assert re.match(rf"^/logbook/benches/{bench_id}\?saved=result-\d+$", where)
     after = client.get(where.split("#")[0]).text
     line = re.search(r'<p class="notice saved" role="status" id="saved">([^<]*)</p>', after)
     assert line is not None, after[:2000]
