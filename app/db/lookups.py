@@ -225,19 +225,19 @@ class _AsyncPool:
     pool: Any  # psycopg_pool.AsyncConnectionPool
 
 
-#: id(engine) → the asynchronous lookup pool a server opened for it on its event loop.
-_ASYNC_POOLS: dict[int, _AsyncPool] = {}
+#: (id(engine), id(loop)) → the asynchronous lookup pool a server opened for the engine on its
+#: event loop. Keyed by both: two servers on one engine (two apps in one process, each with its
+#: loop) each have their own, and one's shutdown closes only its own.
+_ASYNC_POOLS: dict[tuple[int, int], _AsyncPool] = {}
 
 
 def _async_pool_for(engine: Engine) -> Any:
-    entry = _ASYNC_POOLS.get(id(engine))
-    if entry is None:
-        return None
     try:
         loop = asyncio.get_running_loop()
     except RuntimeError:
         return None
-    return entry.pool if entry.loop is loop else None
+    entry = _ASYNC_POOLS.get((id(engine), id(loop)))
+    return entry.pool if entry is not None and entry.loop is loop else None
 
 
 async def open_async_lookups(engine: Engine) -> None:
@@ -246,7 +246,10 @@ async def open_async_lookups(engine: Engine) -> None:
     Called from the app's lifespan; connections are opened lazily, in the background, so a
     server starts (and stays up) while the database is unreachable.
     """
-    if engine.dialect.name != "postgresql" or id(engine) in _ASYNC_POOLS:
+    loop = asyncio.get_running_loop()
+    key = (id(engine), id(loop))
+    known = _ASYNC_POOLS.get(key)
+    if engine.dialect.name != "postgresql" or (known is not None and known.loop is loop):
         return
     from psycopg_pool import AsyncConnectionPool
 
@@ -265,11 +268,11 @@ async def open_async_lookups(engine: Engine) -> None:
     )
     logging.getLogger("psycopg.pool").setLevel(logging.ERROR)
     await pool.open(wait=False)
-    _ASYNC_POOLS[id(engine)] = _AsyncPool(asyncio.get_running_loop(), pool)
+    _ASYNC_POOLS[key] = _AsyncPool(loop, pool)
 
 
 async def close_async_lookups(engine: Engine) -> None:
     """Close what :func:`open_async_lookups` opened for ``engine`` (the app's shutdown)."""
-    entry = _ASYNC_POOLS.pop(id(engine), None)
+    entry = _ASYNC_POOLS.pop((id(engine), id(asyncio.get_running_loop())), None)
     if entry is not None:
         await entry.pool.close()

@@ -292,3 +292,52 @@ def test_run_stamp_is_the_audit_head_and_the_bench_stamp(factory: sessionmaker[S
     with factory() as session:
         second = run_stamp(session, run.id)
         assert second is not None and second[0] > first[0] and second[1:] == first[1:]
+
+
+def test_two_servers_on_one_engine_keep_their_own_pools(own_engine: Engine) -> None:
+    """Two apps in one process on one engine, each on its own event loop (as two test servers
+    are): each opens its own lookup pool, and one's shutdown leaves the other's working (it
+    closed the other loop's pool: "future belongs to a different loop")."""
+    import asyncio
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from app.db import lookups
+    from app.db.benches import bench_stamp_async
+
+    with Session(own_engine, expire_on_commit=False) as session:
+        record = svc.create_bench(
+            session, BenchCreate(name="two loops", latitude_deg=10.0, seed=7), actor="t"
+        )
+        session.commit()
+    opened = threading.Event()
+    closed = threading.Event()
+
+    async def first() -> tuple[object, object]:
+        await lookups.open_async_lookups(own_engine)
+        try:
+            opened.set()
+            await asyncio.get_running_loop().run_in_executor(None, closed.wait, 60)
+            with Session(own_engine) as session:
+                stamp = await bench_stamp_async(session, record.id)
+            return stamp, lookups._async_pool_for(own_engine)
+        finally:
+            await lookups.close_async_lookups(own_engine)
+
+    async def second() -> object:
+        await lookups.open_async_lookups(own_engine)
+        try:
+            return lookups._async_pool_for(own_engine)
+        finally:
+            await lookups.close_async_lookups(own_engine)
+
+    with ThreadPoolExecutor(2) as pool:
+        one = pool.submit(asyncio.run, first())
+        assert opened.wait(60)
+        other = pool.submit(asyncio.run, second()).result()
+        closed.set()
+        stamp, own = one.result()
+    assert stamp is not None and stamp[0] == record.id
+    if own_engine.dialect.name == "postgresql":
+        assert own is not None and other is not None and own is not other
+    assert not [k for k in lookups._ASYNC_POOLS if k[0] == id(own_engine)]
