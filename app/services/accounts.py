@@ -33,6 +33,7 @@ __all__ = [
     "add_user",
     "authenticate_token_async",
     "change_role",
+    "change_user",
     "get_user",
     "issue_token",
     "issue_token_for",
@@ -403,10 +404,41 @@ def change_role(session: Session, username: str, role: Role, *, actor: str) -> U
     """
     with writing(session):
         user = _user_named(session, username)
-        if user.role != role:
-            if role != Role.admin:
-                _keep_an_admin(session, user, "taking the admin role away")
-            store.set_role(session, user, role, actor=actor)
+        _change_role(session, user, role, actor)
+    return user
+
+
+def _change_role(session: Session, user: User, role: Role, actor: str) -> None:
+    if user.role != role:
+        if role != Role.admin:
+            _keep_an_admin(session, user, "taking the admin role away")
+        store.set_role(session, user, role, actor=actor)
+
+
+def change_user(
+    session: Session,
+    username: str,
+    *,
+    role: Role | None = None,
+    active: bool | None = None,
+    actor: str,
+) -> User:
+    """Change the user's role and/or active flag in one transaction (``PATCH /users/{name}``):
+    both or neither; each change audited as :func:`change_role` and :func:`set_active` audit it.
+
+    Raises
+    ------
+    NotFound
+        No such user.
+    Conflict
+        The change would leave no active administrator.
+    """
+    with writing(session):
+        user = _user_named(session, username)
+        if role is not None:
+            _change_role(session, user, role, actor)
+        if active is not None:
+            _set_active(session, user, active, actor)
     return user
 
 
@@ -442,19 +474,23 @@ def set_active(session: Session, username: str, active: bool, *, actor: str) -> 
     """
     with writing(session):
         user = _user_named(session, username)
-        if user.is_active == active:
-            return user
-        if not active:
-            _keep_an_admin(session, user, "deactivating them")
-        store.set_active(session, user, active, actor=actor)
-        if not active:
-            for token in store.list_tokens(session, user.id):
-                store.revoke_token(session, token, actor=actor)
-            now = utcnow()
-            for record in store.list_sessions(session, user.id):
-                if record.revoked_at is None and _aware(record.expires_at) > now:
-                    store.revoke_session(session, record, action="session.revoke", actor=actor)
+        _set_active(session, user, active, actor)
     return user
+
+
+def _set_active(session: Session, user: User, active: bool, actor: str) -> None:
+    if user.is_active == active:
+        return
+    if not active:
+        _keep_an_admin(session, user, "deactivating them")
+    store.set_active(session, user, active, actor=actor)
+    if not active:
+        for token in store.list_tokens(session, user.id):
+            store.revoke_token(session, token, actor=actor)
+        now = utcnow()
+        for record in store.list_sessions(session, user.id):
+            if record.revoked_at is None and _aware(record.expires_at) > now:
+                store.revoke_session(session, record, action="session.revoke", actor=actor)
 
 
 def list_user_tokens(session: Session, username: str) -> list[ApiToken]:

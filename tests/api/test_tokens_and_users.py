@@ -313,3 +313,31 @@ def test_a_token_stored_without_expiry_expires_90_days_after_it_was_made(
     db.execute(update(ApiToken).where(ApiToken.id == token_id).values(created_at=made))
     db.commit()
     assert client.get("/api/v1/me", headers=headers).status_code == 401
+
+
+def test_a_patch_of_both_fields_is_one_transaction(
+    client: TestClient, db: Session, technician: User, admin: User, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Role and active flag change together or not at all: when the second change fails, the
+    first is not left behind (they were two transactions)."""
+    from app.db import users as user_store
+
+    headers = bearer(db, admin)
+
+    def failing(*_args: object, **_kwargs: object) -> None:
+        raise RuntimeError("the disk went away")
+
+    monkeypatch.setattr(user_store, "set_active", failing)
+    with pytest.raises(RuntimeError):
+        client.patch(
+            "/api/v1/users/tech", json={"role": "supervisor", "is_active": False}, headers=headers
+        )
+    monkeypatch.undo()
+    db.expire_all()
+    assert client.get("/api/v1/users/tech", headers=headers).json()["role"] == "technician"
+    r = client.patch(
+        "/api/v1/users/tech", json={"role": "supervisor", "is_active": False}, headers=headers
+    )
+    assert r.status_code == 200 and r.json()["role"] == "supervisor"
+    assert r.json()["is_active"] is False
+    assert verify_audit(db).ok

@@ -77,11 +77,13 @@ def read_user(username: UsernamePath, _admin: Admin, session: SessionDep) -> Use
 def change_user(
     username: UsernamePath, body: UserChange, admin: Admin, session: SessionDep
 ) -> UserAccount:
-    user = accounts.get_user(session, username)
-    if body.role is not None:
-        user = accounts.change_role(session, username, Role(body.role), actor=admin.username)
-    if body.is_active is not None:
-        user = accounts.set_active(session, username, body.is_active, actor=admin.username)
+    user = accounts.change_user(
+        session,
+        username,
+        role=None if body.role is None else Role(body.role),
+        active=body.is_active,
+        actor=admin.username,
+    )
     return UserAccount.model_validate(user)
 
 
