@@ -59,8 +59,9 @@ def _trim(d: Driver, serial: str) -> tuple[object, list]:
 
 def _agrees_with_truth(log: list, truth: dict[str, float]) -> None:
     """Each gyro's last verdict: pass or marginal, the trimmed truth within the limit widened
-    by the run's stated uncertainty (a marginal verdict says "not beyond doubt": a 30-minute
-    run's wander is about the level limit itself), and within 3u of the estimate."""
+    by the run's stated uncertainty (a 30-minute run's wander is about the level limit itself,
+    so its pass is the estimate's, not decided beyond doubt), and within 3u of the estimate; a
+    pass decided beyond doubt has the truth within the limit."""
     for gyro in ("north", "east", "azimuth"):
         a = [a for k, a in log if k == f"{gyro}_drift"][-1]
         r = a.results
@@ -68,8 +69,11 @@ def _agrees_with_truth(log: list, truth: dict[str, float]) -> None:
         u = r["drift_std_error_deg_per_h"]
         assert abs(truth[gyro] - r["drift_deg_per_h"]) <= 3.0 * u, gyro
         assert abs(truth[gyro]) <= r["limit_deg_per_h"] + r["coverage_factor"] * u, gyro
-        if a.verdict == "pass":
+        if a.verdict == "pass" and r["decided_beyond_doubt"]:
             assert abs(truth[gyro]) <= r["limit_deg_per_h"], gyro
+        if a.verdict == "pass" and not r["decided_beyond_doubt"]:
+            assert not r["resolvable_by_this_run"], gyro  # passed on the estimate alone
+            assert abs(r["drift_deg_per_h"]) <= r["limit_deg_per_h"], gyro
 
 
 def test_gyro_drift_trimming_on_the_simulated_bench() -> None:

@@ -121,14 +121,61 @@ def test_a_30_min_trim_run_says_what_it_resolves_and_what_would_decide() -> None
     assert r["resolvable_by_this_run"] is False
     interval = next(f for f in a.figures if f.label.startswith("Interval of the drift"))
     assert "wider than the ±0.02 °/h limit" in interval.text
-    decide = next(f for f in a.figures if f.label == "Run that would decide beyond doubt")
+    decide = next(f for f in a.figures if f.label == "Decided beyond doubt")
     assert decide.value is not None and decide.value == pytest.approx(r["decisive_run_s"] / 60)
+    assert decide.text.startswith("no: a 30-min run resolves the drift only to ±0.04")
+    assert f"a {r['decisive_run_s'] / 60:.0f}-min run" in decide.text
+    assert "would decide it" in decide.text and decide.verdict is None
     assert "Trimming does not need it" in decide.note
     drift_fig = a.figures[0]
     assert "cannot show it beyond doubt" in drift_fig.note and "1σ" in drift_fig.note
-    assert a.verdict == "marginal"
-    assert "not beyond doubt" in a.advice and "would decide it beyond doubt" in a.advice
-    assert "Trimmed as far as this run can tell" in a.advice
+    assert r["decided_beyond_doubt"] is False
+
+
+# -- 3b. the estimate and "beyond doubt" are two answers ----------------------------------------
+
+
+@pytest.mark.parametrize("analysis", ["drift_trim", "drift_check"])
+def test_a_30_min_run_within_the_limit_passes_on_the_estimate(analysis: str) -> None:
+    """Table II's 0.02 °/h is 1σ and a 30-min run's wander is about that: k u > limit, so no
+    such run can be "beyond doubt" and the verdict follows the estimate (it was always
+    marginal, even at −0.0002 °/h)."""
+    a = _drift(0.0, analysis=analysis)
+    assert abs(a.results["drift_deg_per_h"]) < 0.001
+    assert a.verdict == "pass" and a.figures[0].verdict == "pass"
+    assert a.results["verdict_judged"] == "pass"
+    assert not a.suggestions
+    assert "Within ±0.02 °/h by the estimate" in a.advice and "go on" in a.advice
+    assert "Not decided beyond doubt" in a.advice and "would decide it beyond doubt" in a.advice
+    decide = next(f for f in a.figures if f.label == "Decided beyond doubt")
+    assert decide.text.startswith("no:")
+
+
+def test_a_30_min_validation_run_beyond_the_limit_by_the_estimate_stays_marginal() -> None:
+    a = _drift(-7.2e-7, analysis="drift_check")  # +0.030 °/h, interval ±0.043 °/h
+    assert 0.02 < a.results["drift_deg_per_h"] < 0.04
+    assert a.verdict == "marginal" and not a.suggestions
+    assert "Beyond ±0.02 °/h by the estimate" in a.advice
+    assert "(Gyro drift trimming)" in a.advice and "gyro_drift_trimming" not in a.advice
+    trimmed = _drift(-7.2e-7)
+    assert trimmed.verdict == "fail" and trimmed.suggestions
+
+
+def test_a_run_long_enough_to_resolve_the_limit_keeps_the_beyond_doubt_rule() -> None:
+    long_run = 8 * 3600.0
+    zero = _drift(0.0, long_run)
+    r = zero.results
+    assert r["resolvable_by_this_run"] is True
+    assert zero.verdict == "pass" and r["decided_beyond_doubt"] is True
+    decide = next(f for f in zero.figures if f.label == "Decided beyond doubt")
+    assert decide.text == "yes: the whole interval lies within ±0.02 °/h"
+    # +0.015 °/h: within by the estimate, the interval (±0.013) straddles the limit → marginal
+    near = _drift(-3.6e-7, long_run)
+    assert 0.01 < near.results["drift_deg_per_h"] < 0.02
+    assert near.verdict == "marginal"
+    assert near.results["decided_beyond_doubt"] is False
+    decide = next(f for f in near.figures if f.label == "Decided beyond doubt")
+    assert decide.text.startswith("no: the interval straddles ±0.02 °/h")
 
 
 def test_a_drift_beyond_the_limit_is_trimmed_on_the_estimate() -> None:

@@ -39,7 +39,7 @@ def barrel_suggestions(c: BarrelCorrectionOut) -> tuple[Suggestion, ...]:
     --------
     >>> c = BarrelCorrectionOut.model_construct(method="rotate", rotate_deg=-1.25)
     >>> barrel_suggestions(c)[0].label
-    'Rotate the barrel −75.0′ (counter-clockwise seen from above, −1° 15.0′)'
+    'Rotate the barrel −75.00′ (counter-clockwise seen from above, −1° 15.00′)'
     >>> c = BarrelCorrectionOut.model_construct(method="tap", tap_direction="cw", taps=1)
     >>> barrel_suggestions(c)[0].label
     'Tap the barrel clockwise (about 1 tap of 0.3′–1.5′ to go, reading between taps)'
@@ -51,7 +51,7 @@ def barrel_suggestions(c: BarrelCorrectionOut) -> tuple[Suggestion, ...]:
             Suggestion(
                 "rotate_barrel",
                 MappingProxyType({"degrees": round(c.rotate_deg, 4)}),
-                f"Rotate the barrel {signed(c.rotate_deg * 60.0, '′', 1)} "
+                f"Rotate the barrel {signed(c.rotate_deg * 60.0, '′')} "
                 f"({sense} seen from above{whole})",
             ),
         )

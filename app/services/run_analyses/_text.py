@@ -1,10 +1,39 @@
-"""How analyses write their numbers: a sign always, a sense for angles, true minus signs."""
+"""How analyses write their numbers: a sign always, a sense for angles, true minus signs, one
+precision per unit (so a quantity reads the same in every figure and advice of a page), fixed
+notation (never ``1e-05``), and procedures by their titles.
+
+=========  ========================================================================
+unit       digits
+=========  ========================================================================
+′          :data:`ARCMIN_DIGITS` (2); from a degree up in degrees and minutes
+°/h        :data:`RATE_DIGITS` (4)
+=========  ========================================================================
+"""
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["degrees_minutes", "east_of_north", "signed", "turns_text"]
+from app.procedures.catalog import PROCEDURES
+
+__all__ = [
+    "ARCMIN_DIGITS",
+    "RATE_DIGITS",
+    "angle_arcmin",
+    "degrees_minutes",
+    "east_of_north",
+    "procedure_title",
+    "rate",
+    "signed",
+    "signed_rate",
+    "turns_text",
+]
+
+ARCMIN_DIGITS = 2
+"""Decimals of an angle in minutes of arc, on every page."""
+
+RATE_DIGITS = 4
+"""Decimals of a drift rate in °/h, on every page."""
 
 
 def signed(value: float, unit: str, digits: int = 2) -> str:
@@ -23,7 +52,7 @@ def signed(value: float, unit: str, digits: int = 2) -> str:
     return f"{text}{unit}"
 
 
-def east_of_north(arcmin: float, digits: int = 2, what: str = "north") -> str:
+def east_of_north(arcmin: float, digits: int = ARCMIN_DIGITS, what: str = "north") -> str:
     """``+0.53′ east of north`` / ``−0.53′ west of north`` (positive clockwise from above).
 
     Examples
@@ -35,26 +64,77 @@ def east_of_north(arcmin: float, digits: int = 2, what: str = "north") -> str:
     return f"{signed(arcmin, '′', digits)} {sense} of {what}"
 
 
-def degrees_minutes(deg: float) -> str:
-    """A large angle in degrees and minutes with its sign: ``+12° 34.5′`` (under a degree,
-    minutes alone).
+def degrees_minutes(deg: float, *, sign: bool = True) -> str:
+    """A large angle in degrees and minutes with its sign: ``+12° 34.50′`` (under a degree,
+    minutes alone); ``sign=False`` for a magnitude (``|error|``).
 
     Examples
     --------
     >>> degrees_minutes(-1.5)
-    '−1° 30.0′'
+    '−1° 30.00′'
     >>> degrees_minutes(-0.5)
-    '−30.0′'
+    '−30.00′'
+    >>> degrees_minutes(1.25, sign=False)
+    '1° 15.00′'
     """
-    if abs(deg) < 1.0:  # under a degree: minutes alone ("−30.0′", not "−0° 30.0′")
-        return signed(deg * 60.0, "′", 1)
-    sign = "−" if deg < 0 else "+"
+    if not math.isfinite(deg):
+        return "—"
+    if round(abs(deg) * 60.0, ARCMIN_DIGITS) < 60.0:  # minutes alone, not "−0° 30.00′"
+        text = signed(deg * 60.0, "′", ARCMIN_DIGITS)
+        return text if sign else text[1:]
+    mark = ("−" if deg < 0 else "+") if sign else ""
     whole = abs(deg)
     d = int(whole)
     m = (whole - d) * 60.0
-    if round(m, 1) >= 60.0:
+    if round(m, ARCMIN_DIGITS) >= 60.0:
         d, m = d + 1, 0.0
-    return f"{sign}{d}° {m:.1f}′"
+    return f"{mark}{d}° {m:.{ARCMIN_DIGITS}f}′"
+
+
+def angle_arcmin(arcmin: float, *, sign: bool = True) -> str:
+    """An angle given in minutes: ``+0.53′``, or from 60′ up ``+1° 15.00′``.
+
+    Examples
+    --------
+    >>> angle_arcmin(-0.531), angle_arcmin(75.0), angle_arcmin(75.0, sign=False)
+    ('−0.53′', '+1° 15.00′', '1° 15.00′')
+    """
+    return degrees_minutes(arcmin / 60.0, sign=sign)
+
+
+def rate(value: float) -> str:
+    """A drift rate's size (an uncertainty, a per-turn step): ``0.0340 °/h``.
+
+    Examples
+    --------
+    >>> rate(0.034), rate(0.00001)
+    ('0.0340 °/h', '0.0000 °/h')
+    """
+    if not math.isfinite(value):
+        return "—"
+    return f"{value:.{RATE_DIGITS}f} °/h"
+
+
+def signed_rate(value: float) -> str:
+    """A drift rate with its sign: ``−0.0002 °/h``.
+
+    Examples
+    --------
+    >>> signed_rate(-0.00021), signed_rate(3.5e-5)
+    ('−0.0002 °/h', '+0.0000 °/h')
+    """
+    return signed(value, " °/h", RATE_DIGITS)
+
+
+def procedure_title(name: str) -> str:
+    """A procedure as the technician knows it, by its catalog title.
+
+    Examples
+    --------
+    >>> procedure_title("multi_platform_averaging")
+    'Averaging the difference angles of several validated platforms'
+    """
+    return PROCEDURES[name].title
 
 
 def turns_text(turns: float, up: str, down: str) -> str:

@@ -26,7 +26,13 @@ from app.schemas.installation import BiasReversalIn, DriftTrimIn, TurnSign
 from app.services.installation import compute_bias_reversal, compute_drift_trim
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._plots import BLUE, RED, downsample_indices, plot, series
-from app.services.run_analyses._text import signed, turns_text
+from app.services.run_analyses._text import (
+    procedure_title,
+    rate,
+    signed,
+    signed_rate,
+    turns_text,
+)
 from app.sim.limits import SPEC_LIMITS
 from app.sim.platform import GYRO_AXES, PLATFORM_MODELS, PlatformSpec
 from app.stats.drift import DriftFit, fit_drift
@@ -185,6 +191,34 @@ def _slewed(ctx: Context, gyro: str) -> Literal[0, 90]:
 
 
 def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnalysis:
+    """One drift run: the estimate's verdict, and apart from it whether it is decided beyond doubt.
+
+    The statistics (thesis VI.A.2; :mod:`app.stats.drift_trim`). The run's slope estimates the
+    gyro's drift d with a standard error u = √(chart² + wander² + Earth rate²), 1σ: the chart's
+    scatter about its fitted line, the short-term drift's wander averaged over the run (Table
+    II's Gauss–Markov process, which no trim removes) and the Earth rate the heading's σ lets
+    in. Table II's 0.02 °/h for the level gyros is itself a 1σ figure (V.D): a gyro exactly on
+    the data sheet wanders about its trimmed drift by that much, and a 30-minute run averages
+    that wander only down to about 0.021 °/h. With the coverage factor k = 2 (about 95 %) the
+    interval d ± k u is then about ±0.04 °/h, twice the limit's width.
+
+    Two questions, two answers:
+
+    - *the estimate*: is |d| within the limit? This is what the thesis trims on ("until the rate
+      of change of voltage at T.P. is zero", VI.A.2 step 5) and what the step's verdict says;
+    - *beyond doubt*: is the whole interval d ± k u within (or beyond) the limit? Shown as its
+      own figure, with the run length that would decide it (a gyro trimmed to zero passes beyond
+      doubt 9 times in 10, :data:`app.stats.drift_trim.PASS_PROBABILITY`).
+
+    When the run cannot resolve the limit at all (k u ≥ limit: no drift, not even zero, has its
+    whole interval inside ±limit) asking for "beyond doubt" would make every run of that length
+    marginal whatever the trim, a verdict that says nothing about the gyro; the verdict then
+    follows the estimate: within the limit, pass; beyond it, fail and turn the pot (trimming) or
+    marginal unless beyond it beyond doubt (validation, which turns nothing). When the run can
+    resolve it (k u < limit) the verdict is the beyond-doubt rule: marginal when the interval
+    straddles the limit. The run's grade (:mod:`app.services.run_grading`) counts pass and
+    marginal alike as passed, so only the wording of a within-the-limit step changes.
+    """
     gyro = ctx.step.removesuffix("_drift")
     name = f"{gyro}_chart"
     fit, wander, run_s = fit_chart(gyro, ctx.data.get(name), ctx, name)
@@ -203,40 +237,58 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             last_turn_sign=_last_sign(ctx),
         )
     )
-    verdict: Verdict = "fail" if out.verdict == "inconclusive" else out.verdict
-    if not trim and verdict == "fail" and out.verdict != "inconclusive":
-        # Validation turns nothing: one run's slope carries the short-term wander (about the
-        # level limit itself for 30 min), so a drift is failed only when it is beyond the limit
-        # beyond doubt (|drift| − k u > limit); beyond it by the estimate alone is marginal.
-        spread = out.coverage_factor * out.drift_std_error_deg_per_h
-        if abs(out.drift_deg_per_h) - spread <= out.limit_deg_per_h:
-            verdict = "marginal"
     limit = out.limit_deg_per_h
     k = out.coverage_factor
     u = out.drift_std_error_deg_per_h
     drift = out.drift_deg_per_h
+    spread = k * u
+    # Can a run of this length show |drift| within the limit beyond doubt at all? Only when
+    # its interval k u is narrower than the limit (VI.A.2; Table II's 0.02 °/h is 1σ, V.D).
+    resolvable = spread < limit
+    within_beyond_doubt = abs(drift) + spread <= limit
+    beyond_beyond_doubt = abs(drift) - spread > limit
+    decided = within_beyond_doubt or beyond_beyond_doubt
+    verdict: Verdict
+    if out.verdict == "inconclusive":
+        verdict = "fail"
+    elif not resolvable and abs(drift) <= limit:
+        verdict = "pass"  # the estimate decides: no run this long can do better
+    elif trim or out.verdict != "fail":
+        verdict = out.verdict
+    else:
+        # Validation turns nothing: a drift is failed only when it is beyond the limit beyond
+        # doubt (|drift| − k u > limit); beyond it by the estimate alone is marginal.
+        verdict = "fail" if beyond_beyond_doubt else "marginal"
     run_min = run_s / 60.0
     decisive_s = out.run_length_for_spec_s
     more_min = None if decisive_s is None else max(0.0, decisive_s - run_s) / 60.0
-    # Can a run of this length show |drift| within the limit beyond doubt at all? Only when
-    # its interval k u is narrower than the limit (VI.A.2; Table II's 0.02 °/h is 1σ, V.D).
-    resolvable = k * u < limit
     decisive_text = (
-        "no run length gets there: the chart's own error is too large"
+        "no run length decides it: the chart's own error is too large"
         if decisive_s is None
         else (
-            "this run is long enough"
+            "this run is long enough to decide it"
             if more_min == 0.0
-            else f"{decisive_s / 60:.0f} min ({decisive_s / 3600:.1f} h), {more_min:.0f} min "
-            "more than this run"
+            else f"a {decisive_s / 60:.0f}-min run ({decisive_s / 3600:.1f} h, "
+            f"{more_min:.0f} min more than this one) would decide it"
         )
     )
+    if within_beyond_doubt:
+        decided_text = f"yes: the whole interval lies within ±{limit:g} °/h"
+    elif beyond_beyond_doubt:
+        decided_text = f"yes: the whole interval lies beyond ±{limit:g} °/h"
+    elif resolvable:
+        decided_text = f"no: the interval straddles ±{limit:g} °/h; {decisive_text}"
+    else:
+        decided_text = (
+            f"no: a {run_min:.0f}-min run resolves the drift only to ±{rate(spread)}, wider "
+            f"than the ±{limit:g} °/h limit; {decisive_text}"
+        )
     figures: list[Figure] = [
         Figure(
             f"{gyro.capitalize()} gyro drift (fitted slope)",
             drift,
             "°/h",
-            signed(drift, " °/h", 4),
+            signed_rate(drift),
             -limit,
             limit,
             verdict,
@@ -244,7 +296,8 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             + (
                 f"the estimate and beyond doubt (|drift| + {k:g}u within it)"
                 if resolvable
-                else f"the estimate: a {run_min:.0f}-min run cannot show it beyond doubt"
+                else f"the estimate: a {run_min:.0f}-min run cannot show it beyond doubt "
+                "(see “Decided beyond doubt”)"
             ),
         ),
         Figure(
@@ -259,19 +312,19 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             f"What a {run_min:.0f}-min run resolves: standard error u (1σ)",
             u,
             "°/h",
-            f"±{u:.4f} °/h",
+            f"±{rate(u)}",
             note=(
-                f"short-term wander {wander:.4f} (Table II's process averaged over the run: it "
-                f"cannot be trimmed), chart {fit.drift_std_error_deg_per_h:.4f}, Earth rate "
-                f"{out.earth_rate_uncertainty_deg_per_h:.5f} °/h, root-sum-square"
+                f"short-term wander {rate(wander)} (Table II's process averaged over the run: "
+                f"it cannot be trimmed), chart {rate(fit.drift_std_error_deg_per_h)}, Earth "
+                f"rate {rate(out.earth_rate_uncertainty_deg_per_h)}, root-sum-square"
             ),
         ),
         Figure(
             f"Interval of the drift (±{k:g}u, about 95 %)",
-            k * u,
+            spread,
             "°/h",
-            f"{signed(drift - k * u, '', 4)} to {signed(drift + k * u, ' °/h', 4)}"
-            + ("" if resolvable else f": ±{k * u:.4f} °/h is wider than the ±{limit:g} °/h limit"),
+            f"{signed_rate(drift - spread)} to {signed_rate(drift + spread)}"
+            + ("" if resolvable else f": ±{rate(spread)} is wider than the ±{limit:g} °/h limit"),
             note=(
                 "within the limit beyond doubt when the whole interval is"
                 if resolvable
@@ -280,18 +333,18 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
             ),
         ),
         Figure(
-            "Run that would decide beyond doubt",
+            "Decided beyond doubt",
             None if decisive_s is None else decisive_s / 60.0,
             "min",
-            decisive_text,
+            decided_text,
             note=(
-                "the length at which a gyro trimmed to zero passes beyond doubt 9 times in 10. "
+                "the run length given is the one at which a gyro trimmed to zero passes beyond "
+                "doubt 9 times in 10. "
                 + (
                     "Trimming does not need it: the pot is turned against the slope's size "
-                    f"and sign, which this run gives to ±{k * u:.3f} °/h"
+                    f"and sign, which this run gives to ±{rate(spread)}"
                     if trim
-                    else "Validation turns nothing: a marginal drift is one only this run "
-                    "would settle"
+                    else "Validation turns nothing: only a run that long would settle it"
                 )
             ),
         ),
@@ -313,6 +366,7 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         if decisive_s is None or more_min == 0.0
         else f" A {decisive_s / 60:.0f}-min run would decide it beyond doubt."
     )
+    trimming = procedure_title("gyro_drift_trimming")
     if out.verdict == "inconclusive":
         advice = (
             "The east gyro was run at north: the heading's Earth rate swamps its drift (6.2). "
@@ -320,28 +374,36 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         )
     elif verdict == "fail" and trim:
         advice = (
-            f"The drift's estimate {signed(drift, ' °/h', 4)} is beyond ±{limit:g} °/h: "
+            f"The drift's estimate {signed_rate(drift)} is beyond ±{limit:g} °/h: "
             f"{suggestions[0].label[0].lower()}{suggestions[0].label[1:]} "
-            f"({out.pot.per_turn:g} °/h a turn, backlash included), then record again."
+            f"({rate(out.pot.per_turn)} a turn, backlash included), then record again."
         )
     elif verdict == "fail":
         advice = (
             f"The {gyro} gyro drifts beyond ±{limit:g} °/h beyond doubt: the platform is not "
-            "validated. Trim it (gyro drift trimming) or send it back to repair."
+            f"validated. Trim it ({trimming}) or send it back to repair."
+        )
+    elif verdict == "pass" and not decided:
+        advice = (
+            f"Within ±{limit:g} °/h by the estimate ({signed_rate(drift)}): "
+            + ("trimmed" if trim else "accepted")
+            + f"; go on. Not decided beyond doubt: a {run_min:.0f}-min run resolves the drift "
+            f"only to ±{rate(spread)} (its short-term wander alone {rate(wander)} 1σ), wider "
+            f"than the limit whatever the trim.{longer}"
         )
     elif verdict == "marginal" and abs(drift) <= limit:
         advice = (
             f"Within ±{limit:g} °/h by the estimate, not beyond doubt: a {run_min:.0f}-min run "
-            f"resolves the drift only to ±{k * u:.3f} °/h (its short-term wander alone "
-            f"{wander:.4f} °/h 1σ). "
+            f"resolves the drift only to ±{rate(spread)} (its short-term wander alone "
+            f"{rate(wander)} 1σ). "
             + ("Trimmed as far as this run can tell" if trim else "Accepted as this run can tell")
             + f": go on.{longer}"
         )
     elif verdict == "marginal":
         advice = (
-            f"Beyond ±{limit:g} °/h by the estimate ({signed(drift, ' °/h', 4)}) but not beyond "
-            f"doubt (±{k * u:.3f} °/h at about 95 %): not failed on this run; trim it again "
-            f"(gyro drift trimming) if in doubt.{longer}"
+            f"Beyond ±{limit:g} °/h by the estimate ({signed_rate(drift)}) but not beyond "
+            f"doubt (±{rate(spread)} at about 95 %): not failed on this run; trim it again "
+            f"({trimming}) if in doubt.{longer}"
         )
     else:
         advice = f"Within ±{limit:g} °/h beyond doubt: go on."
@@ -352,7 +414,7 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
     chart_plot = plot(
         f"{gyro}_drift_run",
         f"{gyro.capitalize()} gyro drift run: the chart and its fitted slope "
-        f"({signed(drift, ' °/h', 4)} ± {u:.4f} °/h 1σ)",
+        f"({signed_rate(drift)} ± {rate(u)} 1σ)",
         "time, min",
         "test point, mV",
         t_min,
@@ -374,6 +436,7 @@ def _drift(values: Mapping[str, float], ctx: Context, *, trim: bool) -> StepAnal
         platform_model=model,
         per_turn_deg_per_h=spec.drift_pot_rad_s_per_turn / DEG_PER_H_RAD_S,
         resolvable_by_this_run=resolvable,
+        decided_beyond_doubt=decided,
         decisive_run_s=decisive_s,
         plots=[chart_plot],
     )
@@ -452,14 +515,14 @@ def east_slew(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     om_c = earth_model().earth_rate_rad_s * math.cos(math.radians(lat))
     limit = SPEC_LIMITS["gyro_drift_level_deg_per_h"].value
 
-    def rate(slew: float, psi_arcmin: float) -> float:
+    def earth_part(slew: float, psi_arcmin: float) -> float:
         part, _ = earth_rate_in_drift_run("east", slew, psi_arcmin * ARCMIN_RAD, 0.0, om_c)
         return part / DEG_PER_H_RAD_S
 
-    at_north_1 = rate(0.0, 60.0)
-    slewed_1 = rate(90.0, 60.0)
-    at_north_sx = rate(0.0, PLATFORM_SIGMA_ARCMIN)
-    slewed_sx = rate(90.0, PLATFORM_SIGMA_ARCMIN)
+    at_north_1 = earth_part(0.0, 60.0)
+    slewed_1 = earth_part(90.0, 60.0)
+    at_north_sx = earth_part(0.0, PLATFORM_SIGMA_ARCMIN)
+    slewed_sx = earth_part(90.0, PLATFORM_SIGMA_ARCMIN)
     om_c_deg_h = om_c / DEG_PER_H_RAD_S
     on_meridian = abs(slewed - 90.0) < 1.0
     figures = (
@@ -478,32 +541,32 @@ def east_slew(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             f"Horizontal Earth rate Ω cos φ at {abs(lat):.2f}° {'N' if lat >= 0 else 'S'}",
             om_c_deg_h,
             "°/h",
-            f"{om_c_deg_h:.3f} °/h",
+            rate(om_c_deg_h),
         ),
         Figure(
             "Into the east gyro at north, 1° off (6.2: ψ Ω cos φ)",
             at_north_1,
             "°/h",
-            f"{at_north_1:.4f} °/h, {abs(at_north_1) / limit:.0f}× the ±{limit:g} °/h limit",
+            f"{signed_rate(at_north_1)}, {abs(at_north_1) / limit:.0f}× the ±{limit:g} °/h limit",
             note="the thesis prints 0.261 °/h; ψ Ω cos φ at this latitude is this value",
         ),
         Figure(
             "Into the slewed east gyro, 1° off (6.1: ψ²/2 Ω cos φ)",
             slewed_1,
             "°/h",
-            f"{signed(slewed_1, ' °/h', 5)}, {abs(slewed_1) / limit:.2f}× the limit",
+            f"{signed_rate(slewed_1)}, {abs(slewed_1) / limit:.2f}× the limit",
         ),
         Figure(
             f"At north with the aligned platform's σx = {PLATFORM_SIGMA_ARCMIN:g}′",
             at_north_sx,
             "°/h",
-            f"{at_north_sx:.4f} °/h",
+            signed_rate(at_north_sx),
         ),
         Figure(
             f"Slewed, with σx = {PLATFORM_SIGMA_ARCMIN:g}′",
             slewed_sx,
             "°/h",
-            f"{signed(slewed_sx, ' °/h', 6)}",
+            signed_rate(slewed_sx),
         ),
     )
     advice = (
