@@ -40,6 +40,7 @@ from app.services import benches as bench_service
 from app.services import run_grading
 from app.services import runs as svc
 from app.services.errors import Conflict, DomainError, Forbidden, Invalid, NotFound, Stale
+from app.services.run_analyses._text import angle_arcmin
 from app.sim import ACTIONS
 from app.web import page_cache
 from app.web.benches.controls import ActionFormError, controls_for, page_message, parse_action_form
@@ -85,6 +86,20 @@ def with_unit(number: str, unit: str) -> str:
     return f"{number} {unit}"
 
 
+def _significant(value: float | None, figures: int) -> str:
+    """``value`` to ``figures`` significant figures in fixed notation (never ``1e-05``), with a
+    true minus and no trailing zeros."""
+    if value is None or not math.isfinite(value):
+        return "—"
+    if value == 0:
+        return "0"
+    rounded = Decimal(f"{value:.{figures}g}")
+    text = format(rounded, "f")
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return text.replace("-", "−")
+
+
 def sig3(value: float | None) -> str:
     """``value`` to three significant figures, without an exponent, with a true minus:
     a limit as a technician reads it (``7.14594`` → ``7.15``, ``0.0003`` → ``0.0003``,
@@ -95,21 +110,41 @@ def sig3(value: float | None) -> str:
     >>> sig3(7.14594), sig3(-0.000312345), sig3(1234.0), sig3(20.0)
     ('7.15', '−0.000312', '1230', '20')
     """
-    if value is None or not math.isfinite(value):
-        return "—"
-    if value == 0:
-        return "0"
-    rounded = Decimal(f"{value:.3g}")
-    text = format(rounded, "f")
-    if "." in text:
-        text = text.rstrip("0").rstrip(".")
-    return text.replace("-", "−")
+    return _significant(value, 3)
+
+
+def sig4(value: float | None) -> str:
+    """A plot's number in its table: four significant figures, never an exponent.
+
+    Examples
+    --------
+    >>> sig4(-0.0000123456), sig4(12345.6), sig4(0.5)
+    ('−0.00001235', '12350', '0.5')
+    """
+    return _significant(value, 4)
+
+
+def plain(value: float | None) -> str:
+    """An entry range's bound as typed: up to six significant figures, never an exponent.
+
+    Examples
+    --------
+    >>> plain(-0.00001), plain(21600.0)
+    ('−0.00001', '21600')
+    """
+    return _significant(value, 6)
+
+
+#: Decimals of a measured value per unit, the analyses' own (app.services.run_analyses._text):
+#: a quantity reads the same in the readings table as in the figures under it.
+_UNIT_DECIMALS = {"g": 6, "′": 2, "″": 1, "°/h": 4, "°": 2, "V": 4, "µg": 1}
 
 
 def measured_text(value: float | None, unit: str, kind: str = "value") -> str:
     """A measurement as the pages write it: a strip chart by its sample count (``1801
-    samples``), a g value to the µg (``+0.000123 g``), anything else to four significant
-    figures with its sign (``+8.883′``).
+    samples``), a g value to the µg (``+0.000123 g``), minutes to two decimals and from a
+    degree up also in degrees and minutes (``+5400.00′ (+90° 0.00′)``), °/h to four, anything
+    else to four significant figures; always with its sign, never with an exponent.
 
     Examples
     --------
@@ -117,14 +152,28 @@ def measured_text(value: float | None, unit: str, kind: str = "value") -> str:
     '1801 samples'
     >>> measured_text(-0.5, "g")
     '−0.500000 g'
+    >>> measured_text(0.00002, "°/h"), measured_text(-75.0, "′")
+    ('+0.0000 °/h', '−75.00′ (−1° 15.00′)')
+    >>> measured_text(0.000012, "mV")
+    '+0.000012 mV'
     """
     if value is None:
         return "—"
     if kind == "series":
         n = round(value)
         return f"{n} sample{'' if n == 1 else 's'}"
-    digits = f"{value:+.6f}" if unit == "g" else f"{value:+.4g}"
-    return with_unit(digits.replace("-", "−"), unit)
+    if not math.isfinite(value):
+        return "—"
+    decimals = _UNIT_DECIMALS.get(unit)
+    if decimals is None:
+        digits = _significant(value, 4)
+        digits = digits if digits.startswith("−") else "+" + digits
+    else:
+        digits = f"{value:+.{decimals}f}".replace("-", "−")
+    text = with_unit(digits, unit)
+    if unit == "′" and round(abs(value), 2) >= 60.0:
+        text += f" ({angle_arcmin(value)})"
+    return text
 
 
 _NUMBER_UNIT = re.compile(r"(\d) (?=[^\d\s(±≤≥+−-])")
@@ -148,7 +197,12 @@ def keep_together(text: str) -> str:
 
 
 templates.env.filters.update(
-    with_unit=with_unit, sig3=sig3, measured=measured_text, keep_together=keep_together
+    with_unit=with_unit,
+    sig3=sig3,
+    sig4=sig4,
+    plain=plain,
+    measured=measured_text,
+    keep_together=keep_together,
 )
 
 

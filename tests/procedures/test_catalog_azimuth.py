@@ -209,7 +209,7 @@ def test_multi_platform_averaging_on_the_simulated_bench() -> None:
     attempts = r.analyses["platform_difference"]
     refused = attempts[1]
     assert refused.verdict == "fail" and not refused.results["platform"]["included"]
-    assert "platform_validation" in refused.advice
+    assert "“Platform validation”" in refused.advice and "platform_validation" not in refused.advice
     last = attempts[-1].results
     assert last["n"] == 4 and last["reached"] and attempts[-1].verdict == "pass"
     assert [a.verdict for a in attempts] == ["fail"] * 4 + ["pass"]

@@ -6,6 +6,7 @@ suggestion, and the table's azimuth estimate a grader can read."""
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -390,3 +391,62 @@ def test_the_realignment_states_the_tables_estimate() -> None:
     )
     assert rec.results["table_azimuth_estimate_arcmin"] == pytest.approx(0.02)
     assert rec.results["table_azimuth_half_interval_arcmin"] == 4.4
+
+
+# -- 4. what the screenshot review left open ------------------------------------------------------
+
+
+def _all_texts(a: StepAnalysis) -> list[str]:
+    return [a.advice, *(f.text for f in a.figures), *(f.note for f in a.figures)] + [
+        s.label for s in a.suggestions
+    ]
+
+
+def test_the_synchro_linearity_panel_writes_large_angles_in_degrees_and_minutes() -> None:
+    from app.services.run_analyses.acceptance import LINEARITY_POINTS, _deg
+
+    values = {
+        f"lin_t{_deg(t)}_a{_deg(a)}_{c}_arcmin": 0.0
+        for t, a in LINEARITY_POINTS
+        for c in ("azimuth", "level_north_south", "level_east_west")
+    }
+    a = analyse("synchro_linearity_test", values, Context(step="synchro_linearity"))
+    assert a.verdict == "fail"
+    texts = " ".join(f.text for f in a.figures)
+    assert "°" in texts
+    for f in a.figures:
+        assert f.value is not None and f.value >= 60.0
+        assert "°" in f.text, f.text  # "largest |error| 90° 0.00′", not "5400.00′"
+        minutes = [float(m) for m in re.findall(r"([\d.]+)′", f.text)]
+        assert all(m < 60.0 for m in minutes), f.text
+    assert "over 1 points" not in texts
+
+
+def test_texts_name_procedures_by_their_titles_and_count_properly() -> None:
+    readings = {
+        f"level_{ch}_{az}_arcmin": 30.0
+        for ch in ("north_south", "east_west")
+        for az in (0, 90, 180, 270)
+    }
+    a = analyse("level_circle", readings, Context(step="level_circle"))
+    assert a.verdict == "fail"
+    assert "(Table leveling by spirit level)" in a.advice
+    for text in _all_texts(a):
+        assert not re.search(r"\b[a-z]+_[a-z_]+\b", text), text  # no code names
+        assert "(s)" not in text, text
+    # minutes to two decimals everywhere: the level synchros read +30.00′, not +30.0′
+    assert all(re.search(r"\d\.\d′", f.text) is None for f in a.figures), [
+        f.text for f in a.figures
+    ]
+
+
+def test_no_figure_or_advice_is_written_in_scientific_notation() -> None:
+    a = _drift(-1e-9)  # a drift of about 0.00004 °/h: fixed notation, four decimals
+    for text in _all_texts(a):
+        assert not re.search(r"\d[eE][-+]?\d", text), text
+    assert re.search(r"[−+]0\.0000 °/h", a.figures[0].text), a.figures[0].text
+    # °/h always to four decimals on the panel (u, k u, wander, per-turn); the limit as Table II
+    # prints it
+    for text in _all_texts(a):
+        for m in re.findall(r"(\d+\.\d+) °/h", text.replace("±0.02 °/h", "")):
+            assert len(m.split(".")[1]) == 4, text

@@ -230,3 +230,68 @@ def test_a_plot_renders_with_its_numbers(
     page_cache.pages.clear()
     text = _text(client.get(f"/runs/{run_id}").text)
     assert "(every 10th of 400 points)" in text
+
+
+_CODE_NAMES = (
+    "site_setup",
+    "accelerometer_bias_nulling",
+    "gyro_drift_trimming",
+    "platform_validation",
+    "table_leveling",
+    "table_azimuth_alignment",
+    "multi_platform_averaging",
+    "platform_acceptance_tests",
+    "running_average_realignment",
+)
+
+
+def test_a_drift_run_page_and_report_read_as_a_technician_reads(
+    client: TestClient, db: Session, technician: User, bench_id: int
+) -> None:
+    """The screenshot review: no procedure code names, no exponents, °/h to four decimals, the
+    estimate's verdict beside a plain "Decided beyond doubt"."""
+    record = bench_service.get_bench(db, bench_id)
+    serial = bench_service.truth(db, record)["shelf"][0]["serial"]
+    run_id = _start(db, technician, bench_id, "gyro_drift_trimming", serial)
+    _enter(db, technician, run_id, "align", "time_in_align_s", value=8000.0)
+    _decide(db, technician, run_id, "align")
+    # half an hour of a flat chart: a drift of a few 1e-5 °/h
+    chart = "\n".join(f"{60 * i}, {0.001 + 1e-9 * i:.12f}" for i in range(31))
+    _enter(db, technician, run_id, "north_drift", "north_chart", series=chart)
+    login(client, "tech")
+    live = _text(client.get(f"/runs/{run_id}").text)
+    assert "Decided beyond doubt" in live and "would decide it" in live
+    _decide(db, technician, run_id, "north_drift")
+    for path in (f"/runs/{run_id}", f"/runs/{run_id}/report"):
+        text = re.sub(r"\b[0-9a-f]{64}\b", "", _text(client.get(path).text))  # no hashes
+        assert not re.search(r"\d[eE][-+−]?\d", text), path
+        for name in _CODE_NAMES:
+            assert name not in text, (path, name)
+        assert "(s)" not in text, path
+        for m in re.findall(r"(\d+\.\d+)[ \u00a0]°/h", text):
+            assert len(m.split(".")[1]) == 4 or m in ("0.02", "0.03"), (path, m)
+    report = _text(client.get(f"/runs/{run_id}/report").text)
+    assert "Gyro drift trimming (thesis VI.A.2)" in report
+
+
+def test_measured_values_and_plot_numbers_are_written_in_fixed_notation() -> None:
+    assert pages.measured_text(0.00002, "°/h") == "+0.0000 °/h"
+    assert pages.measured_text(-0.53, "′") == "−0.53′"
+    assert pages.measured_text(5400.0, "′") == "+5400.00′ (+90° 0.00′)"
+    assert pages.measured_text(0.0000123, "mV") == "+0.0000123 mV"
+    assert pages.measured_text(123456.0, "s") == "+123500 s"
+    assert pages.sig4(-0.0000123456) == "−0.00001235" and pages.sig4(1.5e6) == "1500000"
+    assert pages.plain(-0.00001) == "−0.00001" and pages.plain(21600.0) == "21600"
+
+
+def test_the_printed_pages_keep_a_margin_and_clip_nothing() -> None:
+    from pathlib import Path
+
+    css = (Path(__file__).parents[2] / "static" / "css" / "print.css").read_text()
+    rule = re.search(r"@page\s*\{([^}]*)\}", css)
+    assert rule, "no @page rule"
+    margin = re.search(r"margin:\s*(\d+(?:\.\d+)?)mm", rule.group(1))
+    assert margin and 10.0 <= float(margin.group(1)) <= 25.0, rule.group(1)
+    assert "size:" not in rule.group(1)  # A4 forced on Letter paper cuts the page's foot
+    clipped = re.search(r"\.card[^{]*\{[^}]*overflow:\s*visible", css)
+    assert clipped, "a scrolling card would print clipped at the page's edge"

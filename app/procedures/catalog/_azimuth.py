@@ -272,7 +272,8 @@ MULTI_PLATFORM_AVERAGING = Procedure(
             title="The table as aligned",
             what=(
                 "The table is leveled (spirit level) and aligned on north with one validated "
-                "platform (table_azimuth_alignment). Keep the platen at 0° rotation, 0° tilt."
+                "platform (Table azimuth alignment with a validated platform). Keep the platen "
+                "at 0° rotation, 0° tilt."
             ),
             why=(
                 "VI.D: the alignment improves by averaging the alignments of several platforms "

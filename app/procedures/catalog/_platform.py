@@ -229,7 +229,7 @@ GYRO_DRIFT_TRIMMING = Procedure(
     steps=(
         _align_step(
             "align",
-            "The accelerometer biases should be nulled first (accelerometer bias nulling).",
+            "The accelerometer biases should be nulled first (Accelerometer bias nulling).",
             mount=True,
         ),
         _drift_step("north", trim=True),

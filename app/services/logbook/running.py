@@ -265,10 +265,11 @@ def _acceptance(
     if mean is not None and n >= 1:
         offset_sigma = sx / math.sqrt(n)
         given = acceptance_given_table_offset(sx, a, mean, offset_sigma)
+    platforms = f"{averaged} platform{'' if averaged == 1 else 's'}"
     source = (
-        f"σx/√{averaged}: the last realignment averaged {averaged} platform(s)"
+        f"σx/√{averaged}: the last realignment averaged {platforms}"
         if from_realignment
-        else f"σx/√{averaged}: the initial alignment averaged {averaged} platform(s)"
+        else f"σx/√{averaged}: the initial alignment averaged {platforms}"
     )
     return AcceptancePublic(
         acceptance_limit_arcmin=a,

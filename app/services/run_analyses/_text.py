@@ -22,10 +22,12 @@ __all__ = [
     "angle_arcmin",
     "degrees_minutes",
     "east_of_north",
+    "plural",
     "procedure_title",
     "rate",
     "signed",
     "signed_rate",
+    "small_arcmin",
     "turns_text",
 ]
 
@@ -53,15 +55,23 @@ def signed(value: float, unit: str, digits: int = 2) -> str:
 
 
 def east_of_north(arcmin: float, digits: int = ARCMIN_DIGITS, what: str = "north") -> str:
-    """``+0.53′ east of north`` / ``−0.53′ west of north`` (positive clockwise from above).
+    """``+0.53′ east of north`` / ``−0.53′ west of north`` (positive clockwise from above);
+    from 60′ up in degrees and minutes.
 
     Examples
     --------
     >>> east_of_north(-7.571)
     '−7.57′ west of north'
+    >>> east_of_north(75.0)
+    '+1° 15.00′ east of north'
     """
     sense = "east" if arcmin >= 0 else "west"
-    return f"{signed(arcmin, '′', digits)} {sense} of {what}"
+    text = (
+        angle_arcmin(arcmin)
+        if math.isfinite(arcmin) and round(abs(arcmin), digits) >= 60.0
+        else signed(arcmin, "′", digits)
+    )
+    return f"{text} {sense} of {what}"
 
 
 def degrees_minutes(deg: float, *, sign: bool = True) -> str:
@@ -102,6 +112,18 @@ def angle_arcmin(arcmin: float, *, sign: bool = True) -> str:
     return degrees_minutes(arcmin / 60.0, sign=sign)
 
 
+def small_arcmin(arcmin: float) -> str:
+    """A size under a minute or so (an error budget's term) in minutes and seconds of arc:
+    ``0.02′ (1.0″)``.
+
+    Examples
+    --------
+    >>> small_arcmin(0.0168)
+    '0.02′ (1.0″)'
+    """
+    return f"{arcmin:.{ARCMIN_DIGITS}f}′ ({arcmin * 60.0:.1f}″)"
+
+
 def rate(value: float) -> str:
     """A drift rate's size (an uncertainty, a per-turn step): ``0.0340 °/h``.
 
@@ -124,6 +146,19 @@ def signed_rate(value: float) -> str:
     ('−0.0002 °/h', '+0.0000 °/h')
     """
     return signed(value, " °/h", RATE_DIGITS)
+
+
+def plural(n: int, noun: str, many: str | None = None) -> str:
+    """A count with its noun, singular or plural: ``1 platform``, ``4 platforms``.
+
+    Examples
+    --------
+    >>> plural(1, "platform"), plural(0, "result"), plural(2, "accelerometer")
+    ('1 platform', '0 results', '2 accelerometers')
+    >>> plural(3, "entry", "entries")
+    '3 entries'
+    """
+    return f"{n} {noun if n == 1 else (many or noun + 's')}"
 
 
 def procedure_title(name: str) -> str:

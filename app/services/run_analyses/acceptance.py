@@ -60,7 +60,14 @@ from app.services.analysis import (
     compute_synchro_null_test,
 )
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
-from app.services.run_analyses._text import east_of_north, signed
+from app.services.run_analyses._text import (
+    angle_arcmin,
+    east_of_north,
+    plural,
+    rate,
+    signed,
+    signed_rate,
+)
 from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
 from app.stats.barrel import difference_angle_arcmin
 from app.stats.gauss_markov import slope_average_variance
@@ -100,7 +107,7 @@ def level_text(value: float, channel: str) -> str:
         "level_north_south": ("east side down", "west side down"),
         "level_east_west": ("north side up", "north side down"),
     }[channel]
-    return f"{signed(value, '′')} ({sense[0] if value >= 0 else sense[1]})"
+    return f"{angle_arcmin(value)} ({sense[0] if value >= 0 else sense[1]})"
 
 
 # -- gyrocompass test (VII.A.1, VII.B) ----------------------------------------------------------
@@ -243,7 +250,7 @@ def gyrocompass_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 f"{100.0 * given.p_accept_given_bad:.1f} %",
                 note=(
                     f"the running mean {east_of_north(offset)} ± {offset_sigma:.2f}′ "
-                    f"(σx/√{n}, {n} result(s) this epoch)"
+                    f"(σx/√{n}, {plural(n, 'result')} this epoch)"
                 ),
             )
         )
@@ -346,7 +353,10 @@ def accel_scale_factor_test(values: Mapping[str, float], ctx: Context) -> StepAn
         advice = "Every reading within the limit: go on to the synchro null test."
     else:
         bad = [ax.axis for ax in out.axes if ax.verdict == "fail"]
-        advice = f"The {', '.join(bad)} accelerometer(s) outside ±{limit:g} g. {_REJECT}"
+        advice = (
+            f"The {', '.join(bad)} {'accelerometer is' if len(bad) == 1 else 'accelerometers are'}"
+            f" outside ±{limit:g} g. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict, figures=tuple(figures), advice=advice, results=out.model_dump()
     )
@@ -365,14 +375,15 @@ def _channel_figures(channels: list[SynchroChannelOut], null: bool) -> tuple[Fig
         label, sense = _CHANNEL_TEXT[c.channel]
         if null:
             err = c.errors_arcmin[0]
-            text = f"{signed(err, '′')} ({sense} when positive)"
+            text = f"{angle_arcmin(err)} ({sense} when positive)"
             value = err
             low: float | None = -c.limit_arcmin
         else:
             value = c.max_abs_error_arcmin
             text = (
-                f"largest |error| {c.max_abs_error_arcmin:.2f}′, spread {c.spread_arcmin:.2f}′ "
-                f"over {len(c.errors_arcmin)} points"
+                f"largest |error| {angle_arcmin(c.max_abs_error_arcmin, sign=False)}, spread "
+                f"{angle_arcmin(c.spread_arcmin, sign=False)} over "
+                f"{plural(len(c.errors_arcmin), 'point')}"
             )
             low = None
         out.append(
@@ -501,7 +512,7 @@ def gyro_drift_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             f"{gyro.capitalize()} gyro drift, Earth rate removed",
             out.drift_deg_per_h,
             "°/h",
-            f"{signed(out.drift_deg_per_h, ' °/h', 4)} ± {k:g} × {u:.4f} °/h ({out.verdict})",
+            f"{signed_rate(out.drift_deg_per_h)} ± {k:g} × {rate(u)} ({out.verdict})",
             -lim,
             lim,
             verdict,
@@ -515,17 +526,17 @@ def gyro_drift_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 out.heading_error_arcmin, what="east" if out.slewed_deg == 90.0 else "north"
             ),
             note=(
-                f"lets in {signed(out.earth_rate_deg_per_h, ' °/h', 4)} of Earth rate "
-                f"(± {out.earth_rate_uncertainty_deg_per_h:.4f})"
+                f"lets in {signed_rate(out.earth_rate_deg_per_h)} of Earth rate "
+                f"(± {rate(out.earth_rate_uncertainty_deg_per_h)})"
             ),
         ),
         Figure(
             "Measured drift rate",
             out.measured_drift_deg_per_h,
             "°/h",
-            signed(out.measured_drift_deg_per_h, " °/h", 4),
+            signed_rate(out.measured_drift_deg_per_h),
             note=(
-                f"the {DRIFT_TEST_RUN_S / 3600.0:g} h run's wander ±{wander:.4f} °/h "
+                f"the {DRIFT_TEST_RUN_S / 3600.0:g} h run's wander ±{rate(wander)} "
                 "(Table II's process, data sheet)"
             ),
         ),

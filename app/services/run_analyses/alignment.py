@@ -30,7 +30,7 @@ from app.schemas.installation import BarrelCorrectionOut
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._barrel import barrel_correction, barrel_suggestions, delta_figure
 from app.services.run_analyses._plots import BLUE, GREY, ORANGE, PURPLE, RED, plot, series
-from app.services.run_analyses._text import east_of_north, signed
+from app.services.run_analyses._text import east_of_north, procedure_title, signed
 from app.sim.limits import ACCEPTANCE_TEST_LIMITS
 from app.stats.averaging import (
     confidence_half_interval,
@@ -265,7 +265,7 @@ def level_circle(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 f"Level synchro {title}, largest over the circle",
                 worst,
                 "′",
-                signed(worst, "′", 1),
+                signed(worst, "′"),
                 -_LEVEL_LIMIT,
                 _LEVEL_LIMIT,
                 channel_verdict,
@@ -277,7 +277,7 @@ def level_circle(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 f"Level synchro {title}, swing over the circle",
                 swing,
                 "′",
-                f"{swing:.1f}′ (max − min at 0°, 90°, 180°, 270°)",
+                f"{swing:.2f}′ (max − min at 0°, 90°, 180°, 270°)",
             )
         )
         results["channels"][channel] = {
@@ -293,7 +293,8 @@ def level_circle(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     else:
         advice = (
             f"A level synchro leaves ±{_LEVEL_LIMIT:g}′: the table is grossly tilted or a pickoff "
-            "is out of tolerance. Re-level with the spirit level (table_leveling) or suspect "
+            f"is out of tolerance. Re-level with the spirit level ({procedure_title('table_leveling')}) "
+            "or suspect "
             "the platform's pickoff; the pickoffs cannot level the table (VIII)."
         )
     return StepAnalysis(verdict=verdict, figures=tuple(figures), advice=advice, results=results)
@@ -313,7 +314,7 @@ def alignment_result(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
         c,
         f"On north: δ = {east_of_north(c.difference_arcmin)} is recorded as this platform's "
         "gyrocompass result. The table is aligned with one platform (σx, 6.4); average more "
-        "platforms to narrow it (multi_platform_averaging).",
+        f"platforms to narrow it ({procedure_title('multi_platform_averaging')}).",
     )
     sigma = site_azimuth_sigmas(
         ctx.latitude_deg, ctx.latitude_uncertainty_arcmin, ctx.readout_device
@@ -327,12 +328,12 @@ def alignment_result(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             half,
             "′",
             f"the table's true azimuth error lies within {signed(c.difference_arcmin - half, '′')}"
-            f" … {signed(c.difference_arcmin + half, '′')} east of north (δ ± {half:.1f}′) at "
+            f" … {signed(c.difference_arcmin + half, '′')} east of north (δ ± {half:.2f}′) at "
             f"{100 * gamma:g} %",
             note=f"cσx, σx = {sigma:.2f}′ (6.4–6.5): average more platforms to narrow it",
         ),
-        Figure("Level synchro N/S", ns, "′", signed(ns, "′", 1), note="positive: east side down"),
-        Figure("Level synchro E/W", ew, "′", signed(ew, "′", 1), note="positive: north side up"),
+        Figure("Level synchro N/S", ns, "′", signed(ns, "′"), note="positive: east side down"),
+        Figure("Level synchro E/W", ew, "′", signed(ew, "′"), note="positive: north side up"),
     )
     serial = serial_of(ctx) or ctx.platform_serial
     logbook: tuple[Mapping[str, Any], ...] = ()
@@ -343,7 +344,10 @@ def alignment_result(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             "level_north_south_arcmin": ns,
             "level_east_west_arcmin": ew,
             "source": source_of(ctx),
-            "note": "table_azimuth_alignment: the aligning platform's final difference angle",
+            "note": (
+                f"{procedure_title('table_azimuth_alignment')}: the aligning platform's final "
+                "difference angle"
+            ),
         }
         if ctx.platform_model is not None:
             entry["platform_model"] = ctx.platform_model

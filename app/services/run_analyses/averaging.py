@@ -29,7 +29,7 @@ from app.procedures.spec import Verdict
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._barrel import barrel_correction, barrel_suggestions, delta_figure
 from app.services.run_analyses._plots import BLUE, GREY, ORANGE, PURPLE, RED, plot, series
-from app.services.run_analyses._text import east_of_north, signed
+from app.services.run_analyses._text import east_of_north, plural, procedure_title, signed
 from app.services.run_analyses.alignment import (
     align_more,
     serial_of,
@@ -136,7 +136,8 @@ def platform_averaging(values: Mapping[str, float], ctx: Context) -> StepAnalysi
     refusal = None
     if validated is not None and serial not in {str(s) for s in validated}:
         refusal = (
-            f"{serial} has not passed platform_validation on this bench: only a validated "
+            f"{serial} has not passed “{procedure_title('platform_validation')}” on this bench: "
+            "only a validated "
             "platform may align the table (VI.B). It is not averaged."
         )
     elif serial in serials:
@@ -520,7 +521,8 @@ def averaging_correction(values: Mapping[str, float], ctx: Context) -> StepAnaly
                 "azimuth_correction_arcmin": mean,
                 "platforms_averaged": n,
                 "note": (
-                    f"multi_platform_averaging: mean of {n} platforms "
+                    f"{procedure_title('multi_platform_averaging')}: mean of "
+                    f"{plural(n, 'platform')} "
                     f"({', '.join(str(s) for s in avg.get('serials', []))}), "
                     f"±{float(avg.get('half_interval_with_floor_arcmin') or 0.0):.2f}′ at "
                     f"{100 * float(avg.get('confidence', 0.95)):g} %"

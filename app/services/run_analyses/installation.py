@@ -64,7 +64,7 @@ def bias_reversal(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             out.gravity_component_g,
             "g",
             f"{out.gravity_component_g:.6f} g",
-            note=f"the axis {out.misalignment_arcmin:.1f}′ off the vertical (cos β)",
+            note=f"the axis {out.misalignment_arcmin:.2f}′ off the vertical (cos β)",
         ),
     ]
     if out.resolution_g is not None:

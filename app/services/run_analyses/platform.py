@@ -27,6 +27,7 @@ from app.services.installation import compute_bias_reversal, compute_drift_trim
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._plots import BLUE, RED, downsample_indices, plot, series
 from app.services.run_analyses._text import (
+    angle_arcmin,
     procedure_title,
     rate,
     signed,
@@ -478,7 +479,7 @@ def _ct_checked(values: Mapping[str, float], ctx: Context, a: StepAnalysis) -> S
         "Control transformer before the run",
         volts,
         "V",
-        f"{signed(volts, ' V', 3)} ({signed(angle_deg * 60.0, '′', 1)} of azimuth)",
+        f"{signed(volts, ' V', 3)} ({angle_arcmin(angle_deg * 60.0)} of azimuth)",
         -spec.control_transformer_v_per_rad * _ROUGH_DEG * DEG_RAD,
         spec.control_transformer_v_per_rad * _ROUGH_DEG * DEG_RAD,
         "pass" if ok else "fail",
@@ -623,8 +624,10 @@ def bias_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     advice = (
         "Every bias within the limit: go on to the drift runs."
         if not failed
-        else f"The {', '.join(failed)} accelerometer bias is beyond the limit: the platform "
-        "is not validated; null it (accelerometer bias nulling) or send the unit to repair."
+        else f"The {' and '.join(failed)} accelerometer "
+        f"{'bias is' if len(failed) == 1 else 'biases are'} beyond the limit: the platform is "
+        f"not validated; null {'it' if len(failed) == 1 else 'them'} "
+        f"({procedure_title('accelerometer_bias_nulling')}) or send the unit to repair."
     )
     return StepAnalysis(
         verdict=verdict,

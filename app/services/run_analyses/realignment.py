@@ -24,7 +24,7 @@ from app.schemas.logbook import (
 )
 from app.services.run_analyses import Context, Figure, StepAnalysis, register
 from app.services.run_analyses._barrel import barrel_correction, barrel_suggestions
-from app.services.run_analyses._text import east_of_north, signed
+from app.services.run_analyses._text import angle_arcmin, east_of_north, plural, signed
 from app.services.run_analyses.acceptance import difference_of, level_text, running_average_of
 from app.stats.averaging import confidence_half_interval
 
@@ -109,8 +109,8 @@ def realignment_review(values: Mapping[str, float], ctx: Context) -> StepAnalysi
         verdict="pass",
         figures=tuple(figures),
         advice=(
-            f"Due: the table's 0° line is {east_of_north(by)} on average over {count} "
-            f"result(s); turn it back by {signed(-by, '′')} "
+            f"Due: the table's 0° line is {east_of_north(by)} on average over "
+            f"{plural(count, 'result')}; turn it back by {angle_arcmin(-by)} "
             f"({'counter-clockwise' if by > 0 else 'clockwise'} seen from above)."
         ),
         results={
@@ -312,7 +312,9 @@ def realignment_record(values: Mapping[str, float], ctx: Context) -> StepAnalysi
     review = _review(ctx)
     check = ctx.earlier.get("on_north")
     if not check:
-        raise ValueError("confirm the table is on north first (the on_north step)")
+        raise ValueError(
+            "confirm the table is on north first (the step “Confirm the table is on north”)"
+        )
     m = float(review["correction_arcmin"])
     count = int(review["platforms_averaged"])
     record = RealignmentCreate(

@@ -24,7 +24,7 @@ from app.schemas.installation import BarrelCorrectionIn
 from app.services.analysis import compute_readout_combination
 from app.services.installation import compute_barrel_correction
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
-from app.services.run_analyses._text import degrees_minutes, signed
+from app.services.run_analyses._text import degrees_minutes, signed, small_arcmin
 from app.sim.instruments import READOUT_LABELS
 from app.sim.limits import FACILITY_SPEC
 from app.sim.platform import PLATFORM_MODELS
@@ -186,14 +186,14 @@ def site_budget(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                     "Azimuth: latitude term of the budget",
                     d.azimuth.latitude_error_arcmin,
                     "′",
-                    f"{d.azimuth.latitude_error_arcmin:.3f}′",
-                    note=f"the steady-state azimuth error of a {unc:g}′ latitude error",
+                    small_arcmin(d.azimuth.latitude_error_arcmin),
+                    note=f"the steady-state azimuth error of a {unc:.2f}′ latitude error",
                 ),
                 Figure(
                     "Azimuth floor (latitude and readout device)",
                     floor,
                     "′",
-                    f"{floor:.3f}′ ({floor * 60:.1f}″)",
+                    small_arcmin(floor),
                     None,
                     spec_arcmin,
                     "pass" if floor_ok else "fail",
@@ -204,7 +204,7 @@ def site_budget(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                     "Level floor (readout device)",
                     d.level_north_south.fixed_floor_arcmin,
                     "′",
-                    f"{d.level_north_south.fixed_floor_arcmin:.3f}′",
+                    small_arcmin(d.level_north_south.fixed_floor_arcmin),
                     note="the table is leveled by spirit level (VIII), not by the readout",
                 ),
                 Figure(

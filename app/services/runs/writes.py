@@ -15,6 +15,7 @@ from app.db import runs as store
 from app.db.models import Role
 from app.db.session import end_read, writing
 from app.db.users import Principal, get_user_by_username
+from app.procedures.catalog import PROCEDURES
 from app.procedures.run import (
     RunAborted,
     StepDecided,
@@ -103,7 +104,7 @@ def start_run(session: Session, body: RunCreate, *, actor: Principal) -> RunPubl
             raise NotAllowedNow(
                 f"platform {serial} has not passed platform validation on bench "
                 f"{body.bench_id}: only a validated platform may align the table (VI.B); run "
-                "platform_validation with it first"
+                f"“{PROCEDURES['platform_validation'].title}” with it first"
             )
     elif serial is not None:
         raise Invalid(
