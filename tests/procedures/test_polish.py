@@ -450,3 +450,29 @@ def test_no_figure_or_advice_is_written_in_scientific_notation() -> None:
     for text in _all_texts(a):
         for m in re.findall(r"(\d+\.\d+) °/h", text.replace("±0.02 °/h", "")):
             assert len(m.split(".")[1]) == 4, text
+
+
+def test_several_failures_are_named_in_one_sentence_with_a_plural_verb() -> None:
+    from app.services.run_analyses.acceptance import LINEARITY_POINTS, _deg
+
+    values = {
+        f"lin_t{_deg(t)}_a{_deg(a)}_{c}_arcmin": 0.0
+        for t, a in LINEARITY_POINTS
+        for c in ("azimuth", "level_north_south", "level_east_west")
+    }
+    a = analyse("synchro_linearity_test", values, Context(step="synchro_linearity"))
+    assert a.advice.startswith(
+        "The azimuth synchro, north–south level synchro and east–west level synchro disagree "
+        "with the table beyond their limits."
+    ), a.advice
+    null = analyse(
+        "synchro_null_test",
+        {
+            "null_azimuth_arcmin": -75.0,
+            "null_level_north_south_arcmin": 1.5,
+            "null_level_east_west_arcmin": -0.3,
+        },
+        Context(step="synchro_null"),
+    )
+    assert null.advice.startswith("The azimuth synchro null is outside its limit."), null.advice
+    assert null.figures[0].text.startswith("−1° 15.00′ (case clockwise")

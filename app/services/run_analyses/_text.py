@@ -19,6 +19,7 @@ from app.procedures.catalog import PROCEDURES
 __all__ = [
     "ARCMIN_DIGITS",
     "RATE_DIGITS",
+    "and_list",
     "angle_arcmin",
     "degrees_minutes",
     "east_of_north",
@@ -159,6 +160,19 @@ def plural(n: int, noun: str, many: str | None = None) -> str:
     '3 entries'
     """
     return f"{n} {noun if n == 1 else (many or noun + 's')}"
+
+
+def and_list(items: list[str]) -> str:
+    """Names in running text: ``a``, ``a and b``, ``a, b and c``.
+
+    Examples
+    --------
+    >>> and_list(["north"]), and_list(["north", "east"]), and_list(["a", "b", "c"])
+    ('north', 'north and east', 'a, b and c')
+    """
+    if len(items) <= 1:
+        return "".join(items)
+    return f"{', '.join(items[:-1])} and {items[-1]}"
 
 
 def procedure_title(name: str) -> str:

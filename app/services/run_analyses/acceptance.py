@@ -61,6 +61,7 @@ from app.services.analysis import (
 )
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._text import (
+    and_list,
     angle_arcmin,
     east_of_north,
     plural,
@@ -281,7 +282,10 @@ def gyrocompass_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             ("east–west level", ew_verdict),
         )
         failed = [name for name, v in checks if v == "fail"]
-        advice = f"The {' and '.join(failed)} is outside its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(failed)} {'is' if len(failed) == 1 else 'are'} outside "
+            f"{'its limit' if len(failed) == 1 else 'their limits'}. {_REJECT}"
+        )
         if not recordable:
             advice += (
                 f" Beyond {MAX_ANGLE_ARCMIN / 60.0:g}° it is no fine alignment: the logbook "
@@ -354,7 +358,7 @@ def accel_scale_factor_test(values: Mapping[str, float], ctx: Context) -> StepAn
     else:
         bad = [ax.axis for ax in out.axes if ax.verdict == "fail"]
         advice = (
-            f"The {', '.join(bad)} {'accelerometer is' if len(bad) == 1 else 'accelerometers are'}"
+            f"The {and_list(bad)} {'accelerometer is' if len(bad) == 1 else 'accelerometers are'}"
             f" outside ±{limit:g} g. {_REJECT}"
         )
     return StepAnalysis(
@@ -411,7 +415,10 @@ def synchro_null_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis
         advice = "Every null within its limit: go on to the linearity test."
     else:
         bad = [_CHANNEL_TEXT[c.channel][0].lower() for c in out.channels if c.verdict == "fail"]
-        advice = f"The {', '.join(bad)} null is outside its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(bad)} {'null is' if len(bad) == 1 else 'nulls are'} outside "
+            f"{'its limit' if len(bad) == 1 else 'their limits'}. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict,
         figures=_channel_figures(out.channels, null=True),
@@ -438,7 +445,10 @@ def synchro_linearity_test(values: Mapping[str, float], ctx: Context) -> StepAna
         advice = "Every pickoff agrees with the table: go on to the gyro drift tests."
     else:
         bad = [_CHANNEL_TEXT[c.channel][0].lower() for c in out.channels if c.verdict == "fail"]
-        advice = f"The {', '.join(bad)} disagrees with the table beyond its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(bad)} {'disagrees' if len(bad) == 1 else 'disagree'} with the table "
+            f"beyond {'its limit' if len(bad) == 1 else 'their limits'}. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict,
         figures=_channel_figures(out.channels, null=False),

@@ -27,6 +27,7 @@ from app.services.installation import compute_bias_reversal, compute_drift_trim
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
 from app.services.run_analyses._plots import BLUE, RED, downsample_indices, plot, series
 from app.services.run_analyses._text import (
+    and_list,
     angle_arcmin,
     procedure_title,
     rate,
@@ -624,7 +625,7 @@ def bias_check(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
     advice = (
         "Every bias within the limit: go on to the drift runs."
         if not failed
-        else f"The {' and '.join(failed)} accelerometer "
+        else f"The {and_list(failed)} accelerometer "
         f"{'bias is' if len(failed) == 1 else 'biases are'} beyond the limit: the platform is "
         f"not validated; null {'it' if len(failed) == 1 else 'them'} "
         f"({procedure_title('accelerometer_bias_nulling')}) or send the unit to repair."
