@@ -654,7 +654,7 @@ RECORD = {
         "platform_sigma_arcmin": 8.5,
         "platforms_averaged": 4,
         "table_sigma_arcmin": 4.25,
-        "table_sigma_source": "σx/√4: the initial alignment averaged 4 platform(s)",
+        "table_sigma_source": "σx/√4: the initial alignment averaged 4 platforms",
     },
 }
 """The shape of ``GET /running-average`` the realignment reads (the fields it uses)."""
