@@ -6,6 +6,7 @@ suggestion, and the table's azimuth estimate a grader can read."""
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -121,14 +122,61 @@ def test_a_30_min_trim_run_says_what_it_resolves_and_what_would_decide() -> None
     assert r["resolvable_by_this_run"] is False
     interval = next(f for f in a.figures if f.label.startswith("Interval of the drift"))
     assert "wider than the ±0.02 °/h limit" in interval.text
-    decide = next(f for f in a.figures if f.label == "Run that would decide beyond doubt")
+    decide = next(f for f in a.figures if f.label == "Decided beyond doubt")
     assert decide.value is not None and decide.value == pytest.approx(r["decisive_run_s"] / 60)
+    assert decide.text.startswith("no: a 30-min run resolves the drift only to ±0.04")
+    assert f"a {r['decisive_run_s'] / 60:.0f}-min run" in decide.text
+    assert "would decide it" in decide.text and decide.verdict is None
     assert "Trimming does not need it" in decide.note
     drift_fig = a.figures[0]
     assert "cannot show it beyond doubt" in drift_fig.note and "1σ" in drift_fig.note
-    assert a.verdict == "marginal"
-    assert "not beyond doubt" in a.advice and "would decide it beyond doubt" in a.advice
-    assert "Trimmed as far as this run can tell" in a.advice
+    assert r["decided_beyond_doubt"] is False
+
+
+# -- 3b. the estimate and "beyond doubt" are two answers ----------------------------------------
+
+
+@pytest.mark.parametrize("analysis", ["drift_trim", "drift_check"])
+def test_a_30_min_run_within_the_limit_passes_on_the_estimate(analysis: str) -> None:
+    """Table II's 0.02 °/h is 1σ and a 30-min run's wander is about that: k u > limit, so no
+    such run can be "beyond doubt" and the verdict follows the estimate (it was always
+    marginal, even at −0.0002 °/h)."""
+    a = _drift(0.0, analysis=analysis)
+    assert abs(a.results["drift_deg_per_h"]) < 0.001
+    assert a.verdict == "pass" and a.figures[0].verdict == "pass"
+    assert a.results["verdict_judged"] == "pass"
+    assert not a.suggestions
+    assert "Within ±0.02 °/h by the estimate" in a.advice and "go on" in a.advice
+    assert "Not decided beyond doubt" in a.advice and "would decide it beyond doubt" in a.advice
+    decide = next(f for f in a.figures if f.label == "Decided beyond doubt")
+    assert decide.text.startswith("no:")
+
+
+def test_a_30_min_validation_run_beyond_the_limit_by_the_estimate_stays_marginal() -> None:
+    a = _drift(-7.2e-7, analysis="drift_check")  # +0.030 °/h, interval ±0.043 °/h
+    assert 0.02 < a.results["drift_deg_per_h"] < 0.04
+    assert a.verdict == "marginal" and not a.suggestions
+    assert "Beyond ±0.02 °/h by the estimate" in a.advice
+    assert "(Gyro drift trimming)" in a.advice and "gyro_drift_trimming" not in a.advice
+    trimmed = _drift(-7.2e-7)
+    assert trimmed.verdict == "fail" and trimmed.suggestions
+
+
+def test_a_run_long_enough_to_resolve_the_limit_keeps_the_beyond_doubt_rule() -> None:
+    long_run = 8 * 3600.0
+    zero = _drift(0.0, long_run)
+    r = zero.results
+    assert r["resolvable_by_this_run"] is True
+    assert zero.verdict == "pass" and r["decided_beyond_doubt"] is True
+    decide = next(f for f in zero.figures if f.label == "Decided beyond doubt")
+    assert decide.text == "yes: the whole interval lies within ±0.02 °/h"
+    # +0.015 °/h: within by the estimate, the interval (±0.013) straddles the limit → marginal
+    near = _drift(-3.6e-7, long_run)
+    assert 0.01 < near.results["drift_deg_per_h"] < 0.02
+    assert near.verdict == "marginal"
+    assert near.results["decided_beyond_doubt"] is False
+    decide = next(f for f in near.figures if f.label == "Decided beyond doubt")
+    assert decide.text.startswith("no: the interval straddles ±0.02 °/h")
 
 
 def test_a_drift_beyond_the_limit_is_trimmed_on_the_estimate() -> None:
@@ -343,3 +391,88 @@ def test_the_realignment_states_the_tables_estimate() -> None:
     )
     assert rec.results["table_azimuth_estimate_arcmin"] == pytest.approx(0.02)
     assert rec.results["table_azimuth_half_interval_arcmin"] == 4.4
+
+
+# -- 4. what the screenshot review left open ------------------------------------------------------
+
+
+def _all_texts(a: StepAnalysis) -> list[str]:
+    return [a.advice, *(f.text for f in a.figures), *(f.note for f in a.figures)] + [
+        s.label for s in a.suggestions
+    ]
+
+
+def test_the_synchro_linearity_panel_writes_large_angles_in_degrees_and_minutes() -> None:
+    from app.services.run_analyses.acceptance import LINEARITY_POINTS, _deg
+
+    values = {
+        f"lin_t{_deg(t)}_a{_deg(a)}_{c}_arcmin": 0.0
+        for t, a in LINEARITY_POINTS
+        for c in ("azimuth", "level_north_south", "level_east_west")
+    }
+    a = analyse("synchro_linearity_test", values, Context(step="synchro_linearity"))
+    assert a.verdict == "fail"
+    texts = " ".join(f.text for f in a.figures)
+    assert "°" in texts
+    for f in a.figures:
+        assert f.value is not None and f.value >= 60.0
+        assert "°" in f.text, f.text  # "largest |error| 90° 0.00′", not "5400.00′"
+        minutes = [float(m) for m in re.findall(r"([\d.]+)′", f.text)]
+        assert all(m < 60.0 for m in minutes), f.text
+    assert "over 1 points" not in texts
+
+
+def test_texts_name_procedures_by_their_titles_and_count_properly() -> None:
+    readings = {
+        f"level_{ch}_{az}_arcmin": 30.0
+        for ch in ("north_south", "east_west")
+        for az in (0, 90, 180, 270)
+    }
+    a = analyse("level_circle", readings, Context(step="level_circle"))
+    assert a.verdict == "fail"
+    assert "(Table leveling by spirit level)" in a.advice
+    for text in _all_texts(a):
+        assert not re.search(r"\b[a-z]+_[a-z_]+\b", text), text  # no code names
+        assert "(s)" not in text, text
+    # minutes to two decimals everywhere: the level synchros read +30.00′, not +30.0′
+    assert all(re.search(r"\d\.\d′", f.text) is None for f in a.figures), [
+        f.text for f in a.figures
+    ]
+
+
+def test_no_figure_or_advice_is_written_in_scientific_notation() -> None:
+    a = _drift(-1e-9)  # a drift of about 0.00004 °/h: fixed notation, four decimals
+    for text in _all_texts(a):
+        assert not re.search(r"\d[eE][-+]?\d", text), text
+    assert re.search(r"[−+]0\.0000 °/h", a.figures[0].text), a.figures[0].text
+    # °/h always to four decimals on the panel (u, k u, wander, per-turn); the limit as Table II
+    # prints it
+    for text in _all_texts(a):
+        for m in re.findall(r"(\d+\.\d+) °/h", text.replace("±0.02 °/h", "")):
+            assert len(m.split(".")[1]) == 4, text
+
+
+def test_several_failures_are_named_in_one_sentence_with_a_plural_verb() -> None:
+    from app.services.run_analyses.acceptance import LINEARITY_POINTS, _deg
+
+    values = {
+        f"lin_t{_deg(t)}_a{_deg(a)}_{c}_arcmin": 0.0
+        for t, a in LINEARITY_POINTS
+        for c in ("azimuth", "level_north_south", "level_east_west")
+    }
+    a = analyse("synchro_linearity_test", values, Context(step="synchro_linearity"))
+    assert a.advice.startswith(
+        "The azimuth synchro, north–south level synchro and east–west level synchro disagree "
+        "with the table beyond their limits."
+    ), a.advice
+    null = analyse(
+        "synchro_null_test",
+        {
+            "null_azimuth_arcmin": -75.0,
+            "null_level_north_south_arcmin": 1.5,
+            "null_level_east_west_arcmin": -0.3,
+        },
+        Context(step="synchro_null"),
+    )
+    assert null.advice.startswith("The azimuth synchro null is outside its limit."), null.advice
+    assert null.figures[0].text.startswith("−1° 15.00′ (case clockwise")

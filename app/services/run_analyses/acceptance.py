@@ -60,7 +60,15 @@ from app.services.analysis import (
     compute_synchro_null_test,
 )
 from app.services.run_analyses import Context, Figure, StepAnalysis, Suggestion, register
-from app.services.run_analyses._text import east_of_north, signed
+from app.services.run_analyses._text import (
+    and_list,
+    angle_arcmin,
+    east_of_north,
+    plural,
+    rate,
+    signed,
+    signed_rate,
+)
 from app.sim.platform import GYRO_AXES, PLATFORM_MODELS
 from app.stats.barrel import difference_angle_arcmin
 from app.stats.gauss_markov import slope_average_variance
@@ -100,7 +108,7 @@ def level_text(value: float, channel: str) -> str:
         "level_north_south": ("east side down", "west side down"),
         "level_east_west": ("north side up", "north side down"),
     }[channel]
-    return f"{signed(value, '′')} ({sense[0] if value >= 0 else sense[1]})"
+    return f"{angle_arcmin(value)} ({sense[0] if value >= 0 else sense[1]})"
 
 
 # -- gyrocompass test (VII.A.1, VII.B) ----------------------------------------------------------
@@ -243,7 +251,7 @@ def gyrocompass_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 f"{100.0 * given.p_accept_given_bad:.1f} %",
                 note=(
                     f"the running mean {east_of_north(offset)} ± {offset_sigma:.2f}′ "
-                    f"(σx/√{n}, {n} result(s) this epoch)"
+                    f"(σx/√{n}, {plural(n, 'result')} this epoch)"
                 ),
             )
         )
@@ -274,7 +282,10 @@ def gyrocompass_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             ("east–west level", ew_verdict),
         )
         failed = [name for name, v in checks if v == "fail"]
-        advice = f"The {' and '.join(failed)} is outside its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(failed)} {'is' if len(failed) == 1 else 'are'} outside "
+            f"{'its limit' if len(failed) == 1 else 'their limits'}. {_REJECT}"
+        )
         if not recordable:
             advice += (
                 f" Beyond {MAX_ANGLE_ARCMIN / 60.0:g}° it is no fine alignment: the logbook "
@@ -346,7 +357,10 @@ def accel_scale_factor_test(values: Mapping[str, float], ctx: Context) -> StepAn
         advice = "Every reading within the limit: go on to the synchro null test."
     else:
         bad = [ax.axis for ax in out.axes if ax.verdict == "fail"]
-        advice = f"The {', '.join(bad)} accelerometer(s) outside ±{limit:g} g. {_REJECT}"
+        advice = (
+            f"The {and_list(bad)} {'accelerometer is' if len(bad) == 1 else 'accelerometers are'}"
+            f" outside ±{limit:g} g. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict, figures=tuple(figures), advice=advice, results=out.model_dump()
     )
@@ -365,14 +379,15 @@ def _channel_figures(channels: list[SynchroChannelOut], null: bool) -> tuple[Fig
         label, sense = _CHANNEL_TEXT[c.channel]
         if null:
             err = c.errors_arcmin[0]
-            text = f"{signed(err, '′')} ({sense} when positive)"
+            text = f"{angle_arcmin(err)} ({sense} when positive)"
             value = err
             low: float | None = -c.limit_arcmin
         else:
             value = c.max_abs_error_arcmin
             text = (
-                f"largest |error| {c.max_abs_error_arcmin:.2f}′, spread {c.spread_arcmin:.2f}′ "
-                f"over {len(c.errors_arcmin)} points"
+                f"largest |error| {angle_arcmin(c.max_abs_error_arcmin, sign=False)}, spread "
+                f"{angle_arcmin(c.spread_arcmin, sign=False)} over "
+                f"{plural(len(c.errors_arcmin), 'point')}"
             )
             low = None
         out.append(
@@ -400,7 +415,10 @@ def synchro_null_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis
         advice = "Every null within its limit: go on to the linearity test."
     else:
         bad = [_CHANNEL_TEXT[c.channel][0].lower() for c in out.channels if c.verdict == "fail"]
-        advice = f"The {', '.join(bad)} null is outside its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(bad)} {'null is' if len(bad) == 1 else 'nulls are'} outside "
+            f"{'its limit' if len(bad) == 1 else 'their limits'}. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict,
         figures=_channel_figures(out.channels, null=True),
@@ -427,7 +445,10 @@ def synchro_linearity_test(values: Mapping[str, float], ctx: Context) -> StepAna
         advice = "Every pickoff agrees with the table: go on to the gyro drift tests."
     else:
         bad = [_CHANNEL_TEXT[c.channel][0].lower() for c in out.channels if c.verdict == "fail"]
-        advice = f"The {', '.join(bad)} disagrees with the table beyond its limit. {_REJECT}"
+        advice = (
+            f"The {and_list(bad)} {'disagrees' if len(bad) == 1 else 'disagree'} with the table "
+            f"beyond {'its limit' if len(bad) == 1 else 'their limits'}. {_REJECT}"
+        )
     return StepAnalysis(
         verdict=out.verdict,
         figures=_channel_figures(out.channels, null=False),
@@ -501,7 +522,7 @@ def gyro_drift_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
             f"{gyro.capitalize()} gyro drift, Earth rate removed",
             out.drift_deg_per_h,
             "°/h",
-            f"{signed(out.drift_deg_per_h, ' °/h', 4)} ± {k:g} × {u:.4f} °/h ({out.verdict})",
+            f"{signed_rate(out.drift_deg_per_h)} ± {k:g} × {rate(u)} ({out.verdict})",
             -lim,
             lim,
             verdict,
@@ -515,17 +536,17 @@ def gyro_drift_test(values: Mapping[str, float], ctx: Context) -> StepAnalysis:
                 out.heading_error_arcmin, what="east" if out.slewed_deg == 90.0 else "north"
             ),
             note=(
-                f"lets in {signed(out.earth_rate_deg_per_h, ' °/h', 4)} of Earth rate "
-                f"(± {out.earth_rate_uncertainty_deg_per_h:.4f})"
+                f"lets in {signed_rate(out.earth_rate_deg_per_h)} of Earth rate "
+                f"(± {rate(out.earth_rate_uncertainty_deg_per_h)})"
             ),
         ),
         Figure(
             "Measured drift rate",
             out.measured_drift_deg_per_h,
             "°/h",
-            signed(out.measured_drift_deg_per_h, " °/h", 4),
+            signed_rate(out.measured_drift_deg_per_h),
             note=(
-                f"the {DRIFT_TEST_RUN_S / 3600.0:g} h run's wander ±{wander:.4f} °/h "
+                f"the {DRIFT_TEST_RUN_S / 3600.0:g} h run's wander ±{rate(wander)} "
                 "(Table II's process, data sheet)"
             ),
         ),
