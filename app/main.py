@@ -4,7 +4,7 @@ offline API docs (Swagger UI served from ``static/vendor``, never a CDN).
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable, Iterable
 from contextlib import asynccontextmanager, suppress
 from typing import Any
 
@@ -12,8 +12,10 @@ import anyio.to_thread
 from fastapi import Depends, FastAPI, Request
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from fastapi.routing import iter_route_contexts
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy import Engine, text
+from starlette.routing import BaseRoute, compile_path
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings, resolve_secret_key
@@ -158,6 +160,58 @@ class HeadAsGetMiddleware:
         await self.app({**scope, "method": "GET"}, receive, no_body)
 
 
+class AllowedMethodsMiddleware:
+    """``OPTIONS`` answered 204 with ``Allow`` listing every method of the resource, and a 405's
+    ``Allow`` made to list them all (RFC 9110 §9.3.7, §15.5.6).
+
+    Starlette answers an unrouted method from the first route of the path alone, so on a path
+    with ``GET`` and ``POST`` (two routes) a 405 said ``Allow: GET`` and ``OPTIONS`` was a 405.
+    ``HEAD`` is allowed wherever ``GET`` is (:class:`HeadAsGetMiddleware`). No authentication:
+    the methods are the public contract (docs/api.md), nothing of the data.
+    """
+
+    def __init__(self, app: ASGIApp, routes: Callable[[], Iterable[BaseRoute]]) -> None:
+        self.app = app
+        self.routes = routes
+
+    def allowed(self, scope: Scope) -> list[str]:
+        path = str(scope.get("path", ""))
+        methods: set[str] = set()
+        for route in iter_route_contexts(list(self.routes())):
+            if route.methods and route.path and compile_path(route.path)[0].match(path):
+                methods |= set(route.methods)
+        if not methods:
+            return []
+        if "GET" in methods:
+            methods.add("HEAD")
+        methods.add("OPTIONS")
+        return sorted(methods)
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        if scope.get("method") == "OPTIONS":
+            allowed = self.allowed(scope)
+            if allowed:
+                response = Response(status_code=204, headers={"Allow": ", ".join(allowed)})
+                await response(scope, receive, send)
+                return
+
+        async def full_allow(message: Message) -> None:
+            if message["type"] == "http.response.start" and message["status"] == 405:
+                allowed = self.allowed(scope)
+                if allowed:
+                    headers = [
+                        (k, v) for k, v in message.get("headers", []) if k.lower() != b"allow"
+                    ]
+                    headers.append((b"allow", ", ".join(allowed).encode()))
+                    message = {**message, "headers": headers}
+            await send(message)
+
+        await self.app(scope, receive, full_allow)
+
+
 class _BodyTooLarge(Exception):
     pass
 
@@ -205,6 +259,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     install_error_handlers(app)
     app.add_middleware(IdempotencyMiddleware)  # innermost: inside the body limit
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AllowedMethodsMiddleware, routes=lambda: app.router.routes)
     app.add_middleware(SecurityHeadersMiddleware)
     app.add_middleware(HeadAsGetMiddleware)
 

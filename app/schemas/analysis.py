@@ -6,7 +6,7 @@ field and its allowed range.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Self, get_args
+from typing import Annotated, ClassVar, Literal, Self, get_args
 
 from pydantic import Field, model_validator
 
@@ -177,6 +177,12 @@ def _checked_samples(duration_s: float, sample_interval_s: float) -> int:
 
 
 class AlignmentResponseIn(ErrorBudgetIn):
+    RULES: ClassVar[dict[str, str]] = {
+        "sample_interval_s": "at most duration_s, and duration_s / sample_interval_s within the "
+        "samples allowed per request",
+        "duration_s": "bounded further with model 'nonlinear'",
+    }
+
     initial_tilt_arcmin: float = Field(default=defaults.INITIAL_TILT_ARCMIN, ge=-600, le=600)
     duration_s: float = Field(default=7200.0, ge=1, le=864000)
     sample_interval_s: float = Field(default=1.0, ge=0.001, le=86400)
@@ -224,6 +230,12 @@ class AlignmentResponseOut(ApiModel):
 
 
 class AcceptanceIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {
+        "platforms_averaged": "not together with table_sigma_arcmin",
+        "guardband_arcmin": "less than acceptance_limit_arcmin",
+        "table_offset_sigma_arcmin": "only with table_offset_arcmin",
+    }
+
     platform_sigma_arcmin: float = Field(default=defaults.PLATFORM_SIGMA_ARCMIN, ge=0.01, le=600)
     acceptance_limit_arcmin: float = Field(
         default=defaults.ACCEPTANCE_LIMIT_ARCMIN, ge=0.01, le=3600
@@ -310,6 +322,8 @@ class PlatformsRequiredOut(ApiModel):
 
 
 class ReadoutCombinationIn(ErrorBudgetIn):
+    RULES: ClassVar[dict[str, str]] = {"readout_devices": "each device named once"}
+
     readout_devices: list[ReadoutDeviceName] = Field(
         default_factory=_both_devices,
         min_length=1,
@@ -356,6 +370,11 @@ class ReadoutCombinationOut(ApiModel):
 
 
 class SmallAngleIn(SitePlatformIn):
+    RULES: ClassVar[dict[str, str]] = {
+        "sample_interval_s": "at most duration_s, and duration_s / sample_interval_s within the "
+        "samples allowed per request",
+    }
+
     initial_azimuth_errors_deg: list[Annotated[float, Field(ge=-45, le=45)]] = Field(
         default_factory=lambda: list(SMALL_ANGLE_INITIAL_AZIMUTHS_DEG),
         min_length=1,
@@ -418,6 +437,8 @@ class SmallAngleOut(ApiModel):
 
 
 class AcceptanceCurveIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"guardband_arcmin": "less than acceptance_limit_arcmin"}
+
     platform_sigma_arcmin: float = Field(default=defaults.PLATFORM_SIGMA_ARCMIN, ge=0.01, le=600)
     acceptance_limit_arcmin: float = Field(
         default=defaults.ACCEPTANCE_LIMIT_ARCMIN, ge=0.01, le=3600

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from typing import Annotated, Any
+from typing import Annotated, Any, ClassVar
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, model_validator
 from pydantic_core import PydanticCustomError
@@ -17,6 +17,7 @@ __all__ = [
     "NonBlankText",
     "RequestModel",
     "Text",
+    "no_bool",
     "no_control",
 ]
 
@@ -59,12 +60,45 @@ NonBlankText = Annotated[str, AfterValidator(_no_nul), AfterValidator(_not_blank
 MAX_ID = 2**31 - 1
 
 
+def no_bool(value: Any) -> Any:
+    """``value`` unless a JSON ``true``/``false`` (Python takes them for 1/0: ``Literal[1]``
+    would accept ``true``)."""
+    if isinstance(value, bool):
+        raise ValueError("a boolean is not one of the choices")
+    return value
+
+
+def _rules_in_schema(schema: dict[str, Any], cls: type) -> None:
+    """A model's :attr:`RequestModel.RULES` in its JSON Schema: ``x-rules`` (field → rule) and
+    a line of the description, for tools and readers."""
+    rules: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        rules |= getattr(klass, "__dict__", {}).get("RULES", {})
+    if not rules:
+        return
+    schema["x-rules"] = dict(rules)
+    lines = "; ".join(f"{field}: {rule}" for field, rule in rules.items())
+    text = "Rules the schema cannot state (a 422 naming the field): " + lines
+    description = schema.get("description")
+    schema["description"] = f"{description}\n\n{text}" if description else text
+
+
 class RequestModel(BaseModel):
     """Every request body: unknown fields rejected, numbers finite (API.md), types strict (a
     JSON ``true`` or ``"38"`` is not a number). Page forms, whose values are text, validate with
-    ``model_validate(..., strict=False)``."""
+    ``model_validate(..., strict=False)``.
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+    :attr:`RULES` names the rules between fields (or on the stored state) that a JSON Schema
+    cannot state, field → rule; they are published in the schema as ``x-rules`` and the
+    description, and a request breaking one gets a 422 whose message starts with the field.
+    """
+
+    #: Cross-field rules, field → rule (see the class docstring); a subclass adds its own.
+    RULES: ClassVar[dict[str, str]] = {}
+
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, strict=True, json_schema_extra=_rules_in_schema
+    )
 
     @model_validator(mode="before")
     @classmethod

@@ -27,12 +27,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import BeforeValidator, Field, StrictInt, TypeAdapter, create_model
 from pydantic.fields import FieldInfo
 
-from app.schemas.base import RequestModel
+from app.schemas.base import RequestModel, no_bool
 from app.sim import ACTIONS, ActionSpec, ParamSpec
 
 __all__ = [
@@ -48,6 +48,10 @@ __all__ = [
 class BenchActionBody(RequestModel):
     """Common base of every generated action body (the fields every action has)."""
 
+    RULES: ClassVar[dict[str, str]] = {
+        "serial": "must name a unit on this bench's shelf (GET /api/v1/benches/{bench_id}/shelf)"
+    }
+
     action: str = Field(description="The action's name")
     expected_sequence: StrictInt | None = Field(
         default=None,
@@ -57,13 +61,6 @@ class BenchActionBody(RequestModel):
             "meanwhile"
         ),
     )
-
-
-def _no_bool(value: Any) -> Any:
-    # A JSON true is not the screw 1 (Literal[1] would take it: True == 1).
-    if isinstance(value, bool):
-        raise ValueError("a boolean is not one of the choices")
-    return value
 
 
 def _describe(p: ParamSpec) -> str:
@@ -85,7 +82,7 @@ def _field(p: ParamSpec) -> tuple[Any, FieldInfo]:
         kind = Annotated[float, Field(ge=p.minimum, le=p.maximum, allow_inf_nan=False)]
     elif p.kind == "choice":
         values = (*p.choices, *(a for a in p.aliases if a not in p.choices))
-        kind = Annotated[Literal[values], BeforeValidator(_no_bool)]
+        kind = Annotated[Literal[values], BeforeValidator(no_bool)]
     elif p.kind == "string":
         kind = Annotated[str, Field(min_length=1, max_length=p.max_length, pattern=r"\S")]
     else:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
@@ -39,6 +39,8 @@ MAX_SEED = 2**63 - 1
 
 
 class BenchCreate(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"site_id": "an existing site's id (GET /api/v1/sites)"}
+
     name: Line = Field(min_length=1, max_length=200)
     latitude_deg: float | None = Field(
         default=None,

@@ -6,12 +6,12 @@ and :mod:`app.stats.leveling`; the readings come from a bench action or a real i
 
 from __future__ import annotations
 
-from typing import Literal, Self
+from typing import Annotated, Literal, Self
 
-from pydantic import Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
 from app.physics.defaults import MAX_LATITUDE_DEG, PLATFORM_SIGMA_ARCMIN
-from app.schemas.base import ApiModel, RequestModel
+from app.schemas.base import ApiModel, RequestModel, no_bool
 from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
@@ -30,7 +30,8 @@ __all__ = [
 ]
 
 Verdict = Literal["pass", "fail"]
-TurnSign = Literal[-1, 0, 1]
+#: -1, 0 or 1 (a JSON false or true is not 0 or 1).
+TurnSign = Annotated[Literal[-1, 0, 1], BeforeValidator(no_bool)]
 
 
 class BiasReversalIn(RequestModel):

@@ -9,7 +9,7 @@ docs/api.md): a reading's sign means what the bench's pickoffs and table scales 
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Self
+from typing import Annotated, ClassVar, Literal, Self
 
 from pydantic import Field, model_validator
 
@@ -186,6 +186,10 @@ class SynchroLinearityOut(ApiModel):
 
 
 class GyroDriftTestIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {
+        "table_tilt_deg": "0 (the test needs the table level, VII.A.3)",
+        "slewed_deg": "0 or 90, and 0 for the north gyro",
+    }
     gyro: Literal["north", "east", "azimuth"]
     drift_estimate_deg_per_h: float = Field(ge=-100, le=100, description="the run's rate")
     drift_estimate_std_error_deg_per_h: float = Field(default=0.0, ge=0, le=100)
@@ -287,7 +291,7 @@ class ShortTermDriftTestIn(RequestModel):
     )
     limit_deg_per_h: float | None = Field(
         default=None,
-        gt=0,
+        ge=1e-6,  # a limit under a micro-degree an hour squares to nothing (the test divides by it)
         le=10,
         description=(
             f"default {_L['gyro_drift_level_deg_per_h'].value:g} °/h (level gyros), "

@@ -54,7 +54,14 @@ router = APIRouter(tags=["logbook"])
 
 SupervisorUser = Annotated[Principal, Depends(require_api_role(Role.supervisor))]
 Limit = Annotated[int | None, Query(ge=1, le=MAX_LIMIT, description=f"page size, 1 to {MAX_LIMIT}")]
-Cursor = Annotated[str | None, Query(max_length=200, description="the previous page's next_cursor")]
+Cursor = Annotated[
+    str | None,
+    Query(
+        max_length=200,
+        description="the previous page's next_cursor",
+        json_schema_extra={"x-rules": {"cursor": "a next_cursor this server issued"}},
+    ),
+]
 Format = Annotated[
     Literal["json", "csv"] | None,
     Query(description="csv or json: export the whole listing, streamed"),

@@ -92,7 +92,14 @@ def get_runs(
     platform_serial: Serial = None,
     procedure: Annotated[str | None, Query(max_length=64, pattern=r"^[a-z_]+$")] = None,
     status: Literal["in_progress", "completed", "signed", "aborted"] | None = None,
-    cursor: Annotated[str | None, Query(max_length=40)] = None,
+    cursor: Annotated[
+        str | None,
+        Query(
+            max_length=40,
+            description="the previous page's next_cursor",
+            json_schema_extra={"x-rules": {"cursor": "a runs listing's next_cursor"}},
+        ),
+    ] = None,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> RunsPublic:
     return svc.list_runs(
