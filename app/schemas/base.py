@@ -116,6 +116,24 @@ class RequestModel(BaseModel):
                     )
         return data
 
+    @model_validator(mode="before")
+    @classmethod
+    def _integral_numbers(cls, data: Any) -> Any:
+        """A JSON number with a zero fraction (``503.0``) is an integer (JSON Schema's
+        ``integer`` includes it): taken for an ``int`` field as strict mode would not. Float
+        fields take the int as before; ``true``/``false`` stay booleans."""
+        if isinstance(data, dict):
+            return {key: _integral(value) for key, value in data.items()}
+        return data
+
+
+def _integral(value: Any) -> Any:
+    if isinstance(value, float) and value.is_integer() and abs(value) < 2**64:
+        return int(value)
+    if isinstance(value, list):
+        return [_integral(v) for v in value]
+    return value
+
 
 class ApiModel(BaseModel):
     """Every response body."""

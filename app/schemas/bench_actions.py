@@ -115,13 +115,20 @@ def action_model(spec: ActionSpec) -> type[BenchActionBody]:
         "action": (Literal[spec.name], Field(description="The action's name")),
         **{p.name: _field(p) for p in spec.params},
     }
-    return create_model(
+    model = create_model(
         _model_name(spec.name),
         __base__=BenchActionBody,
         __doc__=f"{spec.description.rstrip('.')} (thesis {spec.thesis}).{takes}",
         __module__=__name__,
         **fields,
     )
+    # The bench's state decides much (what is mounted, where the table stands), and some
+    # actions tie their parameters together: the message starts with the action's name.
+    model.RULES = {
+        spec.name: "the bench's current state and the rules between this action's parameters "
+        "(the message says which)"
+    }
+    return model
 
 
 ACTION_MODELS: Mapping[str, type[BenchActionBody]] = MappingProxyType(

@@ -6,7 +6,7 @@ and :mod:`app.stats.leveling`; the readings come from a bench action or a real i
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Self
+from typing import Annotated, ClassVar, Literal, Self
 
 from pydantic import BeforeValidator, Field, model_validator
 
@@ -35,6 +35,8 @@ TurnSign = Annotated[Literal[-1, 0, 1], BeforeValidator(no_bool)]
 
 
 class BiasReversalIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"axis": "given together with platform_model, or neither"}
+
     up_g: float = Field(
         gt=0,
         le=2,
@@ -201,7 +203,7 @@ class DriftTrimIn(RequestModel):
     latitude_deg: float = Field(
         ge=-MAX_LATITUDE_DEG, le=MAX_LATITUDE_DEG, description="site latitude, degrees"
     )
-    slewed_deg: Literal[0, 90] = Field(
+    slewed_deg: Annotated[Literal[0, 90], BeforeValidator(no_bool)] = Field(
         default=0, description="90 for the east gyro slewed onto the meridian (VI.A.2.b)"
     )
     platform_model: Literal[tuple(PLATFORM_MODELS)] = Field(  # type: ignore[valid-type]

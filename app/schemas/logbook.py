@@ -16,7 +16,7 @@ result and its verdict.
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -124,6 +124,10 @@ class ExclusionCreate(RequestModel):
 
 
 class RealignmentCreate(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {
+        "platforms_averaged": "required while no result counts in the bench's running average"
+    }
+
     azimuth_correction_arcmin: float = Field(
         ge=-MAX_ANGLE_ARCMIN,
         le=MAX_ANGLE_ARCMIN,

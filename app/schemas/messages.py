@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, Literal, get_args, get_origin
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 from pydantic import BaseModel
 
@@ -78,6 +78,17 @@ def _member_for(
     return (models[0] if models else None), inner
 
 
+def _constraints(field_info: Any) -> list[Any]:
+    """The field's constraints, with those of an optional field's ``Annotated`` member
+    (``Annotated[float, Field(ge=0)] | None`` keeps its bounds inside the union)."""
+    found = list(field_info.metadata)
+    for arg in get_args(field_info.annotation):
+        if get_origin(arg) is Annotated:
+            for meta in get_args(arg)[1:]:
+                found.extend(getattr(meta, "metadata", [meta]))
+    return found
+
+
 def range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) -> str:
     """'allowed: -85 ≤ latitude_deg ≤ 85' from the schema's constraints, if it has them."""
     parts = [p for p in loc if p != "body"]
@@ -91,7 +102,7 @@ def range_text(model: type[BaseModel] | None, loc: tuple[Any, ...] | list[Any]) 
     if field_info is None:
         return ""
     low = high = ""
-    for meta in field_info.metadata:
+    for meta in _constraints(field_info):
         for attr, symbol in (("ge", "≤"), ("gt", "<")):
             if getattr(meta, attr, None) is not None:
                 low = f"{getattr(meta, attr):g} {symbol} "
@@ -124,6 +135,12 @@ def validation_message(
         if loc == ["body"] and kind == "value_error":
             parts.append(msg)  # a cross-field check: its message starts with the field name
             continue
+        ctx = error.get("ctx") or {}
+        if kind in {"too_long", "too_short"} and isinstance(error.get("input"), str):
+            # a length checked after a text validator: pydantic says "items after validation"
+            most = kind == "too_long"
+            count = ctx.get("max_length" if most else "min_length")
+            msg = f"Text should have at {'most' if most else 'least'} {count} characters"
         model, inner = _member_for(models, loc)
         name = _field_name(inner)
         extra = range_text(model, inner) if kind in RANGE_ERROR_TYPES else _allowed(error)

@@ -9,7 +9,7 @@ all in (``live``).
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
@@ -113,6 +113,11 @@ class ProcedureDetail(ProcedurePublic):
 
 
 class RunCreate(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {
+        "procedure": "one of the names GET /api/v1/procedures lists",
+        "platform_serial": "a unit on the bench's shelf, where the procedure needs one",
+    }
+
     procedure: NonBlankLine = Field(min_length=1, max_length=64, description="a procedure's name")
     bench_id: int = Field(ge=1, le=MAX_ID, description="the bench (test station) it runs on")
     platform_serial: NonBlankLine | None = Field(
