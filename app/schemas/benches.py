@@ -33,15 +33,16 @@ __all__ = [
     "ShelfUnitView",
 ]
 
-MAX_SEED = 2**63 - 1024
-"""Largest seed: within a signed 64-bit integer (the ``BigInteger`` column on SQLite and
-PostgreSQL), and the largest such number a double holds exactly (2⁶³ − 1024), so that a JSON
-tool reading the schema's maximum as a double gets the bound the server applies. 2⁶³ seeds
-cannot be searched by replaying a log offline (2³¹ could, in days on a laptop)."""
+MAX_SEED = 2**63 - 1
+"""Largest seed: a signed 64-bit integer (the ``BigInteger`` column on SQLite and PostgreSQL).
+2⁶³ seeds cannot be searched by replaying a log offline (2³¹ could, in days on a laptop)."""
 
 
 class BenchCreate(RequestModel):
-    RULES: ClassVar[dict[str, str]] = {"site_id": "an existing site's id (GET /api/v1/sites)"}
+    RULES: ClassVar[dict[str, str]] = {
+        "site_id": "an existing site's id (GET /api/v1/sites)",
+        "latitude_deg": "required unless site_id gives the latitude",
+    }
 
     name: Line = Field(min_length=1, max_length=200)
     latitude_deg: float | None = Field(

@@ -188,6 +188,8 @@ class BarrelCorrectionOut(ApiModel):
 
 
 class DriftTrimIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"slewed_deg": "0 for the north gyro"}
+
     gyro: Literal[tuple(GYRO_AXES)] = Field(  # type: ignore[valid-type]
         description="the gyro run (north, east, azimuth)"
     )
@@ -222,6 +224,12 @@ class DriftTrimIn(RequestModel):
         le=10,
         description="± limit, °/h (default: Table II's short-term drift for the gyro)",
     )
+
+    @model_validator(mode="after")
+    def _north_not_slewed(self) -> Self:
+        if self.gyro == "north" and self.slewed_deg != 0:
+            raise ValueError("slewed_deg: must be 0 for the north gyro (it is tested at north)")
+        return self
 
 
 class DriftTrimOut(ApiModel):

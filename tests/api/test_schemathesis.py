@@ -21,7 +21,8 @@ later case into a 401 that tests nothing; they have their own tests in
 ``test_tokens_and_users.py``. Nothing else is excluded: run aborts, exclusions and corrections
 are in.
 
-CI runs a few examples per operation, derandomised (about a minute). A longer run:
+CI runs two random cases per operation, derandomised, without the slow small-angle endpoint
+(:data:`SLOW`). A longer run, every operation:
 ``SURVEYLESS_SCHEMATHESIS_EXAMPLES=200 pytest tests/api/test_schemathesis.py`` (the number of
 random cases per operation; ``docs/operations.md``).
 """
@@ -47,7 +48,13 @@ from app.schemas.benches import BenchCreate
 from app.services import benches as bench_service
 from tests.conftest import SECRET_KEY, bearer, make_user
 
-EXAMPLES = int(os.environ.get("SURVEYLESS_SCHEMATHESIS_EXAMPLES", "3"))
+LONG_RUN = "SURVEYLESS_SCHEMATHESIS_EXAMPLES" in os.environ
+EXAMPLES = int(os.environ.get("SURVEYLESS_SCHEMATHESIS_EXAMPLES", "2"))
+
+#: Left out of the CI-sized run only (the long run has them): one small-angle request with
+#: overridden Earth constants (radius 1e5 m, gravity 0.1 m/s²) integrates for about a minute,
+#: and the coverage phase sends dozens (3-5 min here). An open finding, not a 500.
+SLOW = (("POST", r"^/api/v1/analysis/small-angle$"),)
 
 #: Operations that would revoke the test's own tokens (see the module's docstring).
 DESTRUCTIVE = (
@@ -106,6 +113,9 @@ def _load_schema() -> Any:
     loaded.app = _current_app
     for method, path in DESTRUCTIVE:
         loaded = loaded.exclude(method=method, path_regex=path)
+    if not LONG_RUN:
+        for method, path in SLOW:
+            loaded = loaded.exclude(method=method, path_regex=path)
     return loaded
 
 
@@ -139,6 +149,20 @@ def _rules(node: object, spec: dict[str, Any], seen: set[str]) -> dict[str, str]
     return found
 
 
+def _beyond_an_integer_bound(detail: object) -> bool:
+    """Every error a big integer past its bound (``seed`` above 2⁶³ − 1): the generator
+    compares integers beyond 2⁵³ as doubles, so it took an invalid request for a valid one."""
+    if not isinstance(detail, list) or not detail:
+        return False
+    for error in detail:
+        ctx, value = error.get("ctx") or {}, error.get("input")
+        if not (isinstance(value, int) and abs(value) > 2**53):
+            return False
+        if not (value > ctx.get("le", value) or value < ctx.get("ge", value)):
+            return False
+    return True
+
+
 @schemathesis.check
 def documented_rules_acceptance(ctx: Any, response: Any, case: Any) -> bool | None:
     """``positive_data_acceptance``, except for a 422 that names a field whose rule the
@@ -150,7 +174,10 @@ def documented_rules_acceptance(ctx: Any, response: Any, case: Any) -> bool | No
             raise
         operation = case.operation.definition.raw
         rules = _rules(operation, case.operation.schema.raw_schema, set())
-        message = str(response.json().get("message", ""))
+        body = response.json()
+        if _beyond_an_integer_bound(body.get("detail")):
+            return None
+        message = str(body.get("message", ""))
         # "field: …" or "action: field …" (a bench action's message starts with its name)
         head = message[:120]
         if any(re.match(rf"^(\w+: )?{re.escape(field)}\b", head) for field in rules):
@@ -158,11 +185,6 @@ def documented_rules_acceptance(ctx: Any, response: Any, case: Any) -> bool | No
         raise
 
 
-@pytest.mark.skipif(
-    "SURVEYLESS_SCHEMATHESIS_EXAMPLES" not in os.environ,
-    reason="schemathesis run not yet green nor fast enough for CI (open findings in the branch "
-    "report): set SURVEYLESS_SCHEMATHESIS_EXAMPLES=N to run it",
-)
 @schema.parametrize()
 def test_api_conforms_to_its_schema(case: Any, app: FastAPI, auth: dict[str, str]) -> None:
     _current_app.app = app
@@ -191,3 +213,52 @@ def test_a_json_false_is_not_a_turn_sign(client: TestClient, auth: dict[str, str
     r = client.post("/api/v1/analysis/bias-reversal", json=body, headers=auth)
     assert r.status_code == 422
     assert r.json()["message"].startswith("last_turn_sign")
+
+
+def test_a_bare_number_is_no_time_filter(client: TestClient, auth: dict[str, str]) -> None:
+    """pydantic read ``recorded_to=0.5`` as a Unix time: a 200 for a schema-invalid query."""
+    r = client.get("/api/v1/gyrocompass-results?recorded_to=0.5", headers=auth)
+    assert r.status_code == 422
+    assert r.json()["message"].startswith("recorded_to")
+    ok = client.get("/api/v1/gyrocompass-results?recorded_to=2026-01-31", headers=auth)
+    assert ok.status_code == 200
+
+
+def test_a_json_integer_may_be_written_with_a_zero_fraction(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    r = client.post(
+        "/api/v1/analysis/platforms-required-curve", json={"max_platforms": 50.0}, headers=auth
+    )
+    assert r.status_code == 200, r.text
+    r = client.post(
+        "/api/v1/analysis/platforms-required-curve", json={"max_platforms": 50.5}, headers=auth
+    )
+    assert r.status_code == 422
+
+
+def test_a_slewed_north_gyro_is_refused_naming_slewed_deg(
+    client: TestClient, auth: dict[str, str]
+) -> None:
+    body = {
+        "gyro": "north",
+        "measured_drift_deg_per_h": 0.0,
+        "measured_std_error_deg_per_h": 0.01,
+        "wander_std_error_deg_per_h": 0.01,
+        "latitude_deg": 40.0,
+        "slewed_deg": 90,
+    }
+    r = client.post("/api/v1/analysis/drift-trim", json=body, headers=auth)
+    assert r.status_code == 422
+    assert r.json()["message"].startswith("slewed_deg:")
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json"])
+def test_an_export_from_a_bad_cursor_is_a_422_before_the_stream(
+    client: TestClient, auth: dict[str, str], fmt: str
+) -> None:
+    """The export read its first page while streaming: a bad cursor raised after the 200's
+    headers had gone (a broken answer)."""
+    r = client.get(f"/api/v1/realignments?cursor={'0' * 40}&format={fmt}", headers=auth)
+    assert r.status_code == 422
+    assert r.json()["message"].startswith("cursor")

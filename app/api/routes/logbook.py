@@ -13,12 +13,13 @@ Listings are cursor-paginated (``limit`` ≤ 1000, ``cursor`` from the previous 
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Iterator, Sequence
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal, Protocol
 
 from fastapi import APIRouter, Body, Depends, Path, Query, Request, status
-from pydantic import BaseModel
+from pydantic import BaseModel, BeforeValidator
 
 from app.csvout import csv_stream, json_stream
 from app.db.logbook import ResultFilters
@@ -102,20 +103,38 @@ def _listing(
     if format is None:
         return fetch(cursor, limit or 100)
 
+    # The first page is read before the answer starts: a bad cursor (or any refusal) is then a
+    # clear 422, not an error in the middle of a streamed 200.
+    first = fetch(cursor, MAX_LIMIT if limit is None else min(limit, MAX_LIMIT))
+
     def rows() -> Iterator[BaseModel]:
         after, left = cursor, limit
+        page = first
         while True:
-            page = fetch(after, MAX_LIMIT if left is None else min(left, MAX_LIMIT))
             yield from page.data
             if left is not None:
                 left -= len(page.data)
             if page.next_cursor is None or (left is not None and left <= 0):
                 return
             after = page.next_cursor
+            page = fetch(after, MAX_LIMIT if left is None else min(left, MAX_LIMIT))
 
     if format == "csv":
         return csv_stream(rows(), columns, filename)
     return json_stream(rows())
+
+
+def _no_number(value: object) -> object:
+    # pydantic would read "0.5" as a Unix time; the parameter is an ISO date or time
+    if isinstance(value, str) and re.fullmatch(
+        r"\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*", value
+    ):
+        raise ValueError("must be an ISO 8601 date or time (2026-01-31 or 2026-01-31T08:00:00Z)")
+    return value
+
+
+#: A time filter: an ISO 8601 date or time (UTC when no zone), never a bare number.
+IsoTime = Annotated[datetime | None, BeforeValidator(_no_number)]
 
 
 def _utc(value: datetime | None) -> datetime | None:
@@ -301,8 +320,8 @@ def get_results(
     bench_id: BenchFilter = None,
     serial: SerialFilter = None,
     accepted: bool | None = None,
-    recorded_from: datetime | None = None,
-    recorded_to: datetime | None = None,
+    recorded_from: IsoTime = None,
+    recorded_to: IsoTime = None,
     order: Literal["newest", "oldest"] = "newest",
     history: History = False,
     limit: Limit = None,
