@@ -146,7 +146,8 @@ def test_bad_bodies_fail_naming_the_field() -> None:
     assert locs == [("align", "duration_s")]
     locs, _ = _error({"action": "mount_platform", "model": "LN-12", "serial": "  "})
     assert locs == [("mount_platform", "serial")]
-    for bad in (-1, True, 2.0, "3"):
+    # 2.0 is an integer to JSON Schema (and is taken as 2): 2.5 is not
+    for bad in (-1, True, 2.5, "3"):
         locs, _ = _error({"action": "navigate", "expected_sequence": bad})
         assert locs[0] == ("navigate", "expected_sequence")
 
