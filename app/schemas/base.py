@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, ClassVar
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 from pydantic_core import PydanticCustomError
 
 __all__ = [
@@ -46,14 +46,32 @@ def _not_blank(value: str) -> str:
     return value
 
 
+def _pattern(regex: str) -> Any:
+    """The rule a text validator applies, stated in the JSON Schema (``pattern``) for tools;
+    validation stays the validator's, with its message naming the field."""
+    return Field(json_schema_extra={"pattern": regex})
+
+
+_LINE = r"[^\x00-\x1f\x7f]"
+_TEXT = r"[^\x00]"
 #: One line of text: a name, a serial, a label.
-Line = Annotated[str, AfterValidator(no_control)]
+Line = Annotated[str, AfterValidator(no_control), _pattern(f"^{_LINE}*$")]
 #: One line that says something: not only spaces.
-NonBlankLine = Annotated[str, AfterValidator(no_control), AfterValidator(_not_blank)]
+NonBlankLine = Annotated[
+    str,
+    AfterValidator(no_control),
+    AfterValidator(_not_blank),
+    _pattern(rf"^{_LINE}*[^\x00-\x1f\x7f\s]{_LINE}*$"),
+]
 #: Free text (notes, reasons): several lines allowed, never NUL (PostgreSQL refuses it).
-Text = Annotated[str, AfterValidator(_no_nul)]
+Text = Annotated[str, AfterValidator(_no_nul), _pattern(f"^{_TEXT}*$")]
 #: Free text that says something.
-NonBlankText = Annotated[str, AfterValidator(_no_nul), AfterValidator(_not_blank)]
+NonBlankText = Annotated[
+    str,
+    AfterValidator(_no_nul),
+    AfterValidator(_not_blank),
+    _pattern(rf"^{_TEXT}*[^\x00\s]{_TEXT}*$"),
+]
 
 #: Largest record id: every id column is a 32-bit integer on both databases, so a larger id in
 #: a path or a query cannot name a record (and would overflow PostgreSQL's ``integer``).

@@ -38,6 +38,7 @@ import pytest
 import schemathesis
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, settings
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 from sqlalchemy.orm import Session
 
@@ -73,7 +74,7 @@ def _config() -> schemathesis.config.SchemathesisConfig:
                 "examples": {"enabled": True},
                 "coverage": {"enabled": True},
                 "fuzzing": {"enabled": True},
-                "stateful": {"enabled": False},
+                "stateful": {"enabled": True},  # as_state_machine (its own test)
             },
             "suppress-health-check": ["all"],
         }
@@ -262,3 +263,30 @@ def test_an_export_from_a_bad_cursor_is_a_422_before_the_stream(
     r = client.get(f"/api/v1/realignments?cursor={'0' * 40}&format={fmt}", headers=auth)
     assert r.status_code == 422
     assert r.json()["message"].startswith("cursor")
+
+
+def test_stateful_sequences_conform(app: FastAPI, auth: dict[str, str]) -> None:
+    """Schemathesis's stateful phase: chains of calls along the links it infers (a bench
+    created, then acted on, read, listed...), every answer checked as above."""
+    _current_app.app = app
+    machine = schema.as_state_machine()
+
+    class Workflow(machine):  # type: ignore[misc,valid-type]
+        def get_call_kwargs(self, case: Any) -> dict[str, Any]:
+            return {"headers": dict(auth)}
+
+        def validate_response(self, response: Any, case: Any, **kwargs: Any) -> None:
+            case.validate_response(
+                response,
+                excluded_checks=[positive_data_acceptance],
+                additional_checks=[documented_rules_acceptance],
+                transport_kwargs=kwargs or None,
+            )
+
+    Workflow.run(
+        settings=settings(
+            max_examples=EXAMPLES,
+            stateful_step_count=6,
+            suppress_health_check=list(HealthCheck),
+        )
+    )
