@@ -6,12 +6,12 @@ and :mod:`app.stats.leveling`; the readings come from a bench action or a real i
 
 from __future__ import annotations
 
-from typing import Literal, Self
+from typing import Annotated, ClassVar, Literal, Self
 
-from pydantic import Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
 from app.physics.defaults import MAX_LATITUDE_DEG, PLATFORM_SIGMA_ARCMIN
-from app.schemas.base import ApiModel, RequestModel
+from app.schemas.base import ApiModel, RequestModel, no_bool
 from app.sim.limits import FACILITY_SPEC, SPEC_LIMITS
 from app.sim.platform import ACCEL_AXES, GYRO_AXES, PLATFORM_MODELS
 from app.sim.table import TABLE_MODELS
@@ -30,10 +30,13 @@ __all__ = [
 ]
 
 Verdict = Literal["pass", "fail"]
-TurnSign = Literal[-1, 0, 1]
+#: -1, 0 or 1 (a JSON false or true is not 0 or 1).
+TurnSign = Annotated[Literal[-1, 0, 1], BeforeValidator(no_bool)]
 
 
 class BiasReversalIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"axis": "given together with platform_model, or neither"}
+
     up_g: float = Field(
         gt=0,
         le=2,
@@ -185,6 +188,8 @@ class BarrelCorrectionOut(ApiModel):
 
 
 class DriftTrimIn(RequestModel):
+    RULES: ClassVar[dict[str, str]] = {"slewed_deg": "0 for the north gyro"}
+
     gyro: Literal[tuple(GYRO_AXES)] = Field(  # type: ignore[valid-type]
         description="the gyro run (north, east, azimuth)"
     )
@@ -200,7 +205,7 @@ class DriftTrimIn(RequestModel):
     latitude_deg: float = Field(
         ge=-MAX_LATITUDE_DEG, le=MAX_LATITUDE_DEG, description="site latitude, degrees"
     )
-    slewed_deg: Literal[0, 90] = Field(
+    slewed_deg: Annotated[Literal[0, 90], BeforeValidator(no_bool)] = Field(
         default=0, description="90 for the east gyro slewed onto the meridian (VI.A.2.b)"
     )
     platform_model: Literal[tuple(PLATFORM_MODELS)] = Field(  # type: ignore[valid-type]
@@ -219,6 +224,12 @@ class DriftTrimIn(RequestModel):
         le=10,
         description="± limit, °/h (default: Table II's short-term drift for the gyro)",
     )
+
+    @model_validator(mode="after")
+    def _north_not_slewed(self) -> Self:
+        if self.gyro == "north" and self.slewed_deg != 0:
+            raise ValueError("slewed_deg: must be 0 for the north gyro (it is tested at north)")
+        return self
 
 
 class DriftTrimOut(ApiModel):
