@@ -23,12 +23,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel, ValidationError
 
+# Every module that defines request models: the schemas, and the API's routes (a few models
+# live beside their route, e.g. the audit checkpoint). Imported here, so the set of cases is
+# the same whatever else a worker has imported.
+import app.api.routes
 import app.schemas
 from app.schemas.base import RequestModel
 from app.schemas.messages import validation_message
 
-for _module in pkgutil.iter_modules(app.schemas.__path__):
-    importlib.import_module(f"app.schemas.{_module.name}")
+for _package in (app.schemas, app.api.routes):
+    for _module in pkgutil.iter_modules(_package.__path__):
+        importlib.import_module(f"{_package.__name__}.{_module.name}")
 
 
 def _request_models() -> list[type[RequestModel]]:
@@ -84,7 +89,15 @@ def _value(prop: dict[str, Any], defs: dict[str, Any]) -> Any:
             value = 0
         return math.ceil(value) if kind == "integer" else float(value)
     if kind == "string":
-        return "x" * max(prop.get("minLength", 1), 1)
+        n = max(prop.get("minLength", 1), 1)
+        pattern = prop.get("pattern")
+        if pattern is None:
+            return "x" * n
+        sized = re.search(r"\{(\d+)\}", pattern)  # a fixed length such as ^[0-9a-f]{64}$
+        for text in ("x" * n, "0" * int(sized.group(1)) if sized else "0" * n, "A" * n):
+            if re.search(pattern, text):
+                return text
+        raise NotImplementedError(f"no filler value for the pattern {pattern!r}")
     if kind == "boolean":
         return False
     if kind == "array":
