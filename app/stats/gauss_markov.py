@@ -55,6 +55,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -422,6 +423,14 @@ def slope_average_variance(sigma: float, correlation_time_s: float, run_s: float
     s = check_nonnegative("sigma", sigma)
     t = check_positive("correlation_time_s", correlation_time_s)
     run = check_positive("run_s", run_s)
+    return float(2.0 * s * s * _slope_weight_integral(run / t))
+
+
+@functools.lru_cache(maxsize=4096)
+def _slope_weight_integral(r: float) -> float:
+    """∫₀¹ e^{−r τ} K(τ) dτ for :func:`slope_average_variance` (r = L/T), remembered: a
+    quadrature over polynomial objects (tens of ms), asked again with the same r by every view
+    of a drift analysis and by each root search of :func:`run_length_for_resolution`."""
     # In units of L: w(x) = 6 x (1 − x); K(τ) = ∫₀^{1−τ} w(x) w(x + τ) dx is a polynomial.
     w = np.polynomial.Polynomial([0.0, 6.0, -6.0])
     x = np.polynomial.Polynomial([0.0, 1.0])
@@ -431,9 +440,8 @@ def slope_average_variance(sigma: float, correlation_time_s: float, run_s: float
         prim = (w * shifted).integ()
         return float(prim(1.0 - tau) - prim(0.0))
 
-    r = run / t
     val, _ = integrate.quad(lambda tau: math.exp(-r * tau) * k_of(tau), 0.0, 1.0, limit=200)
-    return float(2.0 * s * s * val)
+    return float(val)
 
 
 def run_length_for_resolution(
@@ -471,6 +479,13 @@ def run_length_for_resolution(
     t = check_positive("correlation_time_s", correlation_time_s)
     r = check_positive("resolution", resolution)
     top = check_positive("max_run_s", max_run_s)
+    return _run_length(s, t, r, top)
+
+
+@functools.lru_cache(maxsize=1024)
+def _run_length(s: float, t: float, r: float, top: float) -> float | None:
+    """:func:`run_length_for_resolution` on checked arguments, remembered (a root search of
+    some ten quadratures, asked again by every view of the same drift analysis)."""
     if r >= s:
         return 0.0
 
