@@ -12,14 +12,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import httpx
 import uvicorn
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.migrate import upgrade
-from app.db.models import Role
+from app.db.models import Role, User
 from app.db.session import make_engine
+from app.db.users import create_token
 from app.main import create_app
+from app.procedures.catalog import PROCEDURES
 from app.services.accounts import add_user
 from tests.browser.conftest import _free_port
 
@@ -79,6 +83,105 @@ class LiveServer:
         finally:
             engine.dispose()
 
+    def token(self, name: str) -> str:
+        """An API bearer token of user ``name``, issued in the server's database (as the CLI's
+        ``surveyless token add`` does)."""
+        engine = make_engine(self.db_url)
+        try:
+            with Session(engine) as session:
+                user = session.scalars(select(User).where(User.username == name)).one()
+                issued = create_token(session, user=user, label="browser test set-up")
+                session.commit()
+                return issued.token
+        finally:
+            engine.dispose()
+
+
+# --- set-up through the API ---------------------------------------------------------------
+
+
+class ApiRuns:
+    """Runs driven through the API with the simulated bench's readings (the calls the run page
+    makes: ``bench-readings`` is its "Take the N missing readings", the suggestions its
+    buttons): for a test's set-up, where the pages are not what the test is about."""
+
+    def __init__(self, server: LiveServer, username: str, bench_id: int) -> None:
+        self.client = httpx.Client(
+            base_url=server.url + "/api/v1",
+            headers={"Authorization": f"Bearer {server.token(username)}"},
+            timeout=60.0,
+        )
+        self.bench_id = bench_id
+        self.run: dict[str, Any] = {}
+
+    def close(self) -> None:
+        self.client.close()
+
+    def _post(self, path: str, body: dict[str, Any]) -> Any:
+        r = self.client.post(path, json=body)
+        assert r.status_code in (200, 201), (path, body, r.text)
+        return r.json()
+
+    @property
+    def step(self) -> str | None:
+        return self.run["current_step"]
+
+    def start(self, procedure: str, serial: str) -> None:
+        body = {"procedure": procedure, "bench_id": self.bench_id, "platform_serial": serial}
+        self.run = self._post("/runs", body)
+
+    def act(self, action: str, **params: Any) -> None:
+        body = {"action": action, "params": params}
+        self.run = self._post(f"/runs/{self.run['id']}/actions", body)["run"]
+
+    def decide(self) -> None:
+        body = {"step": self.step, "expected_sequence": self.run["sequence"]}
+        self.run = self._post(f"/runs/{self.run['id']}/decisions", body)
+
+    def read(self) -> None:
+        """Every bench reading of the current attempt still missing."""
+        spec = PROCEDURES[self.run["procedure"]].step(str(self.step))
+        step = next(s for s in self.run["steps"] if s["key"] == self.step)
+        last = step["attempts"][-1] if step["attempts"] else None
+        taken = {m["name"] for m in last["measurements"]} if last and not last["outcome"] else set()
+        if any(m.name not in taken and m.reading is not None for m in spec.measurements):
+            body = {"step": self.step, "expected_sequence": self.run["sequence"]}
+            self.run = self._post(f"/runs/{self.run['id']}/bench-readings", body)
+
+    def do_step(self, after: Callable[[ApiRuns], None] | None = None) -> None:
+        """The current step to its end: the suggestions of the last attempt, the readings,
+        ``after``, the decision; again while the step repeats."""
+        key = self.step
+        for _ in range(12):
+            for s in self.run["suggestions"]:
+                self.act(s["action"], **s["params"])
+            self.read()
+            if after is not None:
+                after(self)
+            self.decide()
+            if self.step != key:
+                return
+        raise AssertionError(f"step {key} still repeating")
+
+    def finish(self) -> None:
+        while self.step is not None:
+            self.do_step()
+        assert self.run["status"] == "completed" and self.run["verdict"] == "pass", self.run
+
+    def null_and_trim(self, serial: str, *, unmount: bool = False) -> None:
+        """:func:`null_and_trim` through the API: bias nulling and drift trimming of
+        ``serial``, the unit on the platen unmounted first when ``unmount``."""
+        self.start("accelerometer_bias_nulling", serial)
+        if unmount:
+            self.act("unmount_platform")
+        self.act("mount_platform", model="LN-12", serial=serial)
+        self.act("set_mode", mode="manual")
+        self.decide()
+        self.finish()
+        self.start("gyro_drift_trimming", serial)
+        self.do_step(after=lambda x: x.act("navigate"))
+        self.finish()
+
 
 # --- pages ----------------------------------------------------------------------------------
 
@@ -127,9 +230,41 @@ def start_run(page, url: str, procedure: str, bench_id: int, serial: str = "") -
     return int(re.search(r"/runs/(\d+)", page.url).group(1))  # type: ignore[union-attr]
 
 
+#: What the helpers read off a run page after each navigation, in one round trip to the
+#: browser (each locator query is one): the current step (the decide form's hidden field), the
+#: refusal alert, the live verdict, the "Take the N missing readings" button, and the index
+#: among ``button.take-sim`` of the first "Read on the bench" button (-1: none).
+_STATE_JS = """() => {
+  const step = document.querySelector('.decide-form input[name=step]');
+  const error = document.querySelector('#run-error');
+  const v = document.querySelector('#live-h .verdict');
+  let verdict = null;
+  if (v) {
+    const cls = v.getAttribute('class') || '';
+    verdict = v.getAttribute('data-verdict')
+      || ['pass', 'marginal', 'fail'].find((x) => cls.includes('verdict-' + x)) || null;
+  }
+  const sims = Array.from(document.querySelectorAll('button.take-sim'));
+  const missing = sims.findIndex(
+    (b) => b.textContent.replace(/\\s+/g, ' ').trim().startsWith('Read on the bench'));
+  return {
+    step: step ? step.value : null,
+    error: error ? error.innerText : null,
+    verdict: verdict,
+    readAll: document.querySelector('#read-all') !== null,
+    missing: missing,
+  };
+}"""
+
+
+def run_state(page) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    """The run page as the helpers need it (:data:`_STATE_JS`), read in one evaluation."""
+    return dict(page.evaluate(_STATE_JS))
+
+
 def current_step(page) -> str | None:  # type: ignore[no-untyped-def]
-    field = page.locator(".decide-form input[name=step]")
-    return field.input_value() if field.count() else None
+    step = run_state(page)["step"]
+    return None if step is None else str(step)
 
 
 def next_text(page) -> str:  # type: ignore[no-untyped-def]
@@ -137,38 +272,35 @@ def next_text(page) -> str:  # type: ignore[no-untyped-def]
 
 
 def live_verdict(page) -> str | None:  # type: ignore[no-untyped-def]
-    v = page.locator("#live-h .verdict")
-    if not v.count():
-        return None
-    shown = v.get_attribute("data-verdict")  # a fail the step repeats reads "not yet"
-    if shown:
-        return str(shown)
-    cls = v.get_attribute("class") or ""
-    return next((x for x in ("pass", "marginal", "fail") if f"verdict-{x}" in cls), None)
+    """The live verdict's ``data-verdict`` (a fail the step repeats reads "not yet"), else the
+    verdict its class names."""
+    verdict = run_state(page)["verdict"]
+    return None if verdict is None else str(verdict)
 
 
-def _submit(page, button) -> None:  # type: ignore[no-untyped-def]
-    """Click a form's submit button and wait for the page it leads to."""
+def _submit(page, button, what: str = "") -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    """Click a form's submit button and wait for the page it leads to; with ``what``, assert
+    the page shows no refusal. The new page's :func:`run_state`."""
     with page.expect_navigation():
         button.click()
+    state = run_state(page)
+    if what:
+        assert state["error"] is None, f"{what} refused: {state['error']}"
+    return state
 
 
 def take_readings(page) -> None:  # type: ignore[no-untyped-def]
     """Take every missing bench reading of the current attempt: the "Take the N missing
     readings" button when there are several, else the one "Read on the bench" button."""
+    state = run_state(page)
     for _ in range(100):
-        read_all = page.locator("#read-all")
-        if read_all.count():
-            _submit(page, read_all)
-            error = page.locator("#run-error")
-            assert not error.count(), f"readings refused: {error.inner_text()}"
-            continue
-        missing = page.locator("button.take-sim", has_text=re.compile(r"^Read on the bench"))
-        if not missing.count():
+        if state["readAll"]:
+            state = _submit(page, page.locator("#read-all"), "readings")
+        elif state["missing"] >= 0:
+            button = page.locator("button.take-sim").nth(state["missing"])
+            state = _submit(page, button, "reading")
+        else:
             return
-        _submit(page, missing.first)
-        error = page.locator("#run-error")
-        assert not error.count(), f"reading refused: {error.inner_text()}"
     raise AssertionError("readings never complete")
 
 
@@ -184,35 +316,42 @@ def type_value(page, name: str, value: float | str, serial: str | None = None) -
 
 def control(page, action: str, **params: Any) -> None:  # type: ignore[no-untyped-def]
     """Use one of the step's bench controls (form.control with hidden ``action``)."""
-    details = page.locator("details.step-controls")
-    if details.count():
-        details.evaluate("d => { d.open = true; }")
-    form = page.locator(f"form.control:has(input[name=action][value={action}])")
-    assert form.count() == 1, f"no control {action} on step {current_step(page)}"
-    for key, value in params.items():
+    selector = f"form.control:has(input[name=action][value={action}])"
+    # open the step's controls and count the forms, and the tags of the fields to fill
+    found = page.evaluate(
+        """([names, action]) => {
+          document.querySelectorAll('details.step-controls').forEach((d) => { d.open = true; });
+          const forms = Array.from(document.querySelectorAll('form.control')).filter(
+            (f) => f.querySelector(`input[name=action][value="${action}"]`) !== null);
+          const tags = forms.length === 1
+            ? names.map((n) => (forms[0].querySelector(`[name="${n}"]`) || {}).tagName || null)
+            : [];
+          return {count: forms.length, tags: tags};
+        }""",
+        [list(params), action],
+    )
+    assert found["count"] == 1, f"no control {action} on step {current_step(page)}"
+    form = page.locator(selector)
+    for (key, value), tag in zip(params.items(), found["tags"], strict=True):
         field = form.locator(f"[name={key}]")
-        if field.evaluate("e => e.tagName") == "SELECT":
+        if tag == "SELECT":
             field.select_option(str(value))
         else:
             field.fill(str(value))
-    _submit(page, form.locator("button[type=submit]"))
-    error = page.locator("#run-error")
-    assert not error.count(), f"{action} refused: {error.inner_text()}"
+    _submit(page, form.locator("button[type=submit]"), action)
 
 
-def decide(page) -> None:  # type: ignore[no-untyped-def]
-    _submit(page, page.locator(".decide-form button"))
-    error = page.locator("#run-error")
-    assert not error.count(), f"decision refused: {error.inner_text()}"
+def decide(page) -> str | None:  # type: ignore[no-untyped-def]
+    """Record the attempt (or the decision); the step the run is on afterwards."""
+    state = _submit(page, page.locator(".decide-form button"), "decision")
+    return None if state["step"] is None else str(state["step"])
 
 
 def press_suggestions(page) -> int:  # type: ignore[no-untyped-def]
     """Press every suggestion button the failed attempt shows, in order; how many."""
     n = page.locator(".suggestions form button").count()
     for i in range(n):
-        _submit(page, page.locator(".suggestions form button").nth(i))
-        error = page.locator("#run-error")
-        assert not error.count(), f"suggestion refused: {error.inner_text()}"
+        _submit(page, page.locator(".suggestions form button").nth(i), "suggestion")
     return n
 
 
@@ -245,8 +384,7 @@ def do_step(
         verdicts.append(live_verdict(page))
         if attempt == 1:
             shot(f"{key}")
-        decide(page)
-        if current_step(page) != key:
+        if decide(page) != key:
             return verdicts
         shot(f"{key}-repeat")
         press_suggestions(page)
