@@ -13,6 +13,7 @@ import pytest
 
 from tests.browser._procedure_pages import (
     PASSWORDS,
+    ApiRuns,
     LiveServer,
     bench_act,
     control,
@@ -23,7 +24,6 @@ from tests.browser._procedure_pages import (
     login,
     logout,
     next_text,
-    null_and_trim,
     shelf_faults,
     start_run,
     take_readings,
@@ -174,9 +174,15 @@ def test_acceptance_tests_good_and_faulty_platform(page, server: LiveServer, sho
     assert abs(residual) < 8.5
     print("shelf:", faults)
     logout(page)
+    # both nulled and trimmed (through the API: the pages of these runs are the walkthrough's),
+    # so only a fault is left to find
+    api = ApiRuns(server, "tech", bench_id)
+    try:
+        api.null_and_trim(good)
+        api.null_and_trim(bad, unmount=True)
+    finally:
+        api.close()
     login(page, server.url, "tech")
-    for serial in (good, bad):  # both nulled and trimmed: only a fault is left to find
-        null_and_trim(page, server.url, bench_id, serial, shots(page, f"prep-{serial}"))
     failed_good = _acceptance(page, server, bench_id, good, shots(page, "accept-good"))
     assert failed_good == []
     assert "The run passed" in next_text(page)
