@@ -58,6 +58,8 @@ SQLITE_ONLY_MODULES = frozenset(
         "tests/api/test_analysis_docs.py",
         "tests/web/test_analysis_pages.py",
         "tests/api/test_typed_runs.py",  # the run service's storage is tested on both elsewhere
+        "tests/api/test_installation_api.py",  # /analysis/* fed an in-memory bench's readings
+        "tests/api/test_platform_tests_api.py",  # likewise
     }
 )
 _ROOT = Path(__file__).resolve().parent.parent

@@ -286,6 +286,12 @@ def _predicted_sigma_x_arcmin(device: str) -> float:
     return table_azimuth_sigma(device, drift_run_s=600.0).total_arcmin
 
 
+#: The tests of :func:`difference_angles` on one pytest-xdist worker, so the module fixture (the
+#: suite's largest Monte Carlo) is drawn once, not on each worker that runs one of them.
+SAME_WORKER = pytest.mark.xdist_group("sigma_x_monte_carlo")
+
+
+@SAME_WORKER
 @pytest.mark.parametrize("device", ["synchro_bridge", "angle_indicator"])
 def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
     device: str, difference_angles: dict[str, np.ndarray]
@@ -299,6 +305,7 @@ def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
     assert abs(float(e.mean())) < 4.0 * predicted / math.sqrt(n)
 
 
+@SAME_WORKER
 def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure(
     difference_angles: dict[str, np.ndarray],
 ) -> None:
