@@ -354,6 +354,11 @@ def build_shelf(seed: int) -> Shelf:
     )
 
 
+#: The module on one pytest-xdist worker, so its fixture (a simulation of every seed) is
+#: computed once, not on each worker that runs one of its tests.
+pytestmark = pytest.mark.xdist_group("demo_shelves")
+
+
 @pytest.fixture(scope="module")
 def shelves() -> dict[int, Shelf]:
     return {seed: build_shelf(seed) for seed in SEEDS}

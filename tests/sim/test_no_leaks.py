@@ -149,6 +149,11 @@ def _run(seed: int) -> tuple[list[tuple[str, str, Any]], list[dict[str, Any]], l
     return steps, truths, views
 
 
+#: The module on one pytest-xdist worker, so its fixture (a simulation of every seed) is
+#: computed once, not on each worker that runs one of its tests.
+pytestmark = pytest.mark.xdist_group("no_leaks_runs")
+
+
 @pytest.fixture(scope="module")
 def runs() -> dict[int, tuple[list[tuple[str, str, Any]], list[dict[str, Any]], list[Any]]]:
     return {seed: _run(seed) for seed in SEEDS}
