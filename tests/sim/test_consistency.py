@@ -260,11 +260,13 @@ def _both_procedures(seed: int, device: str) -> tuple[float, float]:
     )
 
 
-@pytest.fixture(scope="module")
-def difference_angles() -> dict[str, np.ndarray]:
-    """Per device, the (thesis, skipped) difference angles of MC_BENCHES validated units."""
-    out = {}
-    for device in ("synchro_bridge", "angle_indicator"):
+_DIFFERENCE_ANGLES: dict[str, np.ndarray] = {}
+
+
+def difference_angles(device: str) -> np.ndarray:
+    """The (thesis, skipped) difference angles of MC_BENCHES validated units on ``device``,
+    drawn once per process (each device's tests share an xdist worker: :data:`ON_SYNCHRO`)."""
+    if device not in _DIFFERENCE_ANGLES:
         if device == "synchro_bridge":
             pairs = [_both_procedures(50_000 + i, device) for i in range(MC_BENCHES)]
         else:  # only the thesis procedure is compared on the angle indicator
@@ -272,8 +274,8 @@ def difference_angles() -> dict[str, np.ndarray]:
                 (_final_difference_angle(_validated(50_000 + i, device), shut_down=True), math.nan)
                 for i in range(MC_BENCHES)
             ]
-        out[device] = np.array(pairs)
-    return out
+        _DIFFERENCE_ANGLES[device] = np.array(pairs)
+    return _DIFFERENCE_ANGLES[device]
 
 
 def _predicted_sigma_x_arcmin(device: str) -> float:
@@ -286,18 +288,22 @@ def _predicted_sigma_x_arcmin(device: str) -> float:
     return table_azimuth_sigma(device, drift_run_s=600.0).total_arcmin
 
 
-#: The tests of :func:`difference_angles` on one pytest-xdist worker, so the module fixture (the
-#: suite's largest Monte Carlo) is drawn once, not on each worker that runs one of them.
-SAME_WORKER = pytest.mark.xdist_group("sigma_x_monte_carlo")
+#: The tests of each device's :func:`difference_angles` on one pytest-xdist worker, so each
+#: Monte Carlo (the suite's largest) is drawn once, and the two devices' on two workers at once.
+ON_SYNCHRO = pytest.mark.xdist_group("sigma_x_synchro_bridge")
+ON_INDICATOR = pytest.mark.xdist_group("sigma_x_angle_indicator")
 
 
-@SAME_WORKER
-@pytest.mark.parametrize("device", ["synchro_bridge", "angle_indicator"])
-def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
-    device: str, difference_angles: dict[str, np.ndarray]
-) -> None:
+@pytest.mark.parametrize(
+    "device",
+    [
+        pytest.param("synchro_bridge", marks=ON_SYNCHRO),
+        pytest.param("angle_indicator", marks=ON_INDICATOR),
+    ],
+)
+def test_table_azimuth_misalignment_spread_emerges_from_the_draws(device: str) -> None:
     """DESIGN §3 "Where σ_x comes from": Monte Carlo over validated units vs closed forms."""
-    e = difference_angles[device][:, 0]
+    e = difference_angles(device)[:, 0]
     n = e.size
     predicted = _predicted_sigma_x_arcmin(device)
     sigma = float(e.std(ddof=1))
@@ -305,10 +311,8 @@ def test_table_azimuth_misalignment_spread_emerges_from_the_draws(
     assert abs(float(e.mean())) < 4.0 * predicted / math.sqrt(n)
 
 
-@SAME_WORKER
-def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure(
-    difference_angles: dict[str, np.ndarray],
-) -> None:
+@ON_SYNCHRO
+def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure() -> None:
     """VI.B: "shut down and re-aligned"; skipping it must not make the table more accurate.
 
     Each validated unit is forked: one copy shut down and re-aligned (the thesis), the other
@@ -318,7 +322,7 @@ def test_skipping_the_shut_down_is_not_more_accurate_than_the_thesis_procedure(
     difference angles, with its Monte Carlo standard error, and the skipped procedure's σ_x
     is also the closed form's.
     """
-    t, k = difference_angles["synchro_bridge"].T
+    t, k = difference_angles("synchro_bridge").T
     n = t.size
     diff = k**2 - t**2
     se = float(diff.std(ddof=1)) / math.sqrt(n)
