@@ -123,6 +123,11 @@ def audited_bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | No
     return _AUDITED_STAMP_CHECK.one_or_none(session, {"bench_id": bench_id})
 
 
+async def audited_bench_stamp_async(session: Session, bench_id: int) -> tuple[Any, ...] | None:
+    """:func:`audited_bench_stamp` for the event loop (``Lookup.one_or_none_async``)."""
+    return await _AUDITED_STAMP_CHECK.one_or_none_async(session, {"bench_id": bench_id})
+
+
 def list_benches(session: Session) -> list[BenchRecord]:
     return list(session.execute(select(BenchRecord).order_by(BenchRecord.id)).scalars())
 

@@ -487,3 +487,24 @@ def test_platform_model_is_one_the_facility_knows(
     prop = schema["GyrocompassResultCreate"]["properties"]["platform_model"]
     enums = [alt.get("enum") or [alt.get("const")] for alt in prop.get("anyOf", [prop])]
     assert ["LN-12"] in enums, prop
+
+
+def test_the_running_average_json_is_the_services_and_follows_every_write(
+    client: TestClient, db: Session, tech: dict[str, str], bench_id: int
+) -> None:
+    """The endpoint answers the JSON made once per stamp: field for field what the service's
+    model says (the response model's own serialisation), and a new answer after a write."""
+    from app.schemas.logbook import RunningAverageParams, RunningAveragePublic
+
+    url = f"/api/v1/benches/{bench_id}/running-average"
+    _post(client, bench_id, tech, 3.0)
+    first = client.get(url, headers=tech)
+    assert first.status_code == 200 and first.headers["content-type"] == "application/json"
+    model = svc.running_average(db, bench_id, RunningAverageParams())
+    assert first.json() == RunningAveragePublic.model_validate(first.json()).model_dump(mode="json")
+    assert first.json() == model.model_dump(mode="json")
+    assert client.get(url, headers=tech).content == first.content
+    _post(client, bench_id, tech, -1.0)
+    second = client.get(url, headers=tech).json()
+    assert second["n"] == 2 and second["mean_arcmin"] == pytest.approx(1.0)
+    assert client.get("/api/v1/benches/999999/running-average", headers=tech).status_code == 404

@@ -19,6 +19,8 @@ from datetime import UTC, datetime
 from typing import Annotated, Any, Literal, Protocol
 
 from fastapi import APIRouter, Body, Depends, Path, Query, Request, status
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import Response
 from pydantic import BaseModel, BeforeValidator
 
 from app.csvout import csv_stream, json_stream
@@ -231,13 +233,18 @@ def get_bench_results(
         "its estimated offset."
     ),
 )
-def get_running_average(
+async def get_running_average(
     bench_id: BenchId,
     _user: ApiUser,
     session: SessionDep,
     params: Annotated[RunningAverageParams, Query()],
-) -> RunningAveragePublic:
-    return svc.running_average(session, bench_id, params)
+) -> Response:
+    # One lookup of the bench's audited stamp, awaited on the loop as the token check is; the
+    # answer made at that stamp as it is, else computed in a worker thread.
+    body = await svc.cached_running_average_json(session, bench_id, params)
+    if body is None:
+        body = await run_in_threadpool(svc.running_average_json, session, bench_id, params)
+    return Response(body, media_type="application/json")
 
 
 @router.get(

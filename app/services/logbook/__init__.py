@@ -40,11 +40,18 @@ from app.services.logbook.records import (
     record_result,
     result_history,
 )
-from app.services.logbook.running import charts, clear_caches, running_average
+from app.services.logbook.running import (
+    cached_running_average_json,
+    charts,
+    clear_caches,
+    running_average,
+    running_average_json,
+)
 
 __all__ = [
     "EXPORT_CHUNK",
     "ResultQuery",
+    "cached_running_average_json",
     "charts",
     "check_listing",
     "clear_caches",
@@ -62,4 +69,5 @@ __all__ = [
     "record_result",
     "result_history",
     "running_average",
+    "running_average_json",
 ]

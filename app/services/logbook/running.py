@@ -31,7 +31,7 @@ from app.schemas.logbook import (
     RunningAveragePublic,
 )
 from app.services.caching import LRU
-from app.services.errors import Invalid
+from app.services.errors import Invalid, NotFound
 from app.services.logbook._common import _bench
 from app.stats.acceptance import acceptance_given_table_offset, acceptance_probabilities
 from app.stats.averaging import half_interval_with_floor, mean_interval_from_sums
@@ -44,7 +44,13 @@ from app.stats.control import (
     shift_detector_start,
 )
 
-__all__ = ["charts", "clear_caches", "running_average"]
+__all__ = [
+    "cached_running_average_json",
+    "charts",
+    "clear_caches",
+    "running_average",
+    "running_average_json",
+]
 
 _CONFIDENCE = 0.95
 
@@ -128,10 +134,14 @@ def _latitude_error(session: Session, bench: BenchRecord) -> float:
     return 1.0
 
 
-#: Per-process answers: (bench, parameters) → (the bench's audited stamp, the answer). A warm
-#: request costs the one stamp lookup; any audited write (a result, a correction, an
+#: Per-process answers: (bench, parameters) → (the bench's audited stamp, the answer, its JSON).
+#: A warm request costs the one stamp lookup; any audited write (a result, a correction, an
 #: exclusion, a realignment, anywhere) or a change to the bench's row makes a new stamp.
-_ANSWERS: LRU[tuple[object, ...], tuple[tuple[object, ...], RunningAveragePublic]] = LRU(256)
+_ANSWERS: LRU[tuple[object, ...], tuple[tuple[object, ...], RunningAveragePublic, bytes]] = LRU(256)
+
+
+def _key(bench_id: int, params: RunningAverageParams) -> tuple[object, ...]:
+    return (bench_id, params.model_dump_json())
 
 
 def running_average(
@@ -149,17 +159,48 @@ def running_average(
     NotFound
         No such bench.
     """
+    return _answer(session, bench_id, params)[0]
+
+
+def running_average_json(session: Session, bench_id: int, params: RunningAverageParams) -> bytes:
+    """:func:`running_average` as the API's JSON (made once per stamp)."""
+    return _answer(session, bench_id, params)[1]
+
+
+async def cached_running_average_json(
+    session: Session, bench_id: int, params: RunningAverageParams
+) -> bytes | None:
+    """The JSON of the answer computed at the bench's stamp as stored now (the lookup awaited
+    on the event loop), or None when there is none yet (:func:`running_average_json` makes it).
+
+    Raises
+    ------
+    NotFound
+        No such bench.
+    """
+    stamp = await bench_store.audited_bench_stamp_async(session, bench_id)
+    end_read(session)
+    if stamp is None:
+        raise NotFound(f"no bench with id {bench_id}")
+    cached = _ANSWERS.get(_key(bench_id, params))
+    return cached[2] if cached is not None and cached[0] == stamp else None
+
+
+def _answer(
+    session: Session, bench_id: int, params: RunningAverageParams
+) -> tuple[RunningAveragePublic, bytes]:
     stamp = bench_store.audited_bench_stamp(session, bench_id)
-    key = (bench_id, params.model_dump_json())
+    key = _key(bench_id, params)
     if stamp is not None:
         cached = _ANSWERS.get(key)
         if cached is not None and cached[0] == stamp:
             end_read(session)
-            return cached[1]
+            return cached[1], cached[2]
     answer = _running_average(session, bench_id, params)
+    body = answer.model_dump_json().encode()
     if stamp is not None:
-        _ANSWERS.put(key, (stamp, answer))
-    return answer
+        _ANSWERS.put(key, (stamp, answer, body))
+    return answer, body
 
 
 def _running_average(
