@@ -154,6 +154,13 @@ def bench_and_run(n_events: int, repeat: int) -> dict[str, float]:
             page = _ok(client, f"/benches/{bench_id}")
             step = _ok(client, f"/runs/{run_id}/step", headers={"HX-Request": "true"})
             page(), step()  # warm
+            sizes = {
+                "page_kb": len(client.get(f"/benches/{bench_id}").content) / 1e3,
+                "step_kb": len(
+                    client.get(f"/runs/{run_id}/step", headers={"HX-Request": "true"}).content
+                )
+                / 1e3,
+            }
             out = {
                 "page_warm": _timed(page, repeat),
                 "page_after_write": _timed(page, repeat, new_event),
@@ -161,7 +168,7 @@ def bench_and_run(n_events: int, repeat: int) -> dict[str, float]:
                 "step_after_write": _timed(step, repeat, new_reading),
             }
         engine.dispose()
-    return {k: v * 1e3 for k, v in out.items()}
+    return {**{k: v * 1e3 for k, v in out.items()}, **sizes}
 
 
 def bench_list(n_benches: int, repeat: int) -> dict[str, float]:
@@ -190,7 +197,7 @@ def bench_list(n_benches: int, repeat: int) -> dict[str, float]:
     return {"list_per_bench": per_bench * 1e3}
 
 
-def run(repeat: int = 30) -> dict[str, Any]:
+def run(repeat: int = 100) -> dict[str, Any]:
     with TestClient(echo_app) as bare:
         base = _timed(_ok(bare, "/echo"), 200) * 1e3
     small, large = bench_and_run(50, repeat), bench_and_run(5000, repeat)
@@ -216,6 +223,10 @@ def report(r: dict[str, Any]) -> str:
         ("step_after_write", "step fragment, after a reading"),
     ):
         row(f"{label} (50→5 000 ev)", r["50"][key], r["5000"][key], "ms")
+    lines.append(
+        f"page sizes: bench page {r['50']['page_kb']:.0f} → {r['5000']['page_kb']:.0f} kB, "
+        f"step fragment {r['50']['step_kb']:.0f} → {r['5000']['step_kb']:.0f} kB"
+    )
     row(
         "bench list per bench (10→200)",
         r["10"]["list_per_bench"],
