@@ -42,7 +42,7 @@ from app.schemas.benches import (
     BenchSummary,
     PlatformPublic,
 )
-from app.services.caching import LRU
+from app.services.caching import LRU, StampedLRU
 from app.services.errors import Conflict, Forbidden, Invalid, NotAllowedNow, NotFound, Stale
 from app.sim import (
     ACTIONS,
@@ -307,26 +307,29 @@ class PublicView:
 
 #: (stamp, with the seed) → the public view computed at it. Keyed on the stamp, so never stale:
 #: a newer event (from any process) changes the stamp and the old entry is not asked for again.
-_public_views: LRU[tuple[BenchStamp, bool], PublicView] = LRU(_CACHE_SIZE)
+#: (bench id, with the seed) → (stamp, the view at that stamp): the newest stamp's only.
+_public_views: StampedLRU[tuple[int, bool], PublicView] = StampedLRU(_CACHE_SIZE)
 
 
-def cached_public_view(stamp: BenchStamp, *, with_seed: bool = False) -> PublicView | None:
-    """The public view computed at exactly ``stamp``, if this process has it (no database);
-    ``with_seed`` as for :func:`bench_public` (a technician's and a supervisor's views are
-    kept apart: the seed is never in a technician's)."""
-    return _public_views.get((stamp, with_seed))
+def cached_public_view(
+    bench_id: int, stamp: BenchStamp, *, with_seed: bool = False
+) -> PublicView | None:
+    """The public view of the bench computed at exactly ``stamp``, if this process has it (no
+    database); ``with_seed`` as for :func:`bench_public` (a technician's and a supervisor's
+    views are kept apart: the seed is never in a technician's)."""
+    return _public_views.get((bench_id, with_seed), stamp)
 
 
 def public_view(session: Session, record: BenchRecord, *, with_seed: bool = False) -> PublicView:
     """The public view of ``record`` (from the cache when computed at its stamp already)."""
     stamp = stamp_of(record)
-    cached = _public_views.get((stamp, with_seed))
+    cached = _public_views.get((record.id, with_seed), stamp)
     if cached is not None:
         end_read(session)
         return cached
     public = _bench_public(session, record, with_seed=with_seed)
     view = PublicView(stamp=stamp, public=public, json=public.model_dump_json().encode())
-    _public_views.put((stamp, with_seed), view)
+    _public_views.put((record.id, with_seed), stamp, view)
     return view
 
 

@@ -26,8 +26,7 @@ from typing import Any
 from fastapi import Request
 
 from app.db.models import User
-from app.services.benches import BenchStamp
-from app.services.caching import LRU
+from app.services.caching import StampedLRU
 from app.web.templating import wants_block
 
 __all__ = ["CSRF_PLACEHOLDER", "PAGE_CACHE_SIZE", "page_key", "pages", "with_csrf"]
@@ -40,15 +39,16 @@ PAGE_CACHE_SIZE = 256
 #: Jinja's escaping leaves it as it is), so no content can spell it.
 CSRF_PLACEHOLDER = "csrf-" + secrets.token_urlsafe(24)
 
-#: page key → rendered HTML with :data:`CSRF_PLACEHOLDER` for the token.
-pages: LRU[Hashable, str] = LRU(PAGE_CACHE_SIZE)
+#: page key → (the stamp it was rendered at, the HTML with :data:`CSRF_PLACEHOLDER` for the
+#: token): one render per page and viewer, the newest stamp's.
+pages: StampedLRU[Hashable, str] = StampedLRU(PAGE_CACHE_SIZE)
 
 
-def page_key(stamp: BenchStamp, user: User, request: Request, *extra: Any) -> tuple[Hashable, ...]:
-    """The key of one render: the bench's stamp, the viewer, the form of the answer and
-    ``extra`` (the route's name and query values)."""
+def page_key(user: User, request: Request, *extra: Any) -> tuple[Hashable, ...]:
+    """The key of one page (its render is kept with the stamp it was made at): the viewer, the
+    form of the answer and ``extra`` (the route's name, the bench's or run's id and the query
+    values)."""
     return (
-        stamp,
         user.id,
         user.username,
         user.full_name,

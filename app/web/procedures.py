@@ -436,7 +436,7 @@ async def _cached_run_page(
     if not 1 <= run_id <= MAX_ID:
         raise NotFound(f"no run with id {run_id}")
     stamp = await svc.run_stamp_async(session, run_id)
-    html = page_cache.pages.get(_key(stamp, user, request, run_id, block))
+    html = page_cache.pages.get(_key(user, request, run_id, block), stamp)
     if html is None:
         html = await run_in_threadpool(_render_run_page, request, session, user, run_id, block)
     response = HTMLResponse(page_cache.with_csrf(html, request))
@@ -444,10 +444,8 @@ async def _cached_run_page(
     return response
 
 
-def _key(
-    stamp: svc.RunStamp, user: User, request: Request, run_id: int, block: str | None
-) -> tuple[Any, ...]:
-    return page_cache.page_key(stamp, user, request, "run", run_id, block)
+def _key(user: User, request: Request, run_id: int, block: str | None) -> tuple[Any, ...]:
+    return page_cache.page_key(user, request, "run", run_id, block)
 
 
 def _render_run_page(
@@ -463,7 +461,7 @@ def _render_run_page(
     finally:
         request.state.csrf_token = token
     html = bytes(response.body).decode()
-    page_cache.pages.put(_key(stamp, user, request, run_id, block), html)
+    page_cache.pages.put(_key(user, request, run_id, block), stamp, html)
     return html
 
 

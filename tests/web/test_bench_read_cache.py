@@ -20,7 +20,7 @@ from sqlalchemy.orm import Session
 from app.db.models import Role, User
 from app.schemas.benches import BenchCreate
 from app.services import benches as svc
-from app.services.caching import LRU
+from app.services.caching import LRU, StampedLRU
 from app.web import page_cache
 from tests.conftest import bearer, csrf_from, login, make_user
 
@@ -49,8 +49,8 @@ def _act_elsewhere(
     process's caches are left exactly as they were. Returns the new sequence."""
     with monkeypatch.context() as other:
         other.setattr(svc, "state_cache", LRU(4))
-        other.setattr(svc, "_public_views", LRU(4))
-        other.setattr(page_cache, "pages", LRU(4))
+        other.setattr(svc, "_public_views", StampedLRU(4))
+        other.setattr(page_cache, "pages", StampedLRU(4))
         applied = svc.act(db, bench_id, action=action, params=params, actor="other")
     db.expire_all()  # this process's session would not have the other's rows either
     return applied.event.sequence
@@ -208,3 +208,30 @@ def test_lru_is_bounded_and_keeps_the_recently_used() -> None:
     assert cache.get(2) is None and cache.get(1) == "a" and cache.get(3) == "c"
     with pytest.raises(ValueError):
         LRU(0)
+
+
+def test_a_stamped_cache_keeps_one_entry_a_key_and_answers_only_its_stamp() -> None:
+    cache: StampedLRU[str, str] = StampedLRU(8)
+    cache.put("bench 1", ("s", 1), "one")
+    assert cache.get("bench 1", ("s", 1)) == "one"
+    assert cache.get("bench 1", ("s", 2)) is None  # another stamp: not answered
+    cache.put("bench 1", ("s", 2), "two")  # the newer stamp replaces it
+    assert len(cache) == 1 and cache.get("bench 1", ("s", 1)) is None
+    assert cache.get("bench 1", ("s", 2)) == "two"
+
+
+def test_a_bench_under_a_stream_of_events_holds_one_render(
+    client: TestClient, db: Session, technician: User
+) -> None:
+    """Memory stays flat while a bench takes events: each view and page is kept once, at its
+    newest stamp (the soak grew 39 MB in ten minutes when every stamp kept its own render)."""
+    bench_id = _bench(db)
+    login(client, "tech")
+    page_cache.pages.clear()
+    svc.clear_caches()
+    for _ in range(6):
+        svc.act(db, bench_id, action="read_compass", params={}, actor="tech")
+        assert client.get(f"/benches/{bench_id}").status_code == 200
+        assert client.get(f"/api/v1/benches/{bench_id}", headers=bearer(db, technician)).is_success
+    assert len(page_cache.pages) == 1
+    assert len(svc._public_views) == 1

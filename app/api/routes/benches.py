@@ -92,7 +92,7 @@ async def get_bench(bench_id: BenchIdPath, user: ApiUser, session: SessionDep) -
     # is answered as it is, else computed in a thread.
     with_seed = svc.may_see_seed(user.role)
     stamp = await svc.bench_stamp_async(session, bench_id)
-    view = svc.cached_public_view(stamp, with_seed=with_seed)
+    view = svc.cached_public_view(bench_id, stamp, with_seed=with_seed)
     if view is None:
         view = await run_in_threadpool(_public_view, session, bench_id, with_seed)
     return Response(view.json, media_type="application/json")

@@ -126,7 +126,8 @@ async def bench_page(
     # The bench's stored stamp first (one indexed query; awaited on the loop, as the session
     # check), then the render made at that stamp for this viewer, else a new one in a thread.
     stamp = await svc.bench_stamp_async(session, bench_id)
-    html = page_cache.pages.get(page_cache.page_key(stamp, user, request, "page", run))
+    key = page_cache.page_key(user, request, "page", bench_id, run)
+    html = page_cache.pages.get(key, stamp)
     if html is None:
         html = await run_in_threadpool(_render_bench_page, request, session, bench_id, user, run)
     response = HTMLResponse(page_cache.with_csrf(html, request))
@@ -147,8 +148,8 @@ def _render_bench_page(
     finally:
         request.state.csrf_token = token
     html = bytes(response.body).decode()
-    key = page_cache.page_key(svc.stamp_of(context["record"]), user, request, "page", run)
-    page_cache.pages.put(key, html)
+    key = page_cache.page_key(user, request, "page", bench_id, run)
+    page_cache.pages.put(key, svc.stamp_of(context["record"]), html)
     return html
 
 
