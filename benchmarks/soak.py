@@ -97,6 +97,10 @@ def soak(minutes: float, postgres_url: str | None, sample_s: float) -> dict[str,
         "rss_start_mb": start,
         "rss_end_mb": samples[-1][1],
         "rss_max_mb": max(rss for _t, rss in samples),
+        "rss_by_minute": [
+            next((rss for t, rss in samples if t >= 60.0 * m), samples[-1][1])
+            for m in range(1, int(minutes) + 1)
+        ],
         "bad_lines": bad_lines,
     }
 
@@ -119,6 +123,8 @@ def report(r: dict[str, object]) -> str:
         f"server RSS: {start:.1f} MB after the first minute, {end:.1f} MB at the end "
         f"(largest {top:.1f} MB)"
     )
+    trend: list[float] = r["rss_by_minute"]  # type: ignore[assignment]
+    out.append("RSS by minute (MB): " + ", ".join(f"{x:.0f}" for x in trend))
     out.append(f"  {'PASS' if errors == 0 else 'MISS'}  0 errors ({errors})")
     out.append(f"  {'PASS' if not bad else 'MISS'}  no lock, pool or traceback lines ({len(bad)})")
     out.append(

@@ -29,6 +29,7 @@ random cases per operation; ``docs/operations.md``).
 
 from __future__ import annotations
 
+import copy
 import os
 import re
 from pathlib import Path
@@ -103,6 +104,11 @@ class _CurrentApp:
 _current_app = _CurrentApp()
 
 
+#: The schema as the app generated it, before schemathesis works on it: its stateful phase adds
+#: the links it infers to the loaded schema in place, so the loaded one is compared only before.
+_AS_GENERATED: dict[str, Any] = {}
+
+
 def _load_schema() -> Any:
     """The schema ``/openapi.json`` serves (:func:`test_the_schema_tested_is_the_served_one`),
     loaded at collection from an app that never opens its database (one test per operation
@@ -110,7 +116,9 @@ def _load_schema() -> Any:
     settings = Settings(
         database_url="sqlite://", var_dir=Path("/nonexistent"), secret_key=SECRET_KEY
     )
-    loaded = schemathesis.openapi.from_dict(create_app(settings).openapi(), config=_config())
+    generated = create_app(settings).openapi()
+    _AS_GENERATED.update(copy.deepcopy(generated))
+    loaded = schemathesis.openapi.from_dict(generated, config=_config())
     loaded.app = _current_app
     for method, path in DESTRUCTIVE:
         loaded = loaded.exclude(method=method, path_regex=path)
@@ -126,7 +134,7 @@ schema = _load_schema()
 def test_the_schema_tested_is_the_served_one(client: TestClient, auth: dict[str, str]) -> None:
     served = client.get("/openapi.json", headers=auth)
     assert served.status_code == 200
-    assert served.json() == schema.raw_schema
+    assert served.json() == _AS_GENERATED
 
 
 def _rules(node: object, spec: dict[str, Any], seen: set[str]) -> dict[str, str]:
