@@ -19,7 +19,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from typing import Any
 
-from sqlalchemy import Table, and_, bindparam, func, insert, literal_column, select, update
+from sqlalchemy import Select, Table, and_, bindparam, func, insert, literal_column, select, update
 from sqlalchemy.orm import Session
 
 from app.db.audit import append_record, canonical_json, register_audited
@@ -110,12 +110,17 @@ async def bench_stamp_async(session: Session, bench_id: int) -> tuple[Any, ...] 
 #: A bench's stamp with the audit chain's head before it: what a view of the bench that also
 #: reads audited records (its logbook: results, corrections, exclusions, realignments; its
 #: site) depends on. Every audited write advances the head in its own transaction.
-_AUDITED_STAMP_CHECK = Lookup(
-    select(AuditHead.last_id, *STAMP_COLUMNS)
-    .select_from(BenchRecord)
-    .outerjoin(AuditHead, AuditHead.id == literal_column("1"))
-    .where(BenchRecord.id == bindparam("bench_id"))
-)
+def audited_stamp_select() -> Select[Any]:
+    """``SELECT`` the audit head's id and the bench row's :data:`STAMP_COLUMNS`, from the
+    benches: the caller adds which bench (directly, or through a row that names it)."""
+    return (
+        select(AuditHead.last_id, *STAMP_COLUMNS)
+        .select_from(BenchRecord)
+        .outerjoin(AuditHead, AuditHead.id == literal_column("1"))
+    )
+
+
+_AUDITED_STAMP_CHECK = Lookup(audited_stamp_select().where(BenchRecord.id == bindparam("bench_id")))
 
 
 def audited_bench_stamp(session: Session, bench_id: int) -> tuple[Any, ...] | None:

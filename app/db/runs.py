@@ -14,15 +14,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import Select, and_, bindparam, func, literal_column, select
+from sqlalchemy import Select, and_, bindparam, func, select
 from sqlalchemy.orm import Session, aliased
 
 from app.db.audit import add_record, iso, register_audited
 from app.db.base import utcnow
 from app.db.bench_models import BenchRecord
-from app.db.benches import STAMP_COLUMNS
+from app.db.benches import audited_stamp_select
 from app.db.lookups import Lookup
-from app.db.models import AuditHead
 from app.db.run_models import ProcedureRun, RunLogbookLink, RunRecordRow, RunSignoff
 
 __all__ = [
@@ -66,10 +65,8 @@ def loads(text: str) -> dict[str, Any]:
 #: advances it in its own transaction) and the run's bench's stamp (its events and row fields,
 #: ``app.db.benches.STAMP_COLUMNS``). No row: no such run.
 _RUN_STAMP = Lookup(
-    select(AuditHead.last_id, *STAMP_COLUMNS)
-    .select_from(ProcedureRun)
-    .join(BenchRecord, BenchRecord.id == ProcedureRun.bench_id)
-    .outerjoin(AuditHead, AuditHead.id == literal_column("1"))
+    audited_stamp_select()
+    .join(ProcedureRun, ProcedureRun.bench_id == BenchRecord.id)
     .where(ProcedureRun.id == bindparam("run_id"))
 )
 

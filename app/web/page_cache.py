@@ -1,7 +1,7 @@
 """The bench and run pages' renders, kept per process and keyed on everything the HTML depends on.
 
 A run's page (and its step fragment) is keyed the same way on the run's stamp
-(:func:`app.services.runs.run_stamp`: the audit chain's head, which every audited write
+(:func:`app.services.runs.run_stamp_async`: the audit chain's head, which every audited write
 advances, and the run's bench's stamp) with the route's name and the run's id.
 
 A bench page is a function of the bench's stored history (its stamp,

@@ -438,7 +438,9 @@ async def _cached_run_page(
     stamp = await svc.run_stamp_async(session, run_id)
     html = page_cache.pages.get(_key(user, request, run_id, block), stamp)
     if html is None:
-        html = await run_in_threadpool(_render_run_page, request, session, user, run_id, block)
+        html = await run_in_threadpool(
+            _render_run_page, request, session, user, run_id, block, stamp
+        )
     response = HTMLResponse(page_cache.with_csrf(html, request))
     response.headers["Vary"] = "HX-Request"
     return response
@@ -449,11 +451,15 @@ def _key(user: User, request: Request, run_id: int, block: str | None) -> tuple[
 
 
 def _render_run_page(
-    request: Request, session: Session, user: User, run_id: int, block: str | None
+    request: Request,
+    session: Session,
+    user: User,
+    run_id: int,
+    block: str | None,
+    stamp: svc.RunStamp,
 ) -> str:
-    """Render with the CSRF placeholder and keep the render under the stamp read before any of
+    """Render with the CSRF placeholder and keep the render under ``stamp``, read before any of
     what it shows (so what it shows is at least as new as its key)."""
-    stamp = svc.run_stamp(session, run_id)
     token = getattr(request.state, "csrf_token", None)
     request.state.csrf_token = page_cache.CSRF_PLACEHOLDER
     try:

@@ -241,9 +241,9 @@ async def get_running_average(
 ) -> Response:
     # One lookup of the bench's audited stamp, awaited on the loop as the token check is; the
     # answer made at that stamp as it is, else computed in a worker thread.
-    body = await svc.cached_running_average_json(session, bench_id, params)
+    stamp, body = await svc.cached_running_average_json(session, bench_id, params)
     if body is None:
-        body = await run_in_threadpool(svc.running_average_json, session, bench_id, params)
+        body = await run_in_threadpool(svc.running_average_json, session, bench_id, params, stamp)
     return Response(body, media_type="application/json")
 
 

@@ -162,16 +162,23 @@ def running_average(
     return _answer(session, bench_id, params)[0]
 
 
-def running_average_json(session: Session, bench_id: int, params: RunningAverageParams) -> bytes:
-    """:func:`running_average` as the API's JSON (made once per stamp)."""
-    return _answer(session, bench_id, params)[1]
+def running_average_json(
+    session: Session,
+    bench_id: int,
+    params: RunningAverageParams,
+    stamp: tuple[object, ...] | None = None,
+) -> bytes:
+    """:func:`running_average` as the API's JSON (made once per stamp); ``stamp`` the bench's
+    audited stamp when the caller has just read it (else it is read here)."""
+    return _answer(session, bench_id, params, stamp)[1]
 
 
 async def cached_running_average_json(
     session: Session, bench_id: int, params: RunningAverageParams
-) -> bytes | None:
-    """The JSON of the answer computed at the bench's stamp as stored now (the lookup awaited
-    on the event loop), or None when there is none yet (:func:`running_average_json` makes it).
+) -> tuple[tuple[object, ...], bytes | None]:
+    """The bench's audited stamp as stored now (the lookup awaited on the event loop) and the
+    JSON of the answer computed at it, or None when there is none yet
+    (:func:`running_average_json` makes it, given the stamp).
 
     Raises
     ------
@@ -183,13 +190,17 @@ async def cached_running_average_json(
     if stamp is None:
         raise NotFound(f"no bench with id {bench_id}")
     cached = _ANSWERS.get(_key(bench_id, params))
-    return cached[2] if cached is not None and cached[0] == stamp else None
+    return stamp, (cached[2] if cached is not None and cached[0] == stamp else None)
 
 
 def _answer(
-    session: Session, bench_id: int, params: RunningAverageParams
+    session: Session,
+    bench_id: int,
+    params: RunningAverageParams,
+    stamp: tuple[object, ...] | None = None,
 ) -> tuple[RunningAveragePublic, bytes]:
-    stamp = bench_store.audited_bench_stamp(session, bench_id)
+    if stamp is None:
+        stamp = bench_store.audited_bench_stamp(session, bench_id)
     key = _key(bench_id, params)
     if stamp is not None:
         cached = _ANSWERS.get(key)

@@ -46,7 +46,6 @@ from app.services.runs.views import (
     get_run,
     list_runs,
     run_content_sha256,
-    run_stamp,
     run_stamp_async,
     runs_writing,
 )
@@ -70,7 +69,6 @@ __all__ = [
     "list_runs",
     "procedure_detail",
     "run_content_sha256",
-    "run_stamp",
     "run_stamp_async",
     "runs_writing",
     "sign_run",

@@ -256,8 +256,9 @@ def get_run(session: Session, run_id: int) -> RunPublic:
 RunStamp = tuple[Any, ...]
 
 
-def run_stamp(session: Session, run_id: int) -> RunStamp:
-    """The run's stamp as stored now: one indexed Core query, and the read ends.
+async def run_stamp_async(session: Session, run_id: int) -> RunStamp:
+    """The run's stamp as stored now: one indexed query awaited on the event loop (never
+    blocking it on a round trip), and the read ends.
 
     What a cached render of the run's page checks first, so no reader is answered from a view
     older than the database's (another process may have recorded meanwhile).
@@ -267,11 +268,6 @@ def run_stamp(session: Session, run_id: int) -> RunStamp:
     NotFound
         No such run.
     """
-    return _found(run_id, store.run_stamp(session, run_id), session)
-
-
-async def run_stamp_async(session: Session, run_id: int) -> RunStamp:
-    """:func:`run_stamp` for the event loop: never blocks it on a database round trip."""
     return _found(run_id, await store.run_stamp_async(session, run_id), session)
 
 
